@@ -28,22 +28,19 @@ from numba import njit
 from . import _validate as v
 from ._layout import ZeroBasedEnum
 from .current_profile import CurrentProfile
-from .fluid import effective_bulk_modulus, orifice_flow, smooth_pos
+from .fluid import effective_bulk_modulus, orifice_flow
 from .reference_solver import fd_jacobian, solve_stiff
+from .supply import SupplyParams, relief_flow
 from .trajectory import Trajectory
 from .valve_model import N_VALVE_STATES, VP, VX, pack_valve_params, valve_rhs
-from .valve_params import ValveParams
+from .valve_params import ValveParams, _is
 
 
 @dataclass(frozen=True)
 class RigParams:
     """Supply and load of the valve test rig (Fig. 9)."""
 
-    pump_flow_m3_s: float = 12.0 / 60_000.0  # 12 L/min, the paper
-    relief_pressure_Pa: float = 10.5e6  # the paper; reached at full pump flow
-    # Pressure rise of a direct-acting relief valve from cracking to full flow
-    # (its override): 2-5 % of the setting for a small cartridge relief.
-    relief_override_Pa: float = 0.3e6
+    supply: SupplyParams = field(default_factory=SupplyParams)
     # The throttle that loads the control port, not given: a 0.5 mm needle
     # opening takes about 0.9 L/min at 5 MPa, a levelling flow of a strut.
     throttle_diameter_m: float = 0.5e-3
@@ -60,21 +57,14 @@ class RigParams:
         v.check_dataclass(
             self,
             {
-                "pump_flow_m3_s": (v.positive,),
-                "relief_pressure_Pa": (v.positive,),
-                "relief_override_Pa": (v.positive,),
+                "supply": (_is(SupplyParams),),
                 "throttle_diameter_m": (v.non_negative,),
                 "throttle_discharge_coefficient": (v.in_range, 0.0, 1.0, True),
                 "line_volume_m3": (v.positive,),
                 "hose_bulk_modulus_Pa": (v.positive,),
-                "valve": (_is_valve,),
+                "valve": (_is(ValveParams),),
             },
         )
-        if self.relief_override_Pa >= self.relief_pressure_Pa:
-            raise ValueError(
-                "RigParams.relief_override_Pa must be below relief_pressure_Pa "
-                f"({self.relief_pressure_Pa}), got {self.relief_override_Pa}"
-            )
 
     @classmethod
     def seed_paper(cls) -> RigParams:
@@ -82,19 +72,9 @@ class RigParams:
         return cls()
 
     @property
-    def relief_cracking_pressure_Pa(self) -> float:
-        """Pressure at which the relief valve starts to open, Pa."""
-        return self.relief_pressure_Pa - self.relief_override_Pa
-
-    @property
     def throttle_area_m2(self) -> float:
         """Flow area of the throttle load, m^2."""
         return 0.25 * math.pi * self.throttle_diameter_m**2
-
-
-def _is_valve(name: str, value: object) -> None:
-    if not isinstance(value, ValveParams):
-        raise ValueError(f"{name} must be a ValveParams, got {type(value).__name__}")
 
 
 class RX(ZeroBasedEnum):
@@ -114,16 +94,13 @@ class RX(ZeroBasedEnum):
 P7 = N_VALVE_STATES
 N_RIG_STATES = N_VALVE_STATES + 1
 
-#: Width of the relief valve's cracking corner, Pa.
-RELIEF_SMOOTHING_PA = 5e3
-
 
 def pack_rig_params(rig: RigParams) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(valve_array, rig_array)`` for :func:`rig_rhs`."""
     r = np.empty(len(RX))
-    r[RX.Q_PUMP] = rig.pump_flow_m3_s
-    r[RX.P_CRACK] = rig.relief_cracking_pressure_Pa
-    r[RX.RELIEF_GAIN] = rig.pump_flow_m3_s / rig.relief_override_Pa
+    r[RX.Q_PUMP] = rig.supply.pump_flow_m3_s
+    r[RX.P_CRACK] = rig.supply.relief_cracking_pressure_Pa
+    r[RX.RELIEF_GAIN] = rig.supply.relief_gain_m3_s_Pa
     r[RX.A_THROTTLE] = rig.throttle_area_m2
     r[RX.CD_THROTTLE] = rig.throttle_discharge_coefficient
     r[RX.DPCR_THROTTLE] = rig.valve.oil.dp_cr(
@@ -135,12 +112,9 @@ def pack_rig_params(rig: RigParams) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True)
-def relief_flow(p1_Pa: float, rp: np.ndarray) -> float:
-    """Flow through the relief valve, m^3/s: linear in the pressure above cracking.
-
-    The relief passes the full pump flow at its setting, the paper's 10.5 MPa.
-    """
-    return rp[RX.RELIEF_GAIN] * smooth_pos(p1_Pa - rp[RX.P_CRACK], RELIEF_SMOOTHING_PA)
+def rig_relief_flow(p1_Pa: float, rp: np.ndarray) -> float:
+    """Flow through the rig's relief valve, m^3/s."""
+    return relief_flow(p1_Pa, rp[RX.P_CRACK], rp[RX.RELIEF_GAIN])
 
 
 @njit(cache=True)
@@ -166,7 +140,7 @@ def rig_rhs(y: np.ndarray, i_cmd_A: float, vp: np.ndarray, rp: np.ndarray, dy: n
     with the throttle of eq. (9):
     ``dP7/dt = beta_line(P7) / V_line (Q_c - Q_th)``.
     """
-    q_supply = rp[RX.Q_PUMP] - relief_flow(y[VX.P1], rp)
+    q_supply = rp[RX.Q_PUMP] - rig_relief_flow(y[VX.P1], rp)
     p7 = y[P7]
     q_c = valve_rhs(y[:N_VALVE_STATES], i_cmd_A, q_supply, p7, vp, dy[:N_VALVE_STATES])
     dy[P7] = line_bulk_modulus(p7, vp, rp) / rp[RX.V_LINE] * (q_c - throttle_flow(p7, vp, rp))
@@ -292,7 +266,7 @@ class RigTrajectory:
         }
         for k, slot in enumerate((VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6, P7), start=1):
             sig[f"P{k}_Pa"] = states[slot]
-        sig["relief_flow_m3_s"] = np.array([relief_flow(p, rp) for p in states[VX.P1]])
+        sig["relief_flow_m3_s"] = np.array([rig_relief_flow(p, rp) for p in states[VX.P1]])
         sig["throttle_flow_m3_s"] = np.array([throttle_flow(p, vp, rp) for p in states[P7]])
         return cls(states, Trajectory(t, sig, dict(RIG_SIGNAL_UNITS)))
 
@@ -363,7 +337,7 @@ def _residual_weights(rig: ValveTestRig, y: np.ndarray) -> np.ndarray:
 
     vp = rig._vp
     w = np.empty(N_RIG_STATES)
-    q_tol = 1e-10 * rig.params.pump_flow_m3_s
+    q_tol = 1e-10 * rig.params.supply.pump_flow_m3_s
     w[VX.I_SOL] = 1e9
     w[[VX.X_P, VX.X_S]] = 1e9  # dx/dt = v: 1 nm/s
     w[[VX.Z_P, VX.Z_S]] = 1e9

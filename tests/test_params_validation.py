@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from suspension.current_profile import CurrentProfile
+from suspension.supply import SupplyParams
 from suspension.test_rig import RigParams, ValveTestRig
 from suspension.valve_experiments import step_response
 from suspension.valve_params import (
@@ -36,7 +37,7 @@ from suspension.valve_params import (
         (OilParams, "density_kg_m3", math.nan),
         (SolenoidParams, "time_constant_s", math.inf),
         (RigParams, "line_volume_m3", -0.3e-3),
-        (RigParams, "pump_flow_m3_s", 0.0),
+        (SupplyParams, "pump_flow_m3_s", 0.0),
     ],
 )
 def test_non_positive_or_non_finite_parameters_are_refused_by_name(cls, field, bad):

@@ -9,7 +9,7 @@ from suspension.test_rig import (
     RigParams,
     ValveTestRig,
     line_bulk_modulus,
-    relief_flow,
+    rig_relief_flow,
     steady_state,
     throttle_flow,
 )
@@ -142,12 +142,11 @@ def test_errata8_solenoid_closes_and_pilot_pressure_opens_the_poppet():
 
 
 def test_errata9_relief_passes_the_full_pump_flow_at_its_setting():
-    rig = RigParams.seed_paper()
-    tr = ValveTestRig(rig)
-    assert relief_flow(rig.relief_pressure_Pa, tr._rp) == pytest.approx(
-        rig.pump_flow_m3_s, rel=2e-3
-    )
-    assert relief_flow(rig.relief_cracking_pressure_Pa - 0.2e6, tr._rp) < 1e-3 * rig.pump_flow_m3_s
+    sup = RigParams.seed_paper().supply
+    tr = ValveTestRig()
+    q_pump = sup.pump_flow_m3_s
+    assert rig_relief_flow(sup.relief_pressure_Pa, tr._rp) == pytest.approx(q_pump, rel=2e-3)
+    assert rig_relief_flow(sup.relief_cracking_pressure_Pa - 0.2e6, tr._rp) < 1e-3 * q_pump
 
 
 # --- conservation and equilibrium -----------------------------------------------------
@@ -177,13 +176,13 @@ def test_oil_volume_balance_holds_at_any_state(rig, rng):
         q = np.empty(N_VALVE_FLOWS)
         valve_flows(y, y[P7], rig._vp, q)
         net = (
-            rig.params.pump_flow_m3_s
-            - relief_flow(y[VX.P1], rig._rp)
+            rig.params.supply.pump_flow_m3_s
+            - rig_relief_flow(y[VX.P1], rig._rp)
             - q[QF.Q_O]
             - q[QF.Q_R]
             - throttle_flow(y[P7], rig._vp, rig._rp)
         )
-        scale = rig.params.pump_flow_m3_s + np.abs(q).sum()
+        scale = rig.params.supply.pump_flow_m3_s + np.abs(q).sum()
         assert stored == pytest.approx(net, abs=1e-12 * scale)
 
 
@@ -193,12 +192,12 @@ def test_steady_state_flows_to_tank_and_load_equal_the_pump(rig, current):
     q = np.empty(N_VALVE_FLOWS)
     valve_flows(y, y[P7], rig._vp, q)
     out = (
-        relief_flow(y[VX.P1], rig._rp)
+        rig_relief_flow(y[VX.P1], rig._rp)
         + q[QF.Q_O]
         + q[QF.Q_R]
         + throttle_flow(y[P7], rig._vp, rig._rp)
     )
-    assert out == pytest.approx(rig.params.pump_flow_m3_s, rel=1e-6)
+    assert out == pytest.approx(rig.params.supply.pump_flow_m3_s, rel=1e-6)
 
 
 @pytest.mark.parametrize("current", [0.2, 0.362, 0.6])

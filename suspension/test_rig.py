@@ -29,7 +29,8 @@ from . import _validate as v
 from ._layout import ZeroBasedEnum
 from .current_profile import CurrentProfile
 from .fluid import effective_bulk_modulus, orifice_flow
-from .reference_solver import fd_jacobian, solve_stiff
+from .newton import newton_solve
+from .reference_solver import solve_stiff
 from .supply import SupplyParams, relief_flow
 from .trajectory import Trajectory
 from .valve_model import N_VALVE_STATES, VP, VX, pack_valve_params, valve_rhs
@@ -287,8 +288,6 @@ def steady_state(
     rig: ValveTestRig,
     current_A: float,
     y_guess: np.ndarray | None = None,
-    *,
-    max_iterations: int = 40,
 ) -> np.ndarray:
     """The rig's equilibrium at a constant current, solved by Newton's method.
 
@@ -305,30 +304,7 @@ def steady_state(
     """
     y = rig.rest_state(current_A) if y_guess is None else np.asarray(y_guess, dtype=float).copy()
     w = _residual_weights(rig, y)
-
-    def residual(u: np.ndarray) -> np.ndarray:
-        return rig.rhs(u, current_A) * w
-
-    r = residual(y)
-    for _ in range(max_iterations):
-        if np.max(np.abs(r)) < 1.0:
-            return y
-        jac = fd_jacobian(lambda _t, u: residual(u), 0.0, y, rig.scale)
-        step = np.linalg.solve(jac, -r)
-        # Backtrack until the residual falls.
-        for _ in range(30):
-            y_new = y + step
-            r_new = residual(y_new)
-            if np.max(np.abs(r_new)) < np.max(np.abs(r)):
-                break
-            step *= 0.5
-        y, r = y_new, r_new
-    if np.max(np.abs(r)) < 1.0:
-        return y
-    raise RuntimeError(
-        f"steady_state did not converge in {max_iterations} Newton steps at "
-        f"current_A = {current_A}: scaled residual {np.max(np.abs(r)):.3g}"
-    )
+    return newton_solve(lambda u: rig.rhs(u, current_A) * w, y, rig.scale, what="rig steady_state")
 
 
 def _residual_weights(rig: ValveTestRig, y: np.ndarray) -> np.ndarray:

@@ -11,6 +11,8 @@ import math
 from dataclasses import fields
 from typing import Any
 
+import numpy as np
+
 
 def finite(name: str, value: float) -> float:
     """Return ``value`` as float if it is finite, else raise naming ``name``."""
@@ -66,3 +68,13 @@ def check_dataclass(obj: Any, rules: dict[str, tuple]) -> None:
     prefix = type(obj).__name__
     for name, (checker, *args) in rules.items():
         checker(f"{prefix}.{name}", getattr(obj, name), *args)
+
+
+def signal(name: str, x: Any) -> np.ndarray:
+    """A 1-D float array of at least two finite samples, or ValueError naming ``name``."""
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 1 or a.size < 2:
+        raise ValueError(f"{name} must be a 1-D array of at least 2 samples, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return a

@@ -65,9 +65,9 @@ def orifice_flow(cd: float, area_m2: float, dp_Pa: float, rho: float, dp_cr_Pa: 
     float
         Volumetric flow from upstream to downstream, m^3/s.
     """
-    return (
-        cd * area_m2 * math.sqrt(2.0 / rho) * dp_Pa / (dp_Pa * dp_Pa + dp_cr_Pa * dp_cr_Pa) ** 0.25
-    )
+    # (.)^(1/4) as two square roots: several times faster than pow in the hot loop
+    s = dp_Pa * dp_Pa + dp_cr_Pa * dp_cr_Pa
+    return cd * area_m2 * math.sqrt(2.0 / rho) * dp_Pa / math.sqrt(math.sqrt(s))
 
 
 @njit(cache=True)
@@ -118,3 +118,46 @@ def transition_pressure(
     hydraulic diameter ``D_h`` (the Simscape convention).
     """
     return 0.5 * rho * (re_cr * nu_m2_s / (cd * hydraulic_diameter_m)) ** 2
+
+
+@njit(cache=True, inline="always")
+def smooth_pos_slope(x: float, eps: float) -> float:
+    """``d smooth_pos(x, eps) / dx``."""
+    return 0.5 * (1.0 + x / math.sqrt(x * x + eps * eps))
+
+
+@njit(cache=True)
+def orifice_flow_partials(
+    cd: float, area_m2: float, dp_Pa: float, rho: float, dp_cr_Pa: float
+) -> tuple[float, float]:
+    """Partial derivatives of :func:`orifice_flow`: ``(dQ/d(dp), dQ/dA)``.
+
+    ``dQ/d(dp) = Cd A sqrt(2/rho) (dp^2/2 + dp_cr^2) / (dp^2 + dp_cr^2)^(5/4)``,
+    ``dQ/dA = Cd sqrt(2/rho) dp / (dp^2 + dp_cr^2)^(1/4)``.
+    """
+    k = cd * math.sqrt(2.0 / rho)
+    s = dp_Pa * dp_Pa + dp_cr_Pa * dp_cr_Pa
+    s_quarter = math.sqrt(math.sqrt(s))
+    return (
+        k * area_m2 * (0.5 * dp_Pa * dp_Pa + dp_cr_Pa * dp_cr_Pa) / (s * s_quarter),
+        k * dp_Pa / s_quarter,
+    )
+
+
+@njit(cache=True)
+def effective_bulk_modulus_slope(
+    p_Pa: float, beta_oil_Pa: float, air_fraction: float, polytropic_index: float
+) -> float:
+    """``d beta_eff / d p`` of :func:`effective_bulk_modulus`, dimensionless."""
+    if air_fraction <= 0.0:
+        return 0.0
+    x = p_Pa + P_ATM_PA - 1.0e3
+    p_abs = 1.0e3 + smooth_pos(x, 1.0e3)
+    dpabs = smooth_pos_slope(x, 1.0e3)
+    n = polytropic_index
+    theta = air_fraction * (P_ATM_PA / p_abs) ** (1.0 / n)
+    dtheta = -theta / (n * p_abs)
+    num = 1.0 + theta
+    den = 1.0 + theta * beta_oil_Pa / (n * p_abs)
+    dden = beta_oil_Pa / n * (dtheta / p_abs - theta / (p_abs * p_abs))
+    return beta_oil_Pa * (dtheta * den - num * dden) / (den * den) * dpabs

@@ -35,15 +35,6 @@ WK_PARAMS = {
 SEED_BANDS_HZ = {"0-2Hz": (0.0, 2.0), "2-6Hz": (2.0, 6.0), "6-20Hz": (6.0, 20.0)}
 
 
-def _signal(name: str, x: np.ndarray) -> np.ndarray:
-    a = np.asarray(x, dtype=float)
-    if a.ndim != 1 or a.size < 2:
-        raise ValueError(f"{name} must be a 1-D array of at least 2 samples, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return a
-
-
 def _wk_analog() -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator of Wk(s), highest power first."""
     p = WK_PARAMS
@@ -72,7 +63,7 @@ def wk_filter(accel_m_s2: np.ndarray, fs_Hz: float) -> np.ndarray:
     """Apply the Wk weighting to an acceleration record (bilinear transform, prewarped
     at 10 Hz, the sample rate must exceed 250 Hz so that the 100 Hz band limit is
     represented)."""
-    a = _signal("accel_m_s2", accel_m_s2)
+    a = v.signal("accel_m_s2", accel_m_s2)
     fs = v.positive("fs_Hz", fs_Hz)
     if fs < 250.0:
         raise ValueError(f"fs_Hz must be >= 250 for the Wk weighting, got {fs_Hz}")
@@ -85,7 +76,7 @@ def wk_filter(accel_m_s2: np.ndarray, fs_Hz: float) -> np.ndarray:
 
 def rms(x: np.ndarray) -> float:
     """Root mean square."""
-    a = _signal("x", x)
+    a = v.signal("x", x)
     return float(np.sqrt(np.mean(a * a)))
 
 
@@ -138,7 +129,7 @@ def band_rms(signal: np.ndarray, fs_Hz: float, f_lo_Hz: float, f_hi_Hz: float) -
     an ideal band-pass, exact for tones on the frequency grid. The mean is
     excluded unless ``f_lo_Hz`` is 0.
     """
-    x = _signal("signal", signal)
+    x = v.signal("signal", signal)
     fs = v.positive("fs_Hz", fs_Hz)
     lo = v.non_negative("f_lo_Hz", f_lo_Hz)
     hi = v.positive("f_hi_Hz", f_hi_Hz)
@@ -164,30 +155,30 @@ def seed_band_rms(signal: np.ndarray, fs_Hz: float) -> dict[str, float]:
 
 def travel_rms(travel_m: np.ndarray) -> float:
     """RMS suspension travel about its mean, m."""
-    x = _signal("travel_m", travel_m)
+    x = v.signal("travel_m", travel_m)
     return rms(x - x.mean())
 
 
 def travel_peak(travel_m: np.ndarray) -> float:
     """Largest absolute suspension travel from the static position, m."""
-    return float(np.max(np.abs(_signal("travel_m", travel_m))))
+    return float(np.max(np.abs(v.signal("travel_m", travel_m))))
 
 
 def dynamic_tyre_load_ratio(tyre_load_N: np.ndarray, static_load_N: float) -> float:
     """RMS of the tyre load's deviation from static, over the static load."""
-    f = _signal("tyre_load_N", tyre_load_N)
+    f = v.signal("tyre_load_N", tyre_load_N)
     s = v.positive("static_load_N", static_load_N)
     return rms(f - s) / s
 
 
 def lift_off_fraction(tyre_load_N: np.ndarray, threshold_N: float = 0.0) -> float:
     """Fraction of samples with the tyre off the road (load at or below ``threshold_N``)."""
-    f = _signal("tyre_load_N", tyre_load_N)
+    f = v.signal("tyre_load_N", tyre_load_N)
     return float(np.mean(f <= threshold_N))
 
 
 def energy(power_W: np.ndarray, fs_Hz: float) -> float:
     """Energy of a sampled power signal (trapezoidal), J."""
-    p = _signal("power_W", power_W)
+    p = v.signal("power_W", power_W)
     fs = v.positive("fs_Hz", fs_Hz)
     return float(np.trapezoid(p, dx=1.0 / fs))

@@ -29,13 +29,12 @@ from .quarter_car import QuarterCarParams
 from .strut import StrutParams
 from .supply import SupplyParams, relief_flow
 from .valve_model import (
-    N_VALVE_FLOWS,
     N_VALVE_STATES,
-    QF,
     VP,
     VX,
+    flows,
     pack_valve_params,
-    valve_flows,
+    stop_force,
     valve_rhs,
 )
 from .valve_params import ValveParams, _is
@@ -86,10 +85,10 @@ class X(IntEnum):
 
     P_CYL = N_VALVE_STATES  #: strut cylinder pressure (the seed's P7), Pa
     V_GAS = N_VALVE_STATES + 1  #: gas volume in the sphere, m^3
-    Z_S = N_VALVE_STATES + 2  #: body position, m
-    V_S = N_VALVE_STATES + 3  #: body velocity, m/s
-    Z_U = N_VALVE_STATES + 4  #: wheel position, m
-    V_U = N_VALVE_STATES + 5  #: wheel velocity, m/s
+    Z_BODY = N_VALVE_STATES + 2  #: body position z_s, m
+    V_BODY = N_VALVE_STATES + 3  #: body velocity, m/s
+    Z_WHEEL = N_VALVE_STATES + 4  #: wheel position z_u, m
+    V_WHEEL = N_VALVE_STATES + 5  #: wheel velocity, m/s
 
 
 N_PLANT_STATES = N_VALVE_STATES + len(X)
@@ -97,15 +96,15 @@ N_PLANT_STATES = N_VALVE_STATES + len(X)
 #: Slices of the plant state.
 VALVE_SLICE = slice(0, N_VALVE_STATES)
 STRUT_SLICE = slice(X.P_CYL, X.V_GAS + 1)
-CAR_SLICE = slice(X.Z_S, X.V_U + 1)
+CAR_SLICE = slice(X.Z_BODY, X.V_WHEEL + 1)
 
 PLANT_STATE_UNITS = {
     "P_CYL": "Pa",
     "V_GAS": "m^3",
-    "Z_S": "m",
-    "V_S": "m/s",
-    "Z_U": "m",
-    "V_U": "m/s",
+    "Z_BODY": "m",
+    "V_BODY": "m/s",
+    "Z_WHEEL": "m",
+    "V_WHEEL": "m/s",
 }
 
 
@@ -228,22 +227,22 @@ def tyre_force(y: np.ndarray, road_m: float, road_rate_m_s: float, pp: np.ndarra
     static deflection ``d0``: the tyre leaves the road when the force would
     go negative.
     """
-    f = pp[PP.K_T] * (road_m - y[X.Z_U] + pp[PP.TYRE_PRELOAD]) + pp[PP.C_T] * (
-        road_rate_m_s - y[X.V_U]
+    f = pp[PP.K_T] * (road_m - y[X.Z_WHEEL] + pp[PP.TYRE_PRELOAD]) + pp[PP.C_T] * (
+        road_rate_m_s - y[X.V_WHEEL]
     )
     return max(f, 0.0)
 
 
 @njit(cache=True)
 def travel_stop_force(travel: float, rate: float, pp: np.ndarray) -> float:
-    """Force of the bump and rebound stops on the body (upwards +), N."""
-    if travel < -pp[PP.BUMP]:
-        d = -pp[PP.BUMP] - travel
-        return pp[PP.K_STOP] * d - pp[PP.C_STOP] * rate * d / (d + pp[PP.STOP_FADE])
-    if travel > pp[PP.REBOUND]:
-        d = travel - pp[PP.REBOUND]
-        return -pp[PP.K_STOP] * d - pp[PP.C_STOP] * rate * d / (d + pp[PP.STOP_FADE])
-    return 0.0
+    """Force of the bump and rebound stops on the body (upwards +), N.
+
+    The same penalty law as the valve's end stops
+    (:func:`~suspension.valve_model.stop_force`), at ``-bump`` and ``+rebound``.
+    """
+    return stop_force(
+        travel, rate, -pp[PP.BUMP], pp[PP.REBOUND], pp[PP.K_STOP], pp[PP.C_STOP], pp[PP.STOP_FADE]
+    )
 
 
 @njit(cache=True)
@@ -288,8 +287,8 @@ def plant_rhs(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray, dy: 
     p_load = p_cyl if connected else y[VX.P3]
     q_c = valve_rhs(y[:N_VALVE_STATES], u[U.CURRENT], q_supply, p_load, vp, dy[:N_VALVE_STATES])
 
-    travel = y[X.Z_S] - y[X.Z_U]
-    rate = y[X.V_S] - y[X.V_U]
+    travel = y[X.Z_BODY] - y[X.Z_WHEEL]
+    rate = y[X.V_BODY] - y[X.V_WHEEL]
     a_p = pp[PP.A_PISTON]
     q_d = damper_flow(p_cyl, y[X.V_GAS], vp, pp)
     v_cyl = pp[PP.V_CYL] + a_p * travel
@@ -298,10 +297,10 @@ def plant_rhs(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray, dy: 
 
     f_strut = a_p * p_cyl + travel_stop_force(travel, rate, pp)
     f_tyre = tyre_force(y, u[U.ROAD], u[U.ROAD_RATE], pp)
-    dy[X.Z_S] = y[X.V_S]
-    dy[X.V_S] = f_strut / pp[PP.M_S] - pp[PP.G]
-    dy[X.Z_U] = y[X.V_U]
-    dy[X.V_U] = (f_tyre - f_strut) / pp[PP.M_U] - pp[PP.G]
+    dy[X.Z_BODY] = y[X.V_BODY]
+    dy[X.V_BODY] = f_strut / pp[PP.M_S] - pp[PP.G]
+    dy[X.Z_WHEEL] = y[X.V_WHEEL]
+    dy[X.V_WHEEL] = (f_tyre - f_strut) / pp[PP.M_U] - pp[PP.G]
 
 
 @njit(cache=True)
@@ -309,21 +308,20 @@ def plant_outputs(
     y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray, out: np.ndarray
 ) -> None:
     """Fill ``out`` (slots :class:`Y`) with the plant's measured outputs."""
-    travel = y[X.Z_S] - y[X.Z_U]
-    rate = y[X.V_S] - y[X.V_U]
+    travel = y[X.Z_BODY] - y[X.Z_WHEEL]
+    rate = y[X.V_BODY] - y[X.V_WHEEL]
     f_strut = pp[PP.A_PISTON] * y[X.P_CYL] + travel_stop_force(travel, rate, pp)
-    q = np.empty(N_VALVE_FLOWS)
     p_load = y[X.P_CYL] if pp[PP.VALVE_CONNECTED] > 0.5 else y[VX.P3]
-    valve_flows(y[:N_VALVE_STATES], p_load, vp, q)
+    q_i, _, _, q_s, _, _, _, q_c = flows(y[:N_VALVE_STATES], p_load, vp)
     out[Y.BODY_ACCEL] = f_strut / pp[PP.M_S] - pp[PP.G]
     out[Y.TRAVEL] = travel
     out[Y.TRAVEL_RATE] = rate
     out[Y.TYRE_LOAD] = tyre_force(y, u[U.ROAD], u[U.ROAD_RATE], pp)
     out[Y.STRUT_PRESSURE] = y[X.P_CYL]
-    out[Y.HYDRAULIC_POWER] = y[VX.P1] * (q[QF.Q_I] + q[QF.Q_S])
-    out[Y.VALVE_FLOW] = q[QF.Q_C]
+    out[Y.HYDRAULIC_POWER] = y[VX.P1] * (q_i + q_s)
+    out[Y.VALVE_FLOW] = q_c
     out[Y.SUPPLY_PRESSURE] = y[VX.P1]
-    out[Y.BODY_VELOCITY] = y[X.V_S]
+    out[Y.BODY_VELOCITY] = y[X.V_BODY]
 
 
 def plant_state_scale() -> np.ndarray:
@@ -334,8 +332,8 @@ def plant_state_scale() -> np.ndarray:
     s[:N_VALVE_STATES] = rig_state_scale()[:N_VALVE_STATES]
     s[X.P_CYL] = 1e4
     s[X.V_GAS] = 1e-7
-    s[[X.Z_S, X.Z_U]] = 1e-4
-    s[[X.V_S, X.V_U]] = 1e-3
+    s[[X.Z_BODY, X.Z_WHEEL]] = 1e-4
+    s[[X.V_BODY, X.V_WHEEL]] = 1e-3
     return s
 
 

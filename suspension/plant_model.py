@@ -25,6 +25,7 @@ from .plant import (
     plant_rhs,
     plant_state_scale,
 )
+from .plant_jacobian import plant_jacobian
 from .reference_solver import solve_stiff
 from .road import Flat, Road
 from .trajectory import Trajectory
@@ -76,6 +77,12 @@ class Plant:
         dy = np.empty(N_PLANT_STATES)
         plant_rhs(y, u, self.vp, self.pp, dy)
         return dy
+
+    def jacobian(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Analytic ``d rhs / d y`` (:func:`~suspension.plant_jacobian.plant_jacobian`)."""
+        J = np.empty((N_PLANT_STATES, N_PLANT_STATES))
+        plant_jacobian(y, u, self.vp, self.pp, J)
+        return J
 
     def outputs(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Measured outputs (slots :class:`~suspension.plant.Y`)."""
@@ -154,9 +161,9 @@ class Plant:
             / q_tol
         )
         w[X.V_GAS] = 1.0 / q_tol
-        w[[X.Z_S, X.Z_U]] = 1e9
-        w[X.V_S] = self.params.car.sprung_mass_kg / 1e-4
-        w[X.V_U] = self.params.car.unsprung_mass_kg / 1e-4
+        w[[X.Z_BODY, X.Z_WHEEL]] = 1e9
+        w[X.V_BODY] = self.params.car.sprung_mass_kg / 1e-4
+        w[X.V_WHEEL] = self.params.car.unsprung_mass_kg / 1e-4
         return w
 
     # --- simulation ------------------------------------------------------------------
@@ -207,11 +214,17 @@ class Plant:
         t_eval_s = np.asarray(t_eval_s, dtype=float)
         u = np.zeros(N_INPUTS)
 
-        def fun(t: float, y: np.ndarray) -> np.ndarray:
+        def inputs(t: float) -> np.ndarray:
             u[U.CURRENT] = cmd(t)
             u[U.ROAD] = road.elevation(t)
             u[U.ROAD_RATE] = road.rate(t)
-            return self.rhs(y, u)
+            return u
+
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            return self.rhs(y, inputs(t))
+
+        def jac(t: float, y: np.ndarray) -> np.ndarray:
+            return self.jacobian(y, inputs(t))
 
         states = solve_stiff(
             fun,
@@ -221,6 +234,7 @@ class Plant:
             breakpoints=(*breaks, *road.breakpoints_s),
             rtol=rtol,
             max_step=max_step_s,
+            jac=jac,
         )
         currents = np.array([cmd(t) for t in t_eval_s])
         return PlantTrajectory.build(self, t_eval_s, states, currents, road)
@@ -250,8 +264,8 @@ class PlantTrajectory:
             "current_cmd": (currents, "A"),
             "road": (z_r, "m"),
             "road_rate": (dz_r, "m/s"),
-            "body_position": (states[X.Z_S], "m"),
-            "wheel_position": (states[X.Z_U], "m"),
+            "body_position": (states[X.Z_BODY], "m"),
+            "wheel_position": (states[X.Z_WHEEL], "m"),
             "spool_displacement": (states[VX.X_S], "m"),
             "control_pressure": (states[VX.P3], "Pa"),
             "pilot_pressure": (states[VX.P2], "Pa"),

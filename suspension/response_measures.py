@@ -13,15 +13,6 @@ import numpy as np
 from . import _validate as v
 
 
-def _check_signal(name: str, x: np.ndarray) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.ndim != 1 or x.size < 2:
-        raise ValueError(f"{name} must be a 1-D array of at least 2 samples, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return x
-
-
 class NotSettledError(ValueError):
     """The signal was still leaving its settling band near the end of the record."""
 
@@ -46,8 +37,8 @@ def settling_time(
         of the record after the step: it has not been seen to settle (a
         limit cycle, or a record too short), and no number would be honest.
     """
-    t = _check_signal("time_s", time_s)
-    y = _check_signal("signal", signal)
+    t = v.signal("time_s", time_s)
+    y = v.signal("signal", signal)
     v.in_range("band", band, 0.0, 1.0, True, True)
     final = y[-1]
     outside = np.abs(y - final) > band * abs(final)
@@ -69,7 +60,7 @@ def settling_time(
 
 def overshoot_pct(signal: np.ndarray, initial: float) -> float:
     """Overshoot past the final value, as a percentage of the step ``final - initial``."""
-    y = _check_signal("signal", signal)
+    y = v.signal("signal", signal)
     step = y[-1] - initial
     if step == 0.0:
         raise ValueError("overshoot_pct: the signal did not step (final == initial)")
@@ -88,8 +79,8 @@ class LineFit:
 
 def fit_line(x: np.ndarray, y: np.ndarray) -> LineFit:
     """Straight-line least-squares fit with its coefficient of determination."""
-    x = _check_signal("x", x)
-    y = _check_signal("y", y)
+    x = v.signal("x", x)
+    y = v.signal("y", y)
     slope, intercept = np.polyfit(x, y, 1)
     resid = y - (slope * x + intercept)
     ss_tot = float(np.sum((y - y.mean()) ** 2))
@@ -147,10 +138,10 @@ def static_measures(
     *Hysteresis*: the largest gap between the branches at equal current
     over the controlled range, in percent of full scale.
     """
-    iu = _check_signal("current_up_A", current_up_A)
-    pu = _check_signal("pressure_up_Pa", pressure_up_Pa)
-    idn = _check_signal("current_down_A", current_down_A)
-    pdn = _check_signal("pressure_down_Pa", pressure_down_Pa)
+    iu = v.signal("current_up_A", current_up_A)
+    pu = v.signal("pressure_up_Pa", pressure_up_Pa)
+    idn = v.signal("current_down_A", current_down_A)
+    pdn = v.signal("pressure_down_Pa", pressure_down_Pa)
     order = np.argsort(idn)
     idn, pdn = idn[order], pdn[order]
     i_max = float(iu.max())

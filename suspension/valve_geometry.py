@@ -63,3 +63,27 @@ def poppet_area(lift_m: float, seat_diameter_m: float, half_angle_rad: float) ->
         * math.sin(half_angle_rad)
         * (seat_diameter_m - 0.5 * lift_m * math.sin(2.0 * half_angle_rad))
     )
+
+
+@njit(cache=True)
+def land_area_slope(
+    opening_m: float, diameter_m: float, angle_rad: float, chamfer_m: float
+) -> float:
+    """``dA/ds`` of :func:`land_area`, m (one-sided at the zone edges: the upper side)."""
+    if opening_m <= 0.0:
+        return 0.0
+    if opening_m <= chamfer_m:
+        return math.pi * math.sin(angle_rad) * (diameter_m - opening_m * math.sin(2.0 * angle_rad))
+    return math.pi * diameter_m
+
+
+@njit(cache=True)
+def poppet_area_slope(lift_m: float, seat_diameter_m: float, half_angle_rad: float) -> float:
+    """``dA_po/dx_p`` of :func:`poppet_area`, m."""
+    if lift_m <= 0.0:
+        return 0.0
+    return (
+        math.pi
+        * math.sin(half_angle_rad)
+        * (seat_diameter_m - lift_m * math.sin(2.0 * half_angle_rad))
+    )

@@ -192,10 +192,7 @@ def pack_valve_params(params: ValveParams) -> np.ndarray:
     p[VP.PO_FLOW_FORCE] = pop.flow_force_coefficient
     p[VP.PO_MAX_LIFT] = pop.max_lift_m
     p[VP.PO_DP_CR] = oil.dp_cr(pop.discharge_coefficient, 2.0 * VARIABLE_ORIFICE_REFERENCE_GAP_M)
-    p[VP.PO_FR_FC] = pop.friction.coulomb_force_N
-    p[VP.PO_FR_ZSS] = pop.friction.presliding_displacement_m
-    p[VP.PO_FR_S0] = pop.friction.stiffness_N_m
-    p[VP.PO_FR_S1] = pop.friction.damping_N_s_m(pop.mass_kg)
+    _pack_friction(p, VP.PO_FR_FC, pop.friction, pop.mass_kg)
     p[VP.SP_MASS] = sp.mass_kg
     p[VP.SP_DAMP] = sp.damping_N_s_m
     p[VP.SP_SPRING] = sp.spring_N_m
@@ -209,10 +206,7 @@ def pack_valve_params(params: ValveParams) -> np.ndarray:
     p[VP.SP_FLOW_FORCE] = sp.flow_force_coefficient
     p[VP.SP_STROKE] = sp.stroke_m
     p[VP.SP_DP_CR] = oil.dp_cr(sp.discharge_coefficient, 2.0 * VARIABLE_ORIFICE_REFERENCE_GAP_M)
-    p[VP.SP_FR_FC] = sp.friction.coulomb_force_N
-    p[VP.SP_FR_ZSS] = sp.friction.presliding_displacement_m
-    p[VP.SP_FR_S0] = sp.friction.stiffness_N_m
-    p[VP.SP_FR_S1] = sp.friction.damping_N_s_m(sp.mass_kg)
+    _pack_friction(p, VP.SP_FR_FC, sp.friction, sp.mass_kg)
     cd = orf.discharge_coefficient
     p[VP.OR_CD] = cd
     for area_slot, dpcr_slot, d in (
@@ -236,6 +230,14 @@ def pack_valve_params(params: ValveParams) -> np.ndarray:
     p[VP.STOP_FADE] = ct.damping_fade_m
     p[VP.V_EPS] = params.friction_velocity_smoothing_m_s
     return p
+
+
+def _pack_friction(p: np.ndarray, first: int, friction, mass_kg: float) -> None:
+    """Write F_c, z_ss, sigma0, sigma1 into four consecutive slots from ``first``."""
+    p[first] = friction.coulomb_force_N
+    p[first + 1] = friction.presliding_displacement_m
+    p[first + 2] = friction.stiffness_N_m
+    p[first + 3] = friction.damping_N_s_m(mass_kg)
 
 
 @njit(cache=True)
@@ -288,12 +290,12 @@ def lugre_friction(v: float, z: float, fc: float, zss: float, s0: float, s1: flo
 
 
 @njit(cache=True)
-def valve_flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray, q: np.ndarray) -> None:
-    """Fill ``q`` (slots :class:`QF`) with the valve's orifice flows, m^3/s.
+def flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray):
+    """The valve's orifice flows, m^3/s, as a tuple in the order of :class:`QF`.
 
     Eqs. (1)-(9) with ERRATA items 1, 3 and 4: the sign multiplies the root;
     the pilot orifice feeds the spool end chamber P5; the poppet discharges
-    into P6, not to tank.
+    into P6, not to tank. A tuple, so that the hot loop allocates nothing.
     """
     rho = prm[VP.RHO]
     p1 = x[VX.P1]
@@ -308,19 +310,29 @@ def valve_flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray, q: np.ndarray)
     a2 = land_area(-xs - ov, prm[VP.SP_D], prm[VP.SP_ANGLE2], prm[VP.SP_CHAMFER])
     apo = poppet_area(x[VX.X_P], prm[VP.PO_SEAT_D], prm[VP.PO_HALF_ANGLE])
     cd = prm[VP.OR_CD]
-    q[QF.Q_I] = orifice_flow(prm[VP.SP_CD], a1, p1 - p3, rho, prm[VP.SP_DP_CR])
-    q[QF.Q_O] = orifice_flow(prm[VP.SP_CD], a2, p3, rho, prm[VP.SP_DP_CR])
-    q[QF.Q_PO] = orifice_flow(prm[VP.PO_CD], apo, p2 - p6, rho, prm[VP.PO_DP_CR])
-    q[QF.Q_S] = orifice_flow(cd, prm[VP.A_SUPPLY], p1 - p2, rho, prm[VP.DPCR_SUPPLY])
-    q[QF.Q_P] = orifice_flow(cd, prm[VP.A_PILOT], p2 - p5, rho, prm[VP.DPCR_PILOT])
-    q[QF.Q_F] = orifice_flow(cd, prm[VP.A_FEEDBACK], p3 - p4, rho, prm[VP.DPCR_FEEDBACK])
-    q[QF.Q_R] = orifice_flow(cd, prm[VP.A_RETURN], p6, rho, prm[VP.DPCR_RETURN])
-    q[QF.Q_C] = orifice_flow(cd, prm[VP.A_CONTROL], p3 - p_load_Pa, rho, prm[VP.DPCR_CONTROL])
+    return (
+        orifice_flow(prm[VP.SP_CD], a1, p1 - p3, rho, prm[VP.SP_DP_CR]),
+        orifice_flow(prm[VP.SP_CD], a2, p3, rho, prm[VP.SP_DP_CR]),
+        orifice_flow(prm[VP.PO_CD], apo, p2 - p6, rho, prm[VP.PO_DP_CR]),
+        orifice_flow(cd, prm[VP.A_SUPPLY], p1 - p2, rho, prm[VP.DPCR_SUPPLY]),
+        orifice_flow(cd, prm[VP.A_PILOT], p2 - p5, rho, prm[VP.DPCR_PILOT]),
+        orifice_flow(cd, prm[VP.A_FEEDBACK], p3 - p4, rho, prm[VP.DPCR_FEEDBACK]),
+        orifice_flow(cd, prm[VP.A_RETURN], p6, rho, prm[VP.DPCR_RETURN]),
+        orifice_flow(cd, prm[VP.A_CONTROL], p3 - p_load_Pa, rho, prm[VP.DPCR_CONTROL]),
+    )
 
 
 @njit(cache=True)
-def chamber_volumes(x: np.ndarray, prm: np.ndarray, vol: np.ndarray) -> None:
-    """Fill ``vol[0:6]`` with the volumes of chambers 1-6 at this state, m^3.
+def valve_flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray, q: np.ndarray) -> None:
+    """Fill ``q`` (slots :class:`QF`) with :func:`flows`."""
+    f = flows(x, p_load_Pa, prm)
+    for k in range(N_VALVE_FLOWS):
+        q[k] = f[k]
+
+
+@njit(cache=True)
+def volumes(x: np.ndarray, prm: np.ndarray):
+    """Volumes of chambers 1-6 at this state, m^3, as a tuple.
 
     Chamber 2 grows and chamber 6 shrinks by the seat area times the poppet
     lift (ERRATA item 6: the seat area, not the flow area A_po); chamber 4
@@ -328,12 +340,22 @@ def chamber_volumes(x: np.ndarray, prm: np.ndarray, vol: np.ndarray) -> None:
     """
     a_seat = prm[VP.PO_SEAT_AREA]
     a_sp = prm[VP.SP_AREA]
-    vol[0] = prm[VP.V1]
-    vol[1] = prm[VP.V2] + a_seat * x[VX.X_P]
-    vol[2] = prm[VP.V3]
-    vol[3] = prm[VP.V4] - a_sp * x[VX.X_S]
-    vol[4] = prm[VP.V5] + a_sp * x[VX.X_S]
-    vol[5] = prm[VP.V6] - a_seat * x[VX.X_P]
+    return (
+        prm[VP.V1],
+        prm[VP.V2] + a_seat * x[VX.X_P],
+        prm[VP.V3],
+        prm[VP.V4] - a_sp * x[VX.X_S],
+        prm[VP.V5] + a_sp * x[VX.X_S],
+        prm[VP.V6] - a_seat * x[VX.X_P],
+    )
+
+
+@njit(cache=True)
+def chamber_volumes(x: np.ndarray, prm: np.ndarray, vol: np.ndarray) -> None:
+    """Fill ``vol[0:6]`` with :func:`volumes`."""
+    v = volumes(x, prm)
+    for k in range(6):
+        vol[k] = v[k]
 
 
 @njit(cache=True)
@@ -389,10 +411,8 @@ def valve_rhs(
     falls towards zero absolute pressure (:func:`bulk_modulus`): the rule for
     pressures below tank.
     """
-    q = np.empty(N_VALVE_FLOWS)
-    valve_flows(x, p_load_Pa, prm, q)
-    vol = np.empty(6)
-    chamber_volumes(x, prm, vol)
+    q_i, q_o, q_po, q_s, q_p, q_f, q_r, q_c = flows(x, p_load_Pa, prm)
+    vol = volumes(x, prm)
 
     # Solenoid
     i_sol = x[VX.I_SOL]
@@ -463,16 +483,16 @@ def valve_rhs(
     # Chambers, eqs. (14)-(19)
     a_seat_v = prm[VP.PO_SEAT_AREA] * vp
     a_sp_v = prm[VP.SP_AREA] * vs
-    net1 = q_supply_m3_s - q[QF.Q_I] - q[QF.Q_S]
-    net2 = q[QF.Q_S] - q[QF.Q_P] - q[QF.Q_PO] - a_seat_v
-    net3 = q[QF.Q_I] - q[QF.Q_O] - q[QF.Q_F] - q[QF.Q_C]
-    net4 = q[QF.Q_F] + a_sp_v
-    net5 = q[QF.Q_P] - a_sp_v
-    net6 = q[QF.Q_PO] - q[QF.Q_R] + a_seat_v
+    net1 = q_supply_m3_s - q_i - q_s
+    net2 = q_s - q_p - q_po - a_seat_v
+    net3 = q_i - q_o - q_f - q_c
+    net4 = q_f + a_sp_v
+    net5 = q_p - a_sp_v
+    net6 = q_po - q_r + a_seat_v
     dx[VX.P1] = bulk_modulus(x[VX.P1], prm) / vol[0] * net1
     dx[VX.P2] = bulk_modulus(x[VX.P2], prm) / vol[1] * net2
     dx[VX.P3] = bulk_modulus(x[VX.P3], prm) / vol[2] * net3
     dx[VX.P4] = bulk_modulus(x[VX.P4], prm) / vol[3] * net4
     dx[VX.P5] = bulk_modulus(x[VX.P5], prm) / vol[4] * net5
     dx[VX.P6] = bulk_modulus(x[VX.P6], prm) / vol[5] * net6
-    return q[QF.Q_C]
+    return q_c

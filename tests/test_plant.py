@@ -50,7 +50,7 @@ def test_static_equilibrium_carries_the_weight(plant):
     assert 0.05 < eq.current_A < 0.7
     # and it is a rest point of the full right-hand side
     dy = plant.rhs(eq.state, eq.inputs)
-    assert np.max(np.abs(dy[X.Z_S :])) < 1e-6
+    assert np.max(np.abs(dy[X.Z_BODY :])) < 1e-6
     assert abs(dy[X.P_CYL]) < 1.0  # Pa/s
 
 
@@ -67,19 +67,19 @@ def test_coupled_oil_volume_balance_holds_at_any_state(plant, rng):
         y[VX.V_P] = rng.normal(0, 0.05)
         y[X.P_CYL] += rng.uniform(-1e6, 1e6)
         y[X.V_GAS] *= rng.uniform(0.8, 1.2)
-        y[X.Z_S] = rng.uniform(-0.05, 0.05)
-        y[X.V_S] = rng.normal(0, 0.5)
-        y[X.V_U] = rng.normal(0, 0.5)
+        y[X.Z_BODY] = rng.uniform(-0.05, 0.05)
+        y[X.V_BODY] = rng.normal(0, 0.5)
+        y[X.V_WHEEL] = rng.normal(0, 0.5)
         u = np.array([rng.uniform(0, 0.7), 0.0, 0.0])
         dy = plant.rhs(y, u)
         vol = np.empty(6)
         chamber_volumes(y, vp, vol)
         slots = (VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6)
         stored = sum(vol[k] / bulk_modulus(y[s], vp) * dy[s] for k, s in enumerate(slots))
-        travel = y[X.Z_S] - y[X.Z_U]
+        travel = y[X.Z_BODY] - y[X.Z_WHEEL]
         v_cyl = pp[PP.V_CYL] + pp[PP.A_PISTON] * travel
         stored += v_cyl / cylinder_bulk_modulus(y[X.P_CYL], vp, pp) * dy[X.P_CYL]
-        stored += pp[PP.A_PISTON] * (y[X.V_S] - y[X.V_U])  # the cylinder's growth
+        stored += pp[PP.A_PISTON] * (y[X.V_BODY] - y[X.V_WHEEL])  # the cylinder's growth
         stored += -dy[X.V_GAS]  # oil into the sphere
         q = np.empty(N_VALVE_FLOWS)
         valve_flows(y, y[X.P_CYL], vp, q)
@@ -114,12 +114,14 @@ def test_tyre_pushes_and_never_pulls(plant):
     eq = plant.equilibrium()
     y = eq.state.copy()
     car = plant.params.car
-    y[X.Z_U] = car.static_tyre_deflection_m + 0.01  # wheel 1 cm above the road surface
+    y[X.Z_WHEEL] = car.static_tyre_deflection_m + 0.01  # wheel 1 cm above the road surface
     assert tyre_force(y, 0.0, 0.0, plant.pp) == 0.0
     dy = plant.rhs(y, eq.inputs)
     f_strut = plant.params.strut.piston_area_m2 * y[X.P_CYL]
-    assert dy[X.V_U] == pytest.approx(-f_strut / car.unsprung_mass_kg - car.gravity_m_s2, rel=1e-9)
-    y[X.Z_U] = -0.01  # pressed 1 cm deeper than static
+    assert dy[X.V_WHEEL] == pytest.approx(
+        -f_strut / car.unsprung_mass_kg - car.gravity_m_s2, rel=1e-9
+    )
+    y[X.Z_WHEEL] = -0.01  # pressed 1 cm deeper than static
     assert tyre_force(y, 0.0, 0.0, plant.pp) == pytest.approx(
         car.static_tyre_load_N + car.tyre_stiffness_N_m * 0.01
     )
@@ -139,15 +141,15 @@ def test_travel_stops_push_back_linearly(plant):
     eq = plant.equilibrium()
     s = plant.params.strut
     y = eq.state.copy()
-    y[X.Z_S] = -(s.bump_travel_m + 0.01)  # 1 cm into the bump stop
+    y[X.Z_BODY] = -(s.bump_travel_m + 0.01)  # 1 cm into the bump stop
     base = eq.state.copy()
-    base[X.Z_S] = y[X.Z_S] + 0.011  # same pressures, 1 mm short of the stop
+    base[X.Z_BODY] = y[X.Z_BODY] + 0.011  # same pressures, 1 mm short of the stop
     m_s = plant.params.car.sprung_mass_kg
-    d_acc = plant.rhs(y, eq.inputs)[X.V_S] - plant.rhs(base, eq.inputs)[X.V_S]
+    d_acc = plant.rhs(y, eq.inputs)[X.V_BODY] - plant.rhs(base, eq.inputs)[X.V_BODY]
     assert d_acc == pytest.approx(s.stop_stiffness_N_m * 0.01 / m_s, rel=1e-9)
-    y[X.Z_S] = s.rebound_travel_m + 0.01
-    base[X.Z_S] = s.rebound_travel_m - 0.001
-    d_acc = plant.rhs(y, eq.inputs)[X.V_S] - plant.rhs(base, eq.inputs)[X.V_S]
+    y[X.Z_BODY] = s.rebound_travel_m + 0.01
+    base[X.Z_BODY] = s.rebound_travel_m - 0.001
+    d_acc = plant.rhs(y, eq.inputs)[X.V_BODY] - plant.rhs(base, eq.inputs)[X.V_BODY]
     assert d_acc == pytest.approx(-s.stop_stiffness_N_m * 0.01 / m_s, rel=1e-9)
 
 

@@ -1,0 +1,313 @@
+"""Compiled fixed-step stiff integrator for the coupled plant, scalar and batched.
+
+The method is ROS2 (Verwer, Spee, Blom and Hundsdorfer, SIAM J. Sci. Comput.
+20(4), 1999), a two-stage Rosenbrock method, L-stable and of order 2:
+
+``W = I - gamma h J``, ``gamma = 1 + 1/sqrt(2)``,
+``k1 = W^-1 f(y_n)``, ``k2 = W^-1 (f(y_n + h k1) - 2 k1)``,
+``y_{n+1} = y_n + h (3/2 k1 + 1/2 k2)``.
+
+It is linearly implicit: one LU factorisation of W per step with the
+analytic Jacobian (:func:`~suspension.plant_jacobian.plant_jacobian`), no
+Newton iteration, so a step costs a fixed amount of work. L-stability damps
+the valve's microsecond modes at a step a hundred times longer than they are.
+
+One code path serves one car and thousands: :func:`rollout_batch` advances
+``B`` cars (each with its own state, inputs, road and parameters) by
+``n_substeps`` steps with the inputs held, in parallel over cars; the
+scalar rollout is the same function on a batch of one. Work arrays are
+allocated once per car per call, never per step.
+
+A state that leaves the physical range (a non-finite number, a pressure
+beyond :data:`MAX_PRESSURE_PA` or below :data:`MIN_PRESSURE_PA`) stops that
+car and records which signal failed and when, in its status row; the other
+cars go on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .plant import N_INPUTS, PP, U, X, plant_rhs
+from .plant_jacobian import plant_jacobian
+from .valve_model import VP, VX
+
+GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+#: Above this pressure anywhere the state has left physics: the relief is 10.5 MPa.
+MAX_PRESSURE_PA = 50e6
+#: Below this gauge pressure (vacuum is -0.101 MPa) the state has left physics.
+MIN_PRESSURE_PA = -0.2e6
+
+#: Status codes of a car.
+STATUS_OK = 0
+STATUS_NON_FINITE = 1
+STATUS_PRESSURE_RANGE = 2
+
+#: Columns of the status array.
+STATUS_CODE, STATUS_SIGNAL, STATUS_TIME = 0, 1, 2
+
+_PRESSURE_SLOTS = np.array([VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6, X.P_CYL], dtype=np.int64)
+
+
+@njit(cache=True)
+def lu_factor(a: np.ndarray, piv: np.ndarray) -> bool:
+    """In-place LU factorisation with partial pivoting; False if singular."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                p = i
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                t = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = t
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inv
+            f = a[i, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+    return True
+
+
+@njit(cache=True)
+def lu_solve(lu: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
+    """Solve ``A x = b`` in place in ``b`` from :func:`lu_factor`'s result."""
+    n = lu.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            t = b[k]
+            b[k] = b[p]
+            b[p] = t
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= lu[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= lu[i, j] * b[j]
+        b[i] = s / lu[i, i]
+
+
+@njit(cache=True)
+def factor_step_matrix(
+    y: np.ndarray,
+    u: np.ndarray,
+    h: float,
+    vp: np.ndarray,
+    pp: np.ndarray,
+    w: np.ndarray,
+    piv: np.ndarray,
+) -> bool:
+    """``w <- LU(I - gamma h J(y, u))``; False if singular."""  # fmt: skip
+    n = y.size
+    plant_jacobian(y, u, vp, pp, w)
+    gh = GAMMA * h
+    for i in range(n):
+        for j in range(n):
+            w[i, j] = -gh * w[i, j]
+        w[i, i] += 1.0
+    return lu_factor(w, piv)
+
+
+@njit(cache=True)
+def ros2_advance(
+    y: np.ndarray,
+    u: np.ndarray,
+    h: float,
+    vp: np.ndarray,
+    pp: np.ndarray,
+    w: np.ndarray,
+    piv: np.ndarray,
+    k1: np.ndarray,
+    k2: np.ndarray,
+    tmp: np.ndarray,
+) -> None:
+    """Advance ``y`` in place by one ROS2 step with the factored matrix ``w``.
+
+    ROS2 is of order 2 for any matrix W (a W-method: Verwer et al. 1999), so
+    ``w`` may come from an earlier step's Jacobian; only stability asks that
+    it stay close to the current one.
+    """
+    n = y.size
+    plant_rhs(y, u, vp, pp, k1)
+    lu_solve(w, piv, k1)
+    for i in range(n):
+        tmp[i] = y[i] + h * k1[i]
+    plant_rhs(tmp, u, vp, pp, k2)
+    for i in range(n):
+        k2[i] -= 2.0 * k1[i]
+    lu_solve(w, piv, k2)
+    for i in range(n):
+        y[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
+
+
+@njit(cache=True)
+def regime(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray) -> int:
+    """An integer that changes whenever a non-smooth element changes state.
+
+    Spool land 1 or 2 open, poppet on its seat or stop, tyre in contact, a
+    travel stop engaged: the Jacobian jumps when any of these does, so the
+    step matrix is refreshed then, whatever the refresh interval.
+    """
+    xs = y[VX.X_S]
+    ov = vp[VP.SP_OVERLAP]
+    xp = y[VX.X_P]
+    travel = y[X.Z_BODY] - y[X.Z_WHEEL]
+    f_t = pp[PP.K_T] * (u[U.ROAD] - y[X.Z_WHEEL] + pp[PP.TYRE_PRELOAD]) + pp[PP.C_T] * (
+        u[U.ROAD_RATE] - y[X.V_WHEEL]
+    )
+    code = 0
+    if xs > ov:
+        code |= 1
+    if xs < -ov:
+        code |= 2
+    if xp < 0.0:
+        code |= 4
+    if xp > vp[VP.PO_MAX_LIFT]:
+        code |= 8
+    if f_t > 0.0:
+        code |= 16
+    if travel < -pp[PP.BUMP]:
+        code |= 32
+    if travel > pp[PP.REBOUND]:
+        code |= 64
+    return code
+
+
+@njit(cache=True)
+def _check_state(y: np.ndarray) -> tuple[int, int]:
+    for i in range(y.size):
+        if not math.isfinite(y[i]):
+            return STATUS_NON_FINITE, i
+    for s in _PRESSURE_SLOTS:
+        if y[s] > MAX_PRESSURE_PA or y[s] < MIN_PRESSURE_PA:
+            return STATUS_PRESSURE_RANGE, s
+    return STATUS_OK, -1
+
+
+@njit(cache=True)
+def _rollout_one(
+    y: np.ndarray,
+    current_A: float,
+    road_m: np.ndarray,
+    road_rate_m_s: np.ndarray,
+    vp: np.ndarray,
+    pp: np.ndarray,
+    h: float,
+    jacobian_interval: int,
+    t0: float,
+    status: np.ndarray,
+) -> None:
+    n = y.size
+    w = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    tmp = np.empty(n)
+    u = np.empty(N_INPUTS)
+    u[U.CURRENT] = current_A
+    last_factor = -jacobian_interval
+    last_regime = -1
+    code, sig = _check_state(y)
+    if code != STATUS_OK:  # handed a state already outside the physical range
+        status[STATUS_CODE] = code
+        status[STATUS_SIGNAL] = sig
+        status[STATUS_TIME] = t0
+        return
+    for k in range(road_m.size):
+        u[U.ROAD] = road_m[k]
+        u[U.ROAD_RATE] = road_rate_m_s[k]
+        reg = regime(y, u, vp, pp)
+        ok = True
+        if k - last_factor >= jacobian_interval or reg != last_regime:
+            ok = factor_step_matrix(y, u, h, vp, pp, w, piv)
+            last_factor = k
+            last_regime = reg
+        if ok:
+            ros2_advance(y, u, h, vp, pp, w, piv, k1, k2, tmp)
+        code, sig = _check_state(y) if ok else (STATUS_NON_FINITE, -1)
+        if code != STATUS_OK:
+            status[STATUS_CODE] = code
+            status[STATUS_SIGNAL] = sig
+            status[STATUS_TIME] = t0 + (k + 1) * h
+            return
+
+
+@njit(cache=True, parallel=True)
+def rollout_batch(
+    y: np.ndarray,
+    current_A: np.ndarray,
+    road_m: np.ndarray,
+    road_rate_m_s: np.ndarray,
+    vp: np.ndarray,
+    pp: np.ndarray,
+    h: float,
+    jacobian_interval: int,
+    t0: np.ndarray,
+    status: np.ndarray,
+) -> None:
+    """Advance ``B`` cars in place by ``road_m.shape[1]`` steps of ``h`` seconds each.
+
+    Parameters
+    ----------
+    y : ndarray, shape (B, 19)
+        States, advanced in place.
+    current_A : ndarray, shape (B,)
+        Commanded current of each car, held over the call.
+    road_m, road_rate_m_s : ndarray, shape (B, n_substeps)
+        Road elevation and rate under each car at each step's midpoint.
+    vp, pp : ndarray, shape (B, n_valve_params), (B, n_plant_params)
+        Packed parameters of each car.
+    h : float
+        Physics step, s.
+    jacobian_interval : int
+        The step matrix is refactored every this many steps, and whenever a
+        non-smooth element changes state (:func:`regime`).
+    t0 : ndarray, shape (B,)
+        Time of each car at the start of the call, s (for the status report).
+    status : ndarray, shape (B, 3)
+        Per car ``[code, signal index, time]``; cars with a nonzero code are
+        skipped, and a car that leaves the physical range gets one.
+    """
+    for b in prange(y.shape[0]):
+        if status[b, STATUS_CODE] != STATUS_OK:
+            continue
+        _rollout_one(
+            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h,
+            jacobian_interval, t0[b], status[b],
+        )  # fmt: skip
+
+
+def empty_status(n_cars: int) -> np.ndarray:
+    """A status array with every car OK."""
+    s = np.zeros((n_cars, 3))
+    s[:, STATUS_SIGNAL] = -1
+    return s
+
+
+def describe_status(row: np.ndarray, names: list[str] | None = None) -> str:
+    """Human-readable text of one car's status row."""
+    from .plant import state_names
+
+    names = names or state_names()
+    code, sig, t = int(row[STATUS_CODE]), int(row[STATUS_SIGNAL]), float(row[STATUS_TIME])
+    if code == STATUS_OK:
+        return "ok"
+    what = names[sig] if 0 <= sig < len(names) else "the step matrix (singular)"
+    kind = "is not finite" if code == STATUS_NON_FINITE else "left the physical pressure range"
+    return f"{what} {kind} at t = {t:.6g} s"

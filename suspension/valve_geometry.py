@@ -9,6 +9,34 @@ import math
 
 from numba import njit
 
+#: Width over which an opening's flow area is rounded in, m: below a micrometre
+#: the real edge radius and surface finish decide anyway, and a slope that
+#: jumps at zero opening makes a linearly implicit integrator overshoot.
+EDGE_ROUNDING_M = 1e-6
+
+
+@njit(cache=True, inline="always")
+def rounded_opening(s: float, eps: float) -> float:
+    """``max(s, 0)`` with its corner rounded over ``[0, eps]``: C1, exactly 0 for s <= 0.
+
+    ``s^2 / (2 eps)`` on ``[0, eps]``, ``s - eps/2`` above.
+    """
+    if s <= 0.0:
+        return 0.0
+    if s < eps:
+        return 0.5 * s * s / eps
+    return s - 0.5 * eps
+
+
+@njit(cache=True, inline="always")
+def rounded_opening_slope(s: float, eps: float) -> float:
+    """``d rounded_opening / ds``."""
+    if s <= 0.0:
+        return 0.0
+    if s < eps:
+        return s / eps
+    return 1.0
+
 
 @njit(cache=True)
 def land_area(opening_m: float, diameter_m: float, angle_rad: float, chamfer_m: float) -> float:

@@ -16,8 +16,18 @@ from .fluid import (
     smooth_abs,
     smooth_pos_slope,
 )
-from .valve_geometry import land_area, land_area_slope, poppet_area, poppet_area_slope
-from .valve_model import N_VALVE_STATES, VP, VX, bulk_modulus, flows, volumes
+from .valve_model import (
+    N_VALVE_STATES,
+    VP,
+    VX,
+    bulk_modulus,
+    flows,
+    metering_area_slopes,
+    metering_areas,
+    poppet_flow_area,
+    poppet_flow_area_slope,
+    volumes,
+)
 
 
 @njit(cache=True)
@@ -88,14 +98,10 @@ def valve_jacobian(
     vol = volumes(x, prm)
     p1, p2, p3, p4, p5, p6 = x[VX.P1], x[VX.P2], x[VX.P3], x[VX.P4], x[VX.P5], x[VX.P6]
     xs, vs, xp, vp = x[VX.X_S], x[VX.V_S], x[VX.X_P], x[VX.V_P]
-    ov = prm[VP.SP_OVERLAP]
-    d_sp, ch = prm[VP.SP_D], prm[VP.SP_CHAMFER]
-    a1 = land_area(xs - ov, d_sp, prm[VP.SP_ANGLE1], ch)
-    a2 = land_area(-xs - ov, d_sp, prm[VP.SP_ANGLE2], ch)
-    da1 = land_area_slope(xs - ov, d_sp, prm[VP.SP_ANGLE1], ch)
-    da2 = -land_area_slope(-xs - ov, d_sp, prm[VP.SP_ANGLE2], ch)
-    apo = poppet_area(xp, prm[VP.PO_SEAT_D], prm[VP.PO_HALF_ANGLE])
-    dapo = poppet_area_slope(xp, prm[VP.PO_SEAT_D], prm[VP.PO_HALF_ANGLE])
+    a1, a2 = metering_areas(xs, prm)
+    da1, da2 = metering_area_slopes(xs, prm)
+    apo = poppet_flow_area(xp, prm)
+    dapo = poppet_flow_area_slope(xp, prm)
     cd = prm[VP.OR_CD]
     g_i, a_i = orifice_flow_partials(prm[VP.SP_CD], a1, p1 - p3, rho, prm[VP.SP_DP_CR])
     g_o, a_o = orifice_flow_partials(prm[VP.SP_CD], a2, p3, rho, prm[VP.SP_DP_CR])

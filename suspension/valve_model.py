@@ -37,7 +37,15 @@ from numba import njit
 
 from ._layout import ZeroBasedEnum
 from .fluid import effective_bulk_modulus, orifice_flow, smooth_abs, smooth_pos
-from .valve_geometry import land_area, poppet_area
+from .valve_geometry import (
+    EDGE_ROUNDING_M,
+    land_area,
+    land_area_slope,
+    poppet_area,
+    poppet_area_slope,
+    rounded_opening,
+    rounded_opening_slope,
+)
 from .valve_params import ValveParams
 
 #: Reference gap for the transition pressure of the variable orifices (spool
@@ -290,6 +298,49 @@ def lugre_friction(v: float, z: float, fc: float, zss: float, s0: float, s1: flo
 
 
 @njit(cache=True)
+def metering_areas(xs: float, prm: np.ndarray) -> tuple[float, float]:
+    """Flow areas of land 1 (supply to control) and land 2 (control to tank), m^2.
+
+    :func:`~suspension.valve_geometry.land_area` of the opening past the
+    overlap, its corner rounded over ``EDGE_ROUNDING_M``.
+    """
+    ov, d, ch = prm[VP.SP_OVERLAP], prm[VP.SP_D], prm[VP.SP_CHAMFER]
+    s1 = rounded_opening(xs - ov, EDGE_ROUNDING_M)
+    s2 = rounded_opening(-xs - ov, EDGE_ROUNDING_M)
+    return land_area(s1, d, prm[VP.SP_ANGLE1], ch), land_area(s2, d, prm[VP.SP_ANGLE2], ch)
+
+
+@njit(cache=True)
+def metering_area_slopes(xs: float, prm: np.ndarray) -> tuple[float, float]:
+    """``d/dx_s`` of :func:`metering_areas`, m."""
+    ov, d, ch = prm[VP.SP_OVERLAP], prm[VP.SP_D], prm[VP.SP_CHAMFER]
+    r1, r2 = xs - ov, -xs - ov
+    s1 = rounded_opening(r1, EDGE_ROUNDING_M)
+    s2 = rounded_opening(r2, EDGE_ROUNDING_M)
+    return (
+        land_area_slope(s1, d, prm[VP.SP_ANGLE1], ch) * rounded_opening_slope(r1, EDGE_ROUNDING_M),
+        -land_area_slope(s2, d, prm[VP.SP_ANGLE2], ch) * rounded_opening_slope(r2, EDGE_ROUNDING_M),
+    )
+
+
+@njit(cache=True)
+def poppet_flow_area(xp: float, prm: np.ndarray) -> float:
+    """Flow area of the poppet seat at lift ``xp``, m^2 (eq. 13, corner rounded)."""
+    return poppet_area(
+        rounded_opening(xp, EDGE_ROUNDING_M), prm[VP.PO_SEAT_D], prm[VP.PO_HALF_ANGLE]
+    )
+
+
+@njit(cache=True)
+def poppet_flow_area_slope(xp: float, prm: np.ndarray) -> float:
+    """``d/dx_p`` of :func:`poppet_flow_area`, m."""
+    s = rounded_opening(xp, EDGE_ROUNDING_M)
+    return poppet_area_slope(s, prm[VP.PO_SEAT_D], prm[VP.PO_HALF_ANGLE]) * rounded_opening_slope(
+        xp, EDGE_ROUNDING_M
+    )
+
+
+@njit(cache=True)
 def flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray):
     """The valve's orifice flows, m^3/s, as a tuple in the order of :class:`QF`.
 
@@ -304,11 +355,8 @@ def flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray):
     p4 = x[VX.P4]
     p5 = x[VX.P5]
     p6 = x[VX.P6]
-    xs = x[VX.X_S]
-    ov = prm[VP.SP_OVERLAP]
-    a1 = land_area(xs - ov, prm[VP.SP_D], prm[VP.SP_ANGLE1], prm[VP.SP_CHAMFER])
-    a2 = land_area(-xs - ov, prm[VP.SP_D], prm[VP.SP_ANGLE2], prm[VP.SP_CHAMFER])
-    apo = poppet_area(x[VX.X_P], prm[VP.PO_SEAT_D], prm[VP.PO_HALF_ANGLE])
+    a1, a2 = metering_areas(x[VX.X_S], prm)
+    apo = poppet_flow_area(x[VX.X_P], prm)
     cd = prm[VP.OR_CD]
     return (
         orifice_flow(prm[VP.SP_CD], a1, p1 - p3, rho, prm[VP.SP_DP_CR]),
@@ -423,7 +471,7 @@ def valve_rhs(
     xp = x[VX.X_P]
     vp = x[VX.V_P]
     dp_po = x[VX.P2] - x[VX.P6]
-    apo = poppet_area(xp, prm[VP.PO_SEAT_D], prm[VP.PO_HALF_ANGLE])
+    apo = poppet_flow_area(xp, prm)
     dz_p, f_fr_p = lugre_friction(
         vp,
         x[VX.Z_P],
@@ -451,9 +499,7 @@ def valve_rhs(
     # Spool
     xs = x[VX.X_S]
     vs = x[VX.V_S]
-    ov = prm[VP.SP_OVERLAP]
-    a1 = land_area(xs - ov, prm[VP.SP_D], prm[VP.SP_ANGLE1], prm[VP.SP_CHAMFER])
-    a2 = land_area(-xs - ov, prm[VP.SP_D], prm[VP.SP_ANGLE2], prm[VP.SP_CHAMFER])
+    a1, a2 = metering_areas(xs, prm)
     f_flow_s = prm[VP.SP_FLOW_FORCE] * (a1 * (x[VX.P1] - x[VX.P3]) - a2 * x[VX.P3])
     dz_s, f_fr_s = lugre_friction(
         vs,

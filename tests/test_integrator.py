@@ -49,9 +49,8 @@ def test_kernel_matches_the_reference_on_a_random_road(plant):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known: on a sharp bump the valve regulates with its poppet closing onto the seat, "
-    "and the fixed-step kernel is 3 % off the reference at 1e-4 s and diverges at 2.5e-5 s "
-    "(issue 4 is open on this)",
+    reason="known: on a sharp bump the reference shows the pilot poppet chattering on its seat "
+    "at 1-5 kHz, which a 1e-4 s step cannot follow: 3.4 % off (issue 4 is open on this)",
 )
 def test_kernel_matches_the_reference_on_a_bump(plant):
     road = Bump(height_m=0.03, length_m=0.5, speed_m_s=10.0, start_s=0.05)

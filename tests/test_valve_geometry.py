@@ -50,3 +50,19 @@ def test_poppet_area_matches_the_cone_frustum():
     assert poppet_area(x, dp, alpha) == pytest.approx(math.pi * d_mean * h, rel=1e-12)
     assert poppet_area(0.0, dp, alpha) == 0.0
     assert poppet_area(-1e-6, dp, alpha) == 0.0
+
+
+def test_rounded_opening_is_c1_and_exact_outside_its_corner():
+    from suspension.valve_geometry import rounded_opening, rounded_opening_slope
+
+    eps = 1e-6
+    assert rounded_opening(-1e-7, eps) == 0.0 and rounded_opening(0.0, eps) == 0.0
+    assert rounded_opening(5e-6, eps) == pytest.approx(5e-6 - 0.5e-6, rel=1e-12)
+    for s0 in (0.0, eps):  # value and slope continuous at both corners of the ramp
+        lo, hi = s0 - 1e-12, s0 + 1e-12
+        assert rounded_opening(hi, eps) - rounded_opening(lo, eps) < 3e-12
+        assert abs(rounded_opening_slope(hi, eps) - rounded_opening_slope(lo, eps)) < 1e-5
+    s = np.linspace(-2e-6, 3e-6, 501)
+    fd = np.gradient([rounded_opening(x, eps) for x in s], s)
+    slope = np.array([rounded_opening_slope(x, eps) for x in s])
+    assert np.max(np.abs(fd - slope)) < 0.02

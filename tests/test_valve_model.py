@@ -22,6 +22,7 @@ from suspension.valve_model import (
     VX,
     bulk_modulus,
     chamber_volumes,
+    metering_areas,
     pack_valve_params,
     solenoid_force,
     valve_flows,
@@ -208,14 +209,8 @@ def test_spool_equilibrium_balances_pilot_and_feedback_pressure(rig, current):
     assert y[VX.P4] == pytest.approx(y[VX.P3], rel=1e-9)
     # Force balance of eq. (21): A_spool (P5 - P4) = K_s x_s + flow force.
     q_land1 = rig._vp[VP.SP_FLOW_FORCE]
-    from suspension.valve_geometry import land_area
-
-    a1 = land_area(
-        y[VX.X_S] - rig._vp[VP.SP_OVERLAP],
-        rig._vp[VP.SP_D],
-        rig._vp[VP.SP_ANGLE1],
-        rig._vp[VP.SP_CHAMFER],
-    )
+    a1, a2 = metering_areas(y[VX.X_S], rig._vp)
+    assert a1 > 0 and a2 == 0.0  # regulating on land 1: the throttle draws flow
     rhs_force = rig._vp[VP.SP_SPRING] * y[VX.X_S] + q_land1 * a1 * (y[VX.P1] - y[VX.P3])
     assert rig._vp[VP.SP_AREA] * (y[VX.P5] - y[VX.P4]) == pytest.approx(rhs_force, rel=1e-6)
     # So the outlet follows the pilot to within spring and flow force over the end area.

@@ -14,8 +14,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -26,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from benchmarks._cli import parser, write_json
 from suspension.frequency_response import (
     TRANSMISSIBILITY_OUTPUTS,
     linear_gains,
@@ -134,10 +133,7 @@ def plot(curves: dict, result: dict, path: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--json", type=Path, help="write the figures to this JSON file")
-    ap.add_argument("--plots", type=Path, help="write PNG plots to this folder")
-    args = ap.parse_args(argv)
+    args = parser(__doc__, "write PNG plots to this folder").parse_args(argv)
     t0 = time.perf_counter()
     result, curves = run()
     result["wall_time_s"] = time.perf_counter() - t0
@@ -164,10 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         f" blocked {reg['body_accel_2_6Hz_blocked_m_s2']:.3f} m/s^2"
     )
     print(f"({result['wall_time_s']:.0f} s)")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=2))
-        print(f"wrote {args.json}")
+    write_json(args.json, result)
     if args.plots:
         args.plots.mkdir(parents=True, exist_ok=True)
         print(f"wrote {plot(curves, result, args.plots / 'transmissibility.png')}")

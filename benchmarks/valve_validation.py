@@ -14,15 +14,13 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks._cli import parser, write_json
 from suspension.plotting import (
     plot_static_characteristic,
     plot_step_displacements,
@@ -125,10 +123,7 @@ def _table(result: dict) -> tuple[str, bool]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--json", type=Path, help="write the figures to this JSON file")
-    ap.add_argument("--plots", type=Path, help="write PNG plots (Figs. 5, 6, 10) to this folder")
-    args = ap.parse_args(argv)
+    args = parser(__doc__, "write PNG plots (Figs. 5, 6, 10) to this folder").parse_args(argv)
     t0 = time.perf_counter()
     result, static, step = run()
     result["wall_time_s"] = time.perf_counter() - t0
@@ -138,10 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         f"\n{'all figures inside their bands' if ok else 'SOME FIGURES OUTSIDE THEIR BANDS'}"
         f" ({result['wall_time_s']:.1f} s)"
     )
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=2))
-        print(f"wrote {args.json}")
+    write_json(args.json, result)
     if args.plots:
         args.plots.mkdir(parents=True, exist_ok=True)
         for p in (

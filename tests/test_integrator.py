@@ -37,14 +37,18 @@ def test_lu_solves_like_numpy(rng):
     assert not lu_factor(np.zeros((3, 3)), np.empty(3, dtype=np.int64))
 
 
-def test_kernel_matches_the_reference_on_a_random_road(plant):
-    road = RandomRoad("C", 20.0, 30.0, 0.05, 3)
-    t, states = rollout(plant, road, 0.5, control_period_s=1e-3, physics_step_s=1e-4)
+def assert_kernel_matches_reference(plant, road, duration_s):
+    """Kernel at 1e-4 s against Radau at rtol 1e-8: each signal within 1 % of its range."""
+    t, states = rollout(plant, road, duration_s, control_period_s=1e-3, physics_step_s=1e-4)
     ref = plant.simulate(road, np.concatenate([[0.0], t]), rtol=1e-8, max_step_s=1e-3)
     for slot in (X.P_CYL, X.V_BODY, X.Z_WHEEL, VX.P3):
         r = ref.states[slot, 1:]
         err = np.max(np.abs(states[:, slot] - r)) / np.ptp(r)
         assert err < 0.01, (slot, err)
+
+
+def test_kernel_matches_the_reference_on_a_random_road(plant):
+    assert_kernel_matches_reference(plant, RandomRoad("C", 20.0, 30.0, 0.05, 3), 0.5)
 
 
 @pytest.mark.xfail(
@@ -53,13 +57,7 @@ def test_kernel_matches_the_reference_on_a_random_road(plant):
     "at 1-5 kHz, which a 1e-4 s step cannot follow: 3.4 % off (issue 4 is open on this)",
 )
 def test_kernel_matches_the_reference_on_a_bump(plant):
-    road = Bump(height_m=0.03, length_m=0.5, speed_m_s=10.0, start_s=0.05)
-    t, states = rollout(plant, road, 0.4, control_period_s=1e-3, physics_step_s=1e-4)
-    ref = plant.simulate(road, np.concatenate([[0.0], t]), rtol=1e-8, max_step_s=1e-3)
-    for slot in (X.P_CYL, X.V_BODY, X.Z_WHEEL, VX.P3):
-        r = ref.states[slot, 1:]
-        err = np.max(np.abs(states[:, slot] - r)) / np.ptp(r)
-        assert err < 0.01, (slot, err)
+    assert_kernel_matches_reference(plant, Bump(0.03, 0.5, 10.0, 0.05), 0.4)
 
 
 def test_kernel_is_second_order(plant):

@@ -21,7 +21,7 @@ from .valve_model import (
     VP,
     VX,
     bulk_modulus,
-    flows,
+    flows_through,
     metering_area_slopes,
     metering_areas,
     poppet_flow_area,
@@ -94,13 +94,13 @@ def valve_jacobian(
         for j in range(N_VALVE_STATES):
             J[i, j] = 0.0
     rho = prm[VP.RHO]
-    q_i, q_o, q_po, q_s, q_p, q_f, q_r, q_c = flows(x, p_load_Pa, prm)
-    vol = volumes(x, prm)
     p1, p2, p3, p4, p5, p6 = x[VX.P1], x[VX.P2], x[VX.P3], x[VX.P4], x[VX.P5], x[VX.P6]
     xs, vs, xp, vp = x[VX.X_S], x[VX.V_S], x[VX.X_P], x[VX.V_P]
     a1, a2 = metering_areas(xs, prm)
     da1, da2 = metering_area_slopes(xs, prm)
     apo = poppet_flow_area(xp, prm)
+    q_i, q_o, q_po, q_s, q_p, q_f, q_r, q_c = flows_through(x, p_load_Pa, prm, a1, a2, apo)
+    vol = volumes(x, prm)
     dapo = poppet_flow_area_slope(xp, prm)
     cd = prm[VP.OR_CD]
     g_i, a_i = orifice_flow_partials(prm[VP.SP_CD], a1, p1 - p3, rho, prm[VP.SP_DP_CR])

@@ -348,6 +348,15 @@ def flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray):
     the pilot orifice feeds the spool end chamber P5; the poppet discharges
     into P6, not to tank. A tuple, so that the hot loop allocates nothing.
     """
+    a1, a2 = metering_areas(x[VX.X_S], prm)
+    return flows_through(x, p_load_Pa, prm, a1, a2, poppet_flow_area(x[VX.X_P], prm))
+
+
+@njit(cache=True)
+def flows_through(
+    x: np.ndarray, p_load_Pa: float, prm: np.ndarray, a1: float, a2: float, apo: float
+):
+    """:func:`flows` with the variable areas already known (the hot loop needs them too)."""
     rho = prm[VP.RHO]
     p1 = x[VX.P1]
     p2 = x[VX.P2]
@@ -355,8 +364,6 @@ def flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray):
     p4 = x[VX.P4]
     p5 = x[VX.P5]
     p6 = x[VX.P6]
-    a1, a2 = metering_areas(x[VX.X_S], prm)
-    apo = poppet_flow_area(x[VX.X_P], prm)
     cd = prm[VP.OR_CD]
     return (
         orifice_flow(prm[VP.SP_CD], a1, p1 - p3, rho, prm[VP.SP_DP_CR]),
@@ -459,7 +466,9 @@ def valve_rhs(
     falls towards zero absolute pressure (:func:`bulk_modulus`): the rule for
     pressures below tank.
     """
-    q_i, q_o, q_po, q_s, q_p, q_f, q_r, q_c = flows(x, p_load_Pa, prm)
+    a1, a2 = metering_areas(x[VX.X_S], prm)
+    apo = poppet_flow_area(x[VX.X_P], prm)
+    q_i, q_o, q_po, q_s, q_p, q_f, q_r, q_c = flows_through(x, p_load_Pa, prm, a1, a2, apo)
     vol = volumes(x, prm)
 
     # Solenoid
@@ -471,7 +480,6 @@ def valve_rhs(
     xp = x[VX.X_P]
     vp = x[VX.V_P]
     dp_po = x[VX.P2] - x[VX.P6]
-    apo = poppet_flow_area(xp, prm)
     dz_p, f_fr_p = lugre_friction(
         vp,
         x[VX.Z_P],
@@ -499,7 +507,6 @@ def valve_rhs(
     # Spool
     xs = x[VX.X_S]
     vs = x[VX.V_S]
-    a1, a2 = metering_areas(xs, prm)
     f_flow_s = prm[VP.SP_FLOW_FORCE] * (a1 * (x[VX.P1] - x[VX.P3]) - a2 * x[VX.P3])
     dz_s, f_fr_s = lugre_friction(
         vs,

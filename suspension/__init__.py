@@ -14,15 +14,24 @@ import os
 from pathlib import Path
 
 
+def source_digest() -> str:
+    """A hash of this package's sources: what every on-disk cache is keyed by."""
+    sources = sorted(Path(__file__).parent.glob("*.py"))
+    return hashlib.sha1(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
+
+
+def cache_dir(kind: str) -> Path:
+    """``~/.cache/suspension-testbed/<kind>/<source digest>`` (``XDG_CACHE_HOME`` honoured)."""
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "suspension-testbed" / kind / source_digest()
+
+
 def _configure_numba_cache() -> None:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     from numba.core import config
 
-    sources = sorted(Path(__file__).parent.glob("*.py"))
-    digest = hashlib.sha1(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    config.CACHE_DIR = str(base / "suspension-testbed" / "numba" / digest)
+    config.CACHE_DIR = str(cache_dir("numba"))
 
 
 _configure_numba_cache()

@@ -16,10 +16,10 @@ from .plant import N_PLANT_STATES
 from .plant_model import Plant
 from .road import Flat, Road
 
-#: Physics step that keeps the kernel within 1 % of the reference on an ISO C
-#: road at 20 m/s (measured: 0.34 % over 1 s at 1e-4 s; 2e-4 s loses the valve's
-#: regulating transients).
-DEFAULT_PHYSICS_STEP_S = 1e-4
+#: Physics step of the full model's kernel: within 1 % of the reference on 10 s
+#: of an ISO C road at 20 m/s (benchmarks/throughput.py). 2.5e-4 s is as
+#: accurate but diverges at 3.3e-4 s on the same road: 2e-4 s keeps a margin.
+DEFAULT_PHYSICS_STEP_S = 2e-4
 
 
 class SimulationDivergedError(RuntimeError):

@@ -32,7 +32,8 @@ import numpy as np
 from numba import njit, prange
 
 from .plant import N_INPUTS, PP, U, X, plant_rhs
-from .plant_jacobian import plant_jacobian
+from .plant_jacobian import jacobian_pattern, plant_jacobian
+from .sparse_lu import EliminationPlan, plan_elimination, sparse_lu_factor, sparse_lu_solve
 from .valve_model import VP, VX
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
@@ -40,6 +41,9 @@ GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 MAX_PRESSURE_PA = 50e6
 #: Below this gauge pressure (vacuum is -0.101 MPa) the state has left physics.
 MIN_PRESSURE_PA = -0.2e6
+
+#: A step that leaves the physical range is redone as 2, 4, ... up to this many steps.
+MAX_SPLIT = 64
 
 #: Status codes of a car.
 STATUS_OK = 0
@@ -50,6 +54,22 @@ STATUS_PRESSURE_RANGE = 2
 STATUS_CODE, STATUS_SIGNAL, STATUS_TIME = 0, 1, 2
 
 _PRESSURE_SLOTS = np.array([VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6, X.P_CYL], dtype=np.int64)
+
+#: How the step matrix was factored (0: singular).
+FACTOR_FAILED, FACTOR_SPARSE, FACTOR_DENSE = 0, 1, 2
+
+
+def step_matrix_plan() -> EliminationPlan:
+    """The elimination plan of ``I - gamma h J`` on the plant's Jacobian pattern."""
+    from .plant_model import Plant
+
+    plant = Plant()
+    eq = plant.equilibrium()
+    return plan_elimination(jacobian_pattern(eq.state, eq.inputs, plant.vp, plant.pp))
+
+
+# Module constants, so that numba compiles them into the kernel.
+_L_PTR, _L_ROWS, _U_PTR, _U_COLS = step_matrix_plan()
 
 
 @njit(cache=True)
@@ -104,6 +124,19 @@ def lu_solve(lu: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def _assemble_step_matrix(
+    y: np.ndarray, u: np.ndarray, h: float, vp: np.ndarray, pp: np.ndarray, w: np.ndarray
+) -> None:
+    n = y.size
+    plant_jacobian(y, u, vp, pp, w)
+    gh = GAMMA * h
+    for i in range(n):
+        for j in range(n):
+            w[i, j] = -gh * w[i, j]
+        w[i, i] += 1.0
+
+
+@njit(cache=True)
 def factor_step_matrix(
     y: np.ndarray,
     u: np.ndarray,
@@ -112,16 +145,26 @@ def factor_step_matrix(
     pp: np.ndarray,
     w: np.ndarray,
     piv: np.ndarray,
-) -> bool:
-    """``w <- LU(I - gamma h J(y, u))``; False if singular."""  # fmt: skip
-    n = y.size
-    plant_jacobian(y, u, vp, pp, w)
-    gh = GAMMA * h
-    for i in range(n):
-        for j in range(n):
-            w[i, j] = -gh * w[i, j]
-        w[i, i] += 1.0
-    return lu_factor(w, piv)
+) -> int:
+    """``w <- LU(I - gamma h J(y, u))``; return how (:data:`FACTOR_SPARSE`, ...).
+
+    The sparse no-pivot elimination (:mod:`~suspension.sparse_lu`) first; if a
+    pivot is small, the dense factorisation with partial pivoting.
+    """  # fmt: skip
+    _assemble_step_matrix(y, u, h, vp, pp, w)
+    if sparse_lu_factor(w, _L_PTR, _L_ROWS, _U_PTR, _U_COLS):
+        return FACTOR_SPARSE
+    _assemble_step_matrix(y, u, h, vp, pp, w)
+    return FACTOR_DENSE if lu_factor(w, piv) else FACTOR_FAILED
+
+
+@njit(cache=True)
+def step_matrix_solve(w: np.ndarray, piv: np.ndarray, how: int, b: np.ndarray) -> None:
+    """Solve with the step matrix factored by :func:`factor_step_matrix`, in place."""
+    if how == FACTOR_SPARSE:
+        sparse_lu_solve(w, _L_PTR, _L_ROWS, _U_PTR, _U_COLS, b)
+    else:
+        lu_solve(w, piv, b)
 
 
 @njit(cache=True)
@@ -133,6 +176,7 @@ def ros2_advance(
     pp: np.ndarray,
     w: np.ndarray,
     piv: np.ndarray,
+    how: int,
     k1: np.ndarray,
     k2: np.ndarray,
     tmp: np.ndarray,
@@ -145,15 +189,32 @@ def ros2_advance(
     """
     n = y.size
     plant_rhs(y, u, vp, pp, k1)
-    lu_solve(w, piv, k1)
+    step_matrix_solve(w, piv, how, k1)
     for i in range(n):
         tmp[i] = y[i] + h * k1[i]
     plant_rhs(tmp, u, vp, pp, k2)
     for i in range(n):
         k2[i] -= 2.0 * k1[i]
-    lu_solve(w, piv, k2)
+    step_matrix_solve(w, piv, how, k2)
     for i in range(n):
         y[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
+
+
+@njit(cache=True)
+def bound_bristles(y: np.ndarray, vp: np.ndarray) -> None:
+    """Keep the LuGre bristle states within ``|z| <= z_ss``, in place.
+
+    The exact solution of ``dz/dt = v - |v| z / z_ss`` never leaves that
+    bound (Canudas de Wit et al. 1995, property 1); a step of finite length
+    across a velocity reversal can, and a bristle pushed past it holds the
+    body with many times the Coulomb force (the pilot poppet then sticks to
+    its seat and the strut pressure runs to the relief). Projecting back onto
+    the bound is the exact solution's own property, not a fudge.
+    """
+    zp = vp[VP.PO_FR_ZSS]
+    zs = vp[VP.SP_FR_ZSS]
+    y[VX.Z_P] = min(max(y[VX.Z_P], -zp), zp)
+    y[VX.Z_S] = min(max(y[VX.Z_S], -zs), zs)
 
 
 @njit(cache=True)
@@ -201,6 +262,16 @@ def _check_state(y: np.ndarray) -> tuple[int, int]:
 
 
 @njit(cache=True)
+def _ros2_step(y, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
+    """One ROS2 step with the bristle bound; return :func:`_check_state`'s verdict."""
+    if how == FACTOR_FAILED:
+        return STATUS_NON_FINITE, -1
+    ros2_advance(y, u, h, vp, pp, w, piv, how, k1, k2, tmp)
+    bound_bristles(y, vp)
+    return _check_state(y)
+
+
+@njit(cache=True)
 def _rollout_one(
     y: np.ndarray,
     current_A: float,
@@ -219,10 +290,12 @@ def _rollout_one(
     k1 = np.empty(n)
     k2 = np.empty(n)
     tmp = np.empty(n)
+    y_start = np.empty(n)
     u = np.empty(N_INPUTS)
     u[U.CURRENT] = current_A
     last_factor = -jacobian_interval
     last_regime = -1
+    how = FACTOR_FAILED
     code, sig = _check_state(y)
     if code != STATUS_OK:  # handed a state already outside the physical range
         status[STATUS_CODE] = code
@@ -233,14 +306,26 @@ def _rollout_one(
         u[U.ROAD] = road_m[k]
         u[U.ROAD_RATE] = road_rate_m_s[k]
         reg = regime(y, u, vp, pp)
-        ok = True
         if k - last_factor >= jacobian_interval or reg != last_regime:
-            ok = factor_step_matrix(y, u, h, vp, pp, w, piv)
+            how = factor_step_matrix(y, u, h, vp, pp, w, piv)
             last_factor = k
             last_regime = reg
-        if ok:
-            ros2_advance(y, u, h, vp, pp, w, piv, k1, k2, tmp)
-        code, sig = _check_state(y) if ok else (STATUS_NON_FINITE, -1)
+        for i in range(n):
+            y_start[i] = y[i]
+        code, sig = _ros2_step(y, u, h, vp, pp, w, piv, how, k1, k2, tmp)
+        split = 2
+        while code != STATUS_OK and split <= MAX_SPLIT:
+            # The step left physics (a poppet slamming onto its seat within the
+            # step, say): redo it as `split` steps, each with its own Jacobian.
+            for i in range(n):
+                y[i] = y_start[i]
+            for _ in range(split):
+                how = factor_step_matrix(y, u, h / split, vp, pp, w, piv)
+                code, sig = _ros2_step(y, u, h / split, vp, pp, w, piv, how, k1, k2, tmp)
+                if code != STATUS_OK:
+                    break
+            split *= 2
+            last_regime = -1  # refactor at the full step next time
         if code != STATUS_OK:
             status[STATUS_CODE] = code
             status[STATUS_SIGNAL] = sig
@@ -285,6 +370,33 @@ def rollout_batch(
         skipped, and a car that leaves the physical range gets one.
     """
     for b in prange(y.shape[0]):
+        if status[b, STATUS_CODE] != STATUS_OK:
+            continue
+        _rollout_one(
+            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h,
+            jacobian_interval, t0[b], status[b],
+        )  # fmt: skip
+
+
+@njit(cache=True)
+def rollout_serial(
+    y: np.ndarray,
+    current_A: np.ndarray,
+    road_m: np.ndarray,
+    road_rate_m_s: np.ndarray,
+    vp: np.ndarray,
+    pp: np.ndarray,
+    h: float,
+    jacobian_interval: int,
+    t0: np.ndarray,
+    status: np.ndarray,
+) -> None:
+    """:func:`rollout_batch` on the calling thread: the same per-car code, no thread start-up.
+
+    For one car or a few, where waking the thread pool (about 5 us a call)
+    would cost more than the work.
+    """
+    for b in range(y.shape[0]):
         if status[b, STATUS_CODE] != STATUS_OK:
             continue
         _rollout_one(

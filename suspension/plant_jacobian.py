@@ -110,3 +110,52 @@ def plant_jacobian(
     J[X.V_WHEEL, X.Z_WHEEL] = (dst_dx - (pp[PP.K_T] if in_contact else 0.0)) / m_u
     J[X.V_WHEEL, X.V_BODY] = -dst_dv / m_u
     J[X.V_WHEEL, X.V_WHEEL] = (dst_dv - (pp[PP.C_T] if in_contact else 0.0)) / m_u
+
+
+def sample_plant_states(
+    y_rest: np.ndarray, u_rest: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """A random state and input around rest, covering every contact regime.
+
+    Spool past either land and its stroke, poppet on its seat, open and on its
+    stop, travel stops engaged either way, tyre in contact or lifted, current
+    over its whole range.
+    """
+    y = np.array(y_rest, dtype=float)
+    y[VX.X_S] = rng.uniform(-1.5e-3, 1.5e-3)
+    y[VX.V_S] = rng.normal(0.0, 0.01)
+    y[VX.X_P] = rng.uniform(-5e-6, 1e-3)
+    y[VX.V_P] = rng.normal(0.0, 0.01)
+    y[VX.Z_P] = rng.normal(0.0, 1e-7)
+    y[VX.Z_S] = rng.normal(0.0, 1e-7)
+    y[VX.P1 : VX.P6 + 1] += rng.uniform(-2e6, 2e6, 6)
+    y[X.P_CYL] += rng.uniform(-2e6, 2e6)
+    y[X.V_GAS] *= rng.uniform(0.5, 1.5)
+    y[X.Z_BODY] = rng.uniform(-0.1, 0.1)
+    y[X.V_BODY] = rng.normal(0.0, 0.3)
+    y[X.Z_WHEEL] = rng.uniform(-0.05, 0.05)
+    y[X.V_WHEEL] = rng.normal(0.0, 0.5)
+    u = np.array(u_rest, dtype=float)
+    u[U.CURRENT] = rng.uniform(0.0, 0.8)
+    u[U.ROAD] = rng.uniform(-0.05, 0.05)
+    u[U.ROAD_RATE] = rng.normal(0.0, 0.5)
+    return y, u
+
+
+def jacobian_pattern(
+    y_rest: np.ndarray, u_rest: np.ndarray, vp: np.ndarray, pp: np.ndarray, n_samples: int = 3000
+) -> np.ndarray:
+    """Where the plant's Jacobian can be nonzero: the union over sampled states.
+
+    The pattern is structural (which state drives which rate); sampling
+    :func:`sample_plant_states` across every contact regime finds it, and a
+    test checks it against fresh samples.
+    """
+    rng = np.random.default_rng(20261213)
+    pattern = np.eye(N_PLANT_STATES, dtype=bool)
+    J = np.empty((N_PLANT_STATES, N_PLANT_STATES))
+    for _ in range(n_samples):
+        y, u = sample_plant_states(y_rest, u_rest, rng)
+        plant_jacobian(y, u, vp, pp, J)
+        pattern |= J != 0.0
+    return pattern

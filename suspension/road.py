@@ -339,6 +339,40 @@ class SineSweep(Road):
         return (0.0, self.duration_s)
 
 
+@dataclass(frozen=True)
+class FadeIn(Road):
+    """Another road faded in from level over its first ``fade_s`` seconds.
+
+    ``z(t) = s(t / fade_s) z_road(t)`` with the smoothstep ``s = 3 tau^2 - 2 tau^3``
+    (zero slope at both ends), so that a car at rest on a level road is not
+    struck by the profile's first sample as by a step.
+    """
+
+    road: Road = field(default_factory=Flat)
+    fade_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        v.positive("fade_s", self.fade_s)
+        if not isinstance(self.road, Road):
+            raise ValueError(f"road must be a Road, got {type(self.road).__name__}")
+
+    def _s(self, t_s):
+        tau = np.clip(np.asarray(t_s, dtype=float) / self.fade_s, 0.0, 1.0)
+        return tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau) / self.fade_s
+
+    def elevation(self, t_s):
+        s, _ = self._s(t_s)
+        return (s * self.road.elevation(t_s))[()]
+
+    def rate(self, t_s):
+        s, ds = self._s(t_s)
+        return (ds * self.road.elevation(t_s) + s * self.road.rate(t_s))[()]
+
+    @property
+    def breakpoints_s(self) -> tuple[float, ...]:
+        return tuple(sorted({self.fade_s, *self.road.breakpoints_s}))
+
+
 ROADS: dict[str, type[Road]] = {
     "flat": Flat,
     "iso8608": RandomRoad,

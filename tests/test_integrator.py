@@ -53,8 +53,9 @@ def test_kernel_matches_the_reference_on_a_random_road(plant):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known: on a sharp bump the reference shows the pilot poppet chattering on its seat "
-    "at 1-5 kHz, which a 1e-4 s step cannot follow: 3.4 % off (issue 4 is open on this)",
+    reason="known: on a sharp 3 cm bump the reference shows the pilot poppet chattering on its "
+    "seat at 1-5 kHz; at 1e-4 s the kernel is 21 % off in strut pressure (1.9 % at 2e-4 s, "
+    "0.13 % at 5e-5 s: the error does not fall steadily with the step)",
 )
 def test_kernel_matches_the_reference_on_a_bump(plant):
     assert_kernel_matches_reference(plant, Bump(0.03, 0.5, 10.0, 0.05), 0.4)

@@ -1,0 +1,223 @@
+"""How fast, and how right, the compiled kernels are, measured side by side in one run.
+
+The case: 10 s of an ISO 8608 class C road at 20 m/s (faded in over 0.5 s
+from level), the static current held, the default control period of 10 ms.
+
+- reference: scipy's Radau (rtol 1e-8, analytic Jacobian) on the full model;
+- full: the compiled ROS2 kernel, one car, the full valve;
+- reduced: the compiled RK4 kernel, one car, the reduced valve;
+- batched: the full kernel on N = 256 and N = 4096 cars (a shorter stretch
+  of the same road, so that each case takes seconds), and the reduced one at N = 256;
+- CartPole-v1 stepped with random actions in the same process, as a yardstick.
+
+``realtime_factor`` is simulated seconds per wall second of one kernel call
+over the whole run (the road pre-tabulated); ``realtime_factor_10ms_calls``
+the same driven one 10 ms control period per call from Python, as an
+environment drives it (which adds a few microseconds of call overhead per
+period); ``max_rel_error`` is the largest error of strut
+pressure and of body acceleration against the reference at every control
+period, relative to each signal's range over the run.
+
+Run: ``python -m benchmarks.throughput --json out/throughput.json``
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from benchmarks._cli import parser, write_json
+from suspension.plant import Y
+from suspension.plant_model import Plant
+from suspension.road import FadeIn, RandomRoad, Road
+from suspension.simulator import BatchSimulator
+
+DURATION_S = 10.0
+SPEED_M_S = 20.0
+CONTROL_PERIOD_S = 0.01
+
+
+def benchmark_road(duration_s: float = DURATION_S, seed: int = 3) -> Road:
+    """The ISO C road of the benchmark, faded in."""
+    length = SPEED_M_S * (duration_s + 1.0) + 1.0
+    return FadeIn(RandomRoad("C", SPEED_M_S, length, 0.05, seed), 0.5)
+
+
+def _tabulate(sim: BatchSimulator, road: Road, n_periods: int) -> tuple[np.ndarray, np.ndarray]:
+    """Road samples of every period for one car: (n_periods, n_road_samples) each."""
+    t = sim.road_sample_times()[0][None, :] + np.arange(n_periods)[:, None] * sim.control_period_s
+    return road.elevation(t), road.rate(t)
+
+
+def run_single(
+    plant: Plant, valve_model: str, road: Road, duration_s: float
+) -> tuple[float, np.ndarray]:
+    """Wall time of the kernel calls and the outputs (n_periods, N_OUTPUTS) of one car."""
+    sim = BatchSimulator(plant, 1, valve_model=valve_model, control_period_s=CONTROL_PERIOD_S)
+    n = round(duration_s / CONTROL_PERIOD_S)
+    z, dz = _tabulate(sim, road, n)
+    t_end = (np.arange(n) + 1) * CONTROL_PERIOD_S
+    z_end, dz_end = road.elevation(t_end), road.rate(t_end)
+    cur = np.array([sim.rest_current_A])
+    sim.advance(cur, z[:1], dz[:1])  # compile / load from the cache
+    sim.reset()
+    out = np.empty((n, len(Y)))
+    wall = 0.0
+    for k in range(n):
+        t0 = time.perf_counter()
+        sim.advance(cur, z[k : k + 1], dz[k : k + 1])
+        wall += time.perf_counter() - t0
+        out[k] = sim.outputs(cur, z_end[k : k + 1], dz_end[k : k + 1])[0]
+    if sim.failed().any():
+        raise RuntimeError(f"{valve_model} kernel failed: {sim.failures()}")
+    return wall, out
+
+
+def run_one_call(plant: Plant, valve_model: str, road: Road, duration_s: float) -> float:
+    """Wall time of one kernel call over the whole run (the current held throughout).
+
+    Call after :func:`run_single`, so that the kernel is compiled.
+    """
+    h = BatchSimulator(plant, 1, valve_model=valve_model).physics_step_s
+    sim = BatchSimulator(plant, 1, valve_model=valve_model, control_period_s=duration_s,
+                         physics_step_s=h)  # fmt: skip
+    tt = sim.road_sample_times()
+    z, dz = road.elevation(tt), road.rate(tt)
+    cur = np.array([sim.rest_current_A])
+    t0 = time.perf_counter()
+    sim.advance(cur, z, dz)
+    wall = time.perf_counter() - t0
+    if sim.failed().any():
+        raise RuntimeError(f"{valve_model} kernel failed: {sim.failures()}")
+    return wall
+
+
+def run_batched(
+    plant: Plant, valve_model: str, n_cars: int, road: Road, duration_s: float
+) -> float:
+    """Car-seconds simulated per wall second by the batched kernel."""
+    sim = BatchSimulator(plant, n_cars, valve_model=valve_model, control_period_s=CONTROL_PERIOD_S)
+    n = round(duration_s / CONTROL_PERIOD_S)
+    z, dz = _tabulate(sim, road, n)
+    cur = np.full(n_cars, sim.rest_current_A)
+    zb = np.empty((n_cars, sim.n_road_samples))
+    dzb = np.empty_like(zb)
+    sim.advance(cur[:1].repeat(n_cars), np.tile(z[0], (n_cars, 1)), np.tile(dz[0], (n_cars, 1)))
+    sim.reset()
+    wall = 0.0
+    for k in range(n):
+        zb[:] = z[k]
+        dzb[:] = dz[k]
+        t0 = time.perf_counter()
+        sim.advance(cur, zb, dzb)
+        wall += time.perf_counter() - t0
+    failed = int(sim.failed().sum())
+    if failed:
+        raise RuntimeError(f"{failed} of {n_cars} cars failed: {sim.failures()[:3]}")
+    return n_cars * n * CONTROL_PERIOD_S / wall
+
+
+def cartpole_steps_per_s(n_steps: int = 20000) -> float:
+    """Gymnasium's CartPole-v1 with random actions, steps per wall second."""
+    import gymnasium as gym
+
+    env = gym.make("CartPole-v1")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+    return n_steps / (time.perf_counter() - t0)
+
+
+def max_rel_error(out: np.ndarray, ref: dict[str, np.ndarray]) -> float:
+    """Largest error of strut pressure and body acceleration, relative to each one's range."""
+    errs = []
+    for slot, key in ((Y.STRUT_PRESSURE, "strut_pressure"), (Y.BODY_ACCEL, "body_accel")):
+        r = np.asarray(ref[key])
+        errs.append(np.max(np.abs(out[:, slot] - r)) / np.ptp(r))
+    return float(max(errs))
+
+
+def main(argv: list[str] | None = None) -> dict:
+    args = parser(__doc__, "unused").parse_args(argv)
+    plant = Plant()
+    road = benchmark_road()
+    n = round(DURATION_S / CONTROL_PERIOD_S)
+    t_eval = (np.arange(n) + 1) * CONTROL_PERIOD_S
+    print("reference (scipy Radau, rtol 1e-8) ...", flush=True)
+    t0 = time.perf_counter()
+    ref_traj = plant.simulate(road, np.concatenate([[0.0], t_eval]), rtol=1e-8, max_step_s=1e-3)
+    ref_wall = time.perf_counter() - t0
+    ref = {k: np.asarray(ref_traj[k])[1:] for k in ("strut_pressure", "body_accel")}
+
+    case = {"road": "ISO 8608 C, 20 m/s, faded in over 0.5 s", "duration_s": DURATION_S}
+    result: dict = {"case": case | {"control_period_s": CONTROL_PERIOD_S}}
+    result["reference"] = {"wall_s": ref_wall, "realtime_factor": DURATION_S / ref_wall}
+    for model in ("full", "reduced"):
+        print(f"{model} kernel, one car ...", flush=True)
+        try:
+            wall_periods, out = run_single(plant, model, road, DURATION_S)
+            wall = run_one_call(plant, model, road, DURATION_S)
+            result[model] = {
+                "realtime_factor": DURATION_S / wall,
+                "speedup_vs_scipy": ref_wall / wall,
+                "max_rel_error": max_rel_error(out, ref),
+                "realtime_factor_10ms_calls": DURATION_S / wall_periods,
+                "physics_step_s": BatchSimulator(plant, 1, valve_model=model).physics_step_s,
+            }
+        except RuntimeError as e:
+            result[model] = {"error": str(e)}
+    print("batched ...", flush=True)
+    batched = {}
+    for key, model, n_cars, dur in (
+        ("n256_car_seconds_per_s", "full", 256, 0.2),
+        ("n4096_car_seconds_per_s", "full", 4096, 0.02),
+        ("reduced_n256_car_seconds_per_s", "reduced", 256, 5.0),
+    ):
+        try:
+            batched[key] = run_batched(plant, model, n_cars, road, dur)
+        except RuntimeError as e:
+            batched[key] = None
+            batched[key.replace("car_seconds_per_s", "error")] = str(e)
+    result["batched"] = batched
+    result["cartpole_steps_per_s"] = cartpole_steps_per_s()
+    _print_table(result)
+    write_json(args.json, result)
+    return result
+
+
+def _print_table(r: dict) -> None:
+    def fmt(x: float | None, spec: str = ".3g") -> str:
+        return "-" if x is None else format(x, spec)
+
+    print()
+    print(
+        f"{'case':<34} {'realtime x':>11} {'vs scipy':>9} {'max rel err':>12} {'10 ms calls':>12}"
+    )
+    print(f"{'scipy reference (Radau 1e-8)':<34} {fmt(r['reference']['realtime_factor']):>11}")
+    for m in ("full", "reduced"):
+        d = r[m]
+        if "error" in d:
+            print(f"{m + ' kernel, 1 car':<34} failed: {d['error']}")
+            continue
+        print(
+            f"{m + ' kernel, 1 car':<34} {fmt(d['realtime_factor']):>11} "
+            f"{fmt(d['speedup_vs_scipy']):>9} {fmt(d['max_rel_error'] * 100, '.2f') + ' %':>12} "
+            f"{fmt(d['realtime_factor_10ms_calls']):>12}"
+        )
+    b = r["batched"]
+    for key, label in (
+        ("n256_car_seconds_per_s", "full, N = 256 (car-s per s)"),
+        ("n4096_car_seconds_per_s", "full, N = 4096 (car-s per s)"),
+        ("reduced_n256_car_seconds_per_s", "reduced, N = 256 (car-s per s)"),
+    ):
+        print(f"{label:<34} {fmt(b.get(key)):>11}")
+    print(f"{'CartPole-v1 (steps per s)':<34} {fmt(r['cartpole_steps_per_s']):>11}")
+
+
+if __name__ == "__main__":
+    main()

@@ -8,6 +8,8 @@ from level), the static current held, the default control period of 10 ms.
 - reduced: the compiled RK4 kernel, one car, the reduced valve;
 - batched: the full kernel on N = 256 and N = 4096 cars (a shorter stretch
   of the same road, so that each case takes seconds), and the reduced one at N = 256;
+- the environments (``"env"``): the full-model scalar env, and the batched
+  env with the reduced model at N = 256, at the default 10 ms control period;
 - CartPole-v1 stepped with random actions in the same process, as a yardstick.
 
 ``realtime_factor`` is simulated seconds per wall second of one kernel call
@@ -36,6 +38,7 @@ from suspension.simulator import BatchSimulator
 DURATION_S = 10.0
 SPEED_M_S = 20.0
 CONTROL_PERIOD_S = 0.01
+REPEATS = 3
 
 
 def benchmark_road(duration_s: float = DURATION_S, seed: int = 3) -> Road:
@@ -118,6 +121,48 @@ def run_batched(
     return n_cars * n * CONTROL_PERIOD_S / wall
 
 
+def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
+    """The environments' own rates at the default control period (10 ms).
+
+    The full-model scalar env stepped with the static current over random
+    roads (simulated seconds per wall second), and the batched env with the
+    reduced model at N = 256 (env steps per wall second), each the best of
+    :data:`REPEATS` runs (as ``timeit`` reports: on a shared machine the
+    fastest run is the one least disturbed). Episodes end and reset inside
+    the runs.
+    """
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    env = gym.make("ActiveSuspension-v0", valve_model="full").unwrapped
+    env.reset(seed=0)
+    a = np.array([2 * env.core.rest_current_A[0] / env.core.rated_A - 1.0], dtype=np.float32)
+    env.step(a)
+    scalar = 0.0
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        for _ in range(n_steps_scalar):
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        rate = n_steps_scalar * env.config.control_period_s / (time.perf_counter() - t0)
+        scalar = max(scalar, rate)
+    n = 256
+    venv = gym.make_vec("ActiveSuspension-v0", num_envs=n,
+                        vectorization_mode="vector_entry_point", valve_model="reduced")  # fmt: skip
+    venv.reset(seed=0)
+    actions = np.zeros((n, 1))
+    venv.step(actions)
+    batched = 0.0
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        for _ in range(n_steps_batched):
+            venv.step(actions)
+        batched = max(batched, n * n_steps_batched / (time.perf_counter() - t0))
+    return {"full_scalar_sim_s_per_s": scalar, "reduced_n256_steps_per_s": batched}
+
+
 def cartpole_steps_per_s(n_steps: int = 20000) -> float:
     """Gymnasium's CartPole-v1 with random actions, steps per wall second."""
     import gymnasium as gym
@@ -184,7 +229,10 @@ def main(argv: list[str] | None = None) -> dict:
             batched[key] = None
             batched[key.replace("car_seconds_per_s", "error")] = str(e)
     result["batched"] = batched
+    print("environments ...", flush=True)
+    result["env"] = env_rates()
     result["cartpole_steps_per_s"] = cartpole_steps_per_s()
+    result["env"]["cartpole_steps_per_s"] = result["cartpole_steps_per_s"]
     _print_table(result)
     write_json(args.json, result)
     return result
@@ -216,6 +264,9 @@ def _print_table(r: dict) -> None:
         ("reduced_n256_car_seconds_per_s", "reduced, N = 256 (car-s per s)"),
     ):
         print(f"{label:<34} {fmt(b.get(key)):>11}")
+    e = r["env"]
+    print(f"{'env, full, 1 car (sim-s per s)':<34} {fmt(e['full_scalar_sim_s_per_s']):>11}")
+    print(f"{'env, reduced, N = 256 (steps/s)':<34} {fmt(e['reduced_n256_steps_per_s']):>11}")
     print(f"{'CartPole-v1 (steps per s)':<34} {fmt(r['cartpole_steps_per_s']):>11}")
 
 

@@ -16,10 +16,11 @@ from .plant import N_PLANT_STATES
 from .plant_model import Plant
 from .road import Flat, Road
 
-#: Physics step of the full model's kernel: within 1 % of the reference on 10 s
-#: of an ISO C road at 20 m/s (benchmarks/throughput.py). 2.5e-4 s is as
-#: accurate but diverges at 3.3e-4 s on the same road: 2e-4 s keeps a margin.
-DEFAULT_PHYSICS_STEP_S = 2e-4
+#: Physics step of the full model's kernel: the largest within 1 % of the
+#: reference on 10 s of an ISO C road at 20 m/s (benchmarks/throughput.py:
+#: 0.7 % at 4e-4 s, 1.4 % at 5e-4 s), steps that fail their error estimate
+#: being covered by shorter ones.
+DEFAULT_PHYSICS_STEP_S = 4e-4
 
 
 class SimulationDivergedError(RuntimeError):
@@ -53,7 +54,7 @@ def rollout(
     duration_s: float,
     *,
     current_A: float | None = None,
-    control_period_s: float = 1e-3,
+    control_period_s: float = 2e-3,
     physics_step_s: float = DEFAULT_PHYSICS_STEP_S,
     y0: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:

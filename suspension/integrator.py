@@ -18,10 +18,13 @@ One code path serves one car and thousands: :func:`rollout_batch` advances
 scalar rollout is the same function on a batch of one. Work arrays are
 allocated once per car per call, never per step.
 
-A state that leaves the physical range (a non-finite number, a pressure
-beyond :data:`MAX_PRESSURE_PA` or below :data:`MIN_PRESSURE_PA`) stops that
-car and records which signal failed and when, in its status row; the other
-cars go on.
+A step that leaves the physical range (a non-finite number, a pressure
+beyond :data:`MAX_PRESSURE_PA` or below :data:`MIN_PRESSURE_PA`, a poppet or
+spool past its stops or faster than :data:`MAX_VALVE_SPEED_M_S`), or whose
+embedded error estimate is too large, is covered by adaptive sub-steps down
+to ``h / MAX_SPLIT`` (:func:`_substep`). If even those fail, that car stops
+and its status row records which signal failed and when; the other cars go
+on.
 """
 
 from __future__ import annotations
@@ -42,13 +45,39 @@ MAX_PRESSURE_PA = 50e6
 #: Below this gauge pressure (vacuum is -0.101 MPa) the state has left physics.
 MIN_PRESSURE_PA = -0.2e6
 
-#: A step that leaves the physical range is redone as 2, 4, ... up to this many steps.
-MAX_SPLIT = 64
+#: A step that fails is covered by adaptive sub-steps no shorter than 1 / MAX_SPLIT of it.
+MAX_SPLIT = 4096
 
 #: Status codes of a car.
 STATUS_OK = 0
 STATUS_NON_FINITE = 1
 STATUS_PRESSURE_RANGE = 2
+STATUS_MECHANICAL_RANGE = 3
+STATUS_STEP_ERROR = 4
+
+
+def _step_error_scale() -> np.ndarray:
+    """Largest local error estimate of one step that is accepted, per slot."""
+    s = np.empty(len(VX) + len(X))
+    s[VX.I_SOL] = 1e-3  # A
+    s[[VX.X_P, VX.X_S]] = [2e-6, 2e-5]  # m
+    s[[VX.V_P, VX.V_S]] = 0.02  # m/s
+    s[[VX.Z_P, VX.Z_S]] = 1.0  # bristles: bounded by projection instead
+    s[VX.P1 : VX.P6 + 1] = 2e5  # Pa
+    s[X.P_CYL] = 2e5
+    s[X.V_GAS] = 1e-6  # m^3
+    s[[X.Z_BODY, X.Z_WHEEL]] = 1e-3  # m
+    s[[X.V_BODY, X.V_WHEEL]] = 1e-2  # m/s
+    return s
+
+
+#: A step whose embedded error estimate exceeds this in a slot is split (see _ros2_step).
+STEP_ERROR_SCALE = _step_error_scale()
+
+#: A poppet or spool this far past a stop has left physics (steel stops: about 0.5 um).
+MAX_STOP_PENETRATION_M = 20e-6
+#: A poppet or spool faster than this has left physics (their flow-driven speeds: ~0.1 m/s).
+MAX_VALVE_SPEED_M_S = 10.0
 
 #: Columns of the status array.
 STATUS_CODE, STATUS_SIGNAL, STATUS_TIME = 0, 1, 2
@@ -251,24 +280,79 @@ def regime(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray) -> int:
 
 
 @njit(cache=True)
-def _check_state(y: np.ndarray) -> tuple[int, int]:
+def _check_state(y: np.ndarray, vp: np.ndarray) -> tuple[int, int]:
+    """``(status code, offending slot)`` of a state: finite, pressures and valve bodies in range."""
     for i in range(y.size):
         if not math.isfinite(y[i]):
             return STATUS_NON_FINITE, i
     for s in _PRESSURE_SLOTS:
         if y[s] > MAX_PRESSURE_PA or y[s] < MIN_PRESSURE_PA:
             return STATUS_PRESSURE_RANGE, s
+    # The stops let a body sink micrometres into them; more means a step blew up.
+    if not -MAX_STOP_PENETRATION_M <= y[VX.X_P] <= vp[VP.PO_MAX_LIFT] + MAX_STOP_PENETRATION_M:
+        return STATUS_MECHANICAL_RANGE, VX.X_P
+    stroke = vp[VP.SP_STROKE] + MAX_STOP_PENETRATION_M
+    if not -stroke <= y[VX.X_S] <= stroke:
+        return STATUS_MECHANICAL_RANGE, VX.X_S
+    if abs(y[VX.V_P]) > MAX_VALVE_SPEED_M_S:
+        return STATUS_MECHANICAL_RANGE, VX.V_P
+    if abs(y[VX.V_S]) > MAX_VALVE_SPEED_M_S:
+        return STATUS_MECHANICAL_RANGE, VX.V_S
     return STATUS_OK, -1
 
 
 @njit(cache=True)
 def _ros2_step(y, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
-    """One ROS2 step with the bristle bound; return :func:`_check_state`'s verdict."""
+    """One ROS2 step with the bristle bound; return :func:`_check_state`'s verdict.
+
+    A step whose embedded error estimate (the second-order result against the
+    first-order linearly implicit Euler ``y + h k1``) exceeds
+    :data:`STEP_ERROR_SCALE` in any slot is reported as
+    :data:`STATUS_STEP_ERROR`, so that the caller splits it.
+    """
     if how == FACTOR_FAILED:
         return STATUS_NON_FINITE, -1
     ros2_advance(y, u, h, vp, pp, w, piv, how, k1, k2, tmp)
     bound_bristles(y, vp)
-    return _check_state(y)
+    code, sig = _check_state(y, vp)
+    if code != STATUS_OK:
+        return code, sig
+    for i in range(y.size):  # y_new - (y_old + h k1) = h (k1 + k2) / 2
+        if abs(0.5 * h * (k1[i] + k2[i])) > STEP_ERROR_SCALE[i]:
+            return STATUS_STEP_ERROR, i
+    return STATUS_OK, -1
+
+
+@njit(cache=True)
+def _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
+    """Cover one step of ``h`` with adaptive shorter ROS2 steps; the verdict of the last.
+
+    A sub-step that fails is halved, down to ``h / MAX_SPLIT``, where only a
+    state outside physics (not a large error estimate) fails it.
+    """
+    n = y.size
+    h_min = h / MAX_SPLIT
+    left = h
+    dt = 0.5 * h
+    code, sig = STATUS_OK, -1
+    while left > 1e-3 * h_min:
+        dt = min(dt, left)
+        for i in range(n):
+            y_try[i] = y[i]
+        how = factor_step_matrix(y, u, dt, vp, pp, w, piv)
+        code, sig = _ros2_step(y, u, dt, vp, pp, w, piv, how, k1, k2, tmp)
+        if code == STATUS_STEP_ERROR and dt <= h_min * (1.0 + 1e-9):
+            code = STATUS_OK
+        if code == STATUS_OK:
+            left -= dt
+            dt *= 2.0
+        elif dt > h_min * (1.0 + 1e-9):
+            for i in range(n):
+                y[i] = y_try[i]
+            dt *= 0.5
+        else:
+            return code, sig
+    return code, sig
 
 
 @njit(cache=True)
@@ -296,7 +380,7 @@ def _rollout_one(
     last_factor = -jacobian_interval
     last_regime = -1
     how = FACTOR_FAILED
-    code, sig = _check_state(y)
+    code, sig = _check_state(y, vp)
     if code != STATUS_OK:  # handed a state already outside the physical range
         status[STATUS_CODE] = code
         status[STATUS_SIGNAL] = sig
@@ -313,18 +397,14 @@ def _rollout_one(
         for i in range(n):
             y_start[i] = y[i]
         code, sig = _ros2_step(y, u, h, vp, pp, w, piv, how, k1, k2, tmp)
-        split = 2
-        while code != STATUS_OK and split <= MAX_SPLIT:
-            # The step left physics (a poppet slamming onto its seat within the
-            # step, say): redo it as `split` steps, each with its own Jacobian.
+        if code != STATUS_OK:
+            # The step left physics or its error estimate is too large (a poppet
+            # striking its seat inside the step, say): cover it with shorter
+            # steps, halved on failure and doubled on success, each with its
+            # own Jacobian, down to h / MAX_SPLIT.
             for i in range(n):
                 y[i] = y_start[i]
-            for _ in range(split):
-                how = factor_step_matrix(y, u, h / split, vp, pp, w, piv)
-                code, sig = _ros2_step(y, u, h / split, vp, pp, w, piv, how, k1, k2, tmp)
-                if code != STATUS_OK:
-                    break
-            split *= 2
+            code, sig = _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_start)
             last_regime = -1  # refactor at the full step next time
         if code != STATUS_OK:
             status[STATUS_CODE] = code
@@ -421,5 +501,10 @@ def describe_status(row: np.ndarray, names: list[str] | None = None) -> str:
     if code == STATUS_OK:
         return "ok"
     what = names[sig] if 0 <= sig < len(names) else "the step matrix (singular)"
-    kind = "is not finite" if code == STATUS_NON_FINITE else "left the physical pressure range"
+    kind = {
+        STATUS_NON_FINITE: "is not finite",
+        STATUS_PRESSURE_RANGE: "left the physical pressure range",
+        STATUS_MECHANICAL_RANGE: "left its travel or speed range",
+        STATUS_STEP_ERROR: "could not be integrated to the step tolerance",
+    }.get(code, f"failed (code {code})")
     return f"{what} {kind} at t = {t:.6g} s"

@@ -226,7 +226,7 @@ def _identify(params) -> ReducedValveParams:
 def _fit_dynamics(plant, static: ReducedValveParams, duration_s: float = 2.0) -> ReducedValveParams:
     """Fit the spool's lag to the full model on a road; the static law stays as fitted.
 
-    Least squares on the strut pressure every 2 ms against the full model
+    Least squares on the strut pressure every 10 ms against the full model
     driven by the compiled kernel. (Refitting the flow area and dead band
     here as well lowers the RMS error only from 2.5 % to 2.2 % of the
     pressure range and costs the static law 15-25 % of its flow: not kept.)
@@ -238,7 +238,7 @@ def _fit_dynamics(plant, static: ReducedValveParams, duration_s: float = 2.0) ->
     road = FadeIn(RandomRoad("C", 20.0, 20.0 * duration_s + 2.0, 0.05, 101), 0.5)
 
     def pressures(valve_model: str, rv: ReducedValveParams | None) -> np.ndarray:
-        sim = BatchSimulator(plant, 1, valve_model=valve_model, control_period_s=2e-3,
+        sim = BatchSimulator(plant, 1, valve_model=valve_model, control_period_s=1e-2,
                              reduced_valve=rv)  # fmt: skip
         cur = np.array([sim.rest_current_A])
         out = []

@@ -16,8 +16,9 @@ import numpy as np
 from numba import njit, prange
 
 from .fixed_step import DEFAULT_PHYSICS_STEP_S, substeps
+from .fluid import P_ATM_PA
 from .integrator import describe_status, empty_status, rollout_batch, rollout_serial
-from .plant import N_INPUTS, N_OUTPUTS, U, X, plant_outputs
+from .plant import N_INPUTS, N_OUTPUTS, N_PLANT_STATES, PP, U, X, plant_outputs
 from .plant_model import Plant
 from .reduced_plant import (
     SENSED_ERROR,
@@ -35,7 +36,7 @@ VALVE_MODELS: tuple[str, ...] = ("full", "reduced")
 SERIAL_BELOW = 2
 
 #: Physics step of each valve model: the largest that meets its accuracy bar.
-DEFAULT_STEPS_S: dict[str, float] = {"full": DEFAULT_PHYSICS_STEP_S, "reduced": 2e-3}
+DEFAULT_STEPS_S: dict[str, float] = {"full": DEFAULT_PHYSICS_STEP_S, "reduced": 5e-3}
 
 
 def check_valve_model(valve_model: str) -> str:
@@ -46,18 +47,25 @@ def check_valve_model(valve_model: str) -> str:
 
 
 def reduced_equilibrium(plant: Plant, rv: ReducedValveParams) -> tuple[np.ndarray, float]:
-    """Rest state and current of the reduced plant: set pressure = static pressure."""
-    eq = plant.equilibrium()
-    p_static = eq.strut_pressure_Pa
+    """Rest state and current of the reduced plant on a level road.
+
+    The strut pressure carries the sprung weight, the gas is compressed to
+    it, the set pressure equals it (the table inverted on its rising part),
+    the car is at its static ride height and nothing moves. Closed form: no
+    Newton solve of the full valve.
+    """
+    pp = plant.pp
+    p_static = plant.params.static_pressure_Pa
     p_tab = np.asarray(rv.table_set_pressures_Pa)
     i_tab = np.asarray(rv.table_currents_A)
     rising = np.flatnonzero(np.diff(p_tab) > 0)
     span = slice(rising[0], rising[-1] + 2)
     i_rest = float(np.interp(p_static, p_tab[span], i_tab[span]))
-    y = eq.state.copy()
+    y = np.zeros(N_PLANT_STATES)
     y[VX.I_SOL] = i_rest
-    y[X.P_CYL] = p_static
     y[SENSED_ERROR] = 0.0
+    y[X.P_CYL] = p_static
+    y[X.V_GAS] = pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_static + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
     return y, i_rest
 
 

@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from suspension.fixed_step import SimulationDivergedError, road_samples, rollout, substeps
+from suspension.fixed_step import (
+    DEFAULT_PHYSICS_STEP_S,
+    SimulationDivergedError,
+    road_samples,
+    rollout,
+    substeps,
+)
 from suspension.integrator import (
     STATUS_NON_FINITE,
     STATUS_OK,
@@ -18,7 +24,7 @@ from suspension.integrator import (
 )
 from suspension.plant import X
 from suspension.plant_model import Plant
-from suspension.road import Bump, RandomRoad, Sinusoid
+from suspension.road import Bump, FadeIn, RandomRoad, Sinusoid
 from suspension.valve_model import VX
 
 
@@ -37,9 +43,9 @@ def test_lu_solves_like_numpy(rng):
     assert not lu_factor(np.zeros((3, 3)), np.empty(3, dtype=np.int64))
 
 
-def assert_kernel_matches_reference(plant, road, duration_s):
-    """Kernel at 1e-4 s against Radau at rtol 1e-8: each signal within 1 % of its range."""
-    t, states = rollout(plant, road, duration_s, control_period_s=1e-3, physics_step_s=1e-4)
+def assert_kernel_matches_reference(plant, road, duration_s, h=1e-4):
+    """Kernel at ``h`` against Radau at rtol 1e-8: each signal within 1 % of its range."""
+    t, states = rollout(plant, road, duration_s, control_period_s=2e-3, physics_step_s=h)
     ref = plant.simulate(road, np.concatenate([[0.0], t]), rtol=1e-8, max_step_s=1e-3)
     for slot in (X.P_CYL, X.V_BODY, X.Z_WHEEL, VX.P3):
         r = ref.states[slot, 1:]
@@ -51,14 +57,15 @@ def test_kernel_matches_the_reference_on_a_random_road(plant):
     assert_kernel_matches_reference(plant, RandomRoad("C", 20.0, 30.0, 0.05, 3), 0.5)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: on a sharp 3 cm bump the reference shows the pilot poppet chattering on its "
-    "seat at 1-5 kHz; at 1e-4 s the kernel is 21 % off in strut pressure (1.9 % at 2e-4 s, "
-    "0.13 % at 5e-5 s: the error does not fall steadily with the step)",
-)
 def test_kernel_matches_the_reference_on_a_bump(plant):
+    # a sharp 3 cm bump: the pilot poppet strikes its seat; error-controlled sub-steps
     assert_kernel_matches_reference(plant, Bump(0.03, 0.5, 10.0, 0.05), 0.4)
+
+
+def test_kernel_at_its_default_step_matches_the_reference(plant):
+    # the accuracy bar of the default step, on a road faded in as in the benchmark
+    road = FadeIn(RandomRoad("C", 20.0, 30.0, 0.05, 3), 0.3)
+    assert_kernel_matches_reference(plant, road, 1.0, h=DEFAULT_PHYSICS_STEP_S)
 
 
 def test_kernel_is_second_order(plant):

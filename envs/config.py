@@ -1,0 +1,166 @@
+"""Configuration of the ActiveSuspension environments, validated where it enters.
+
+Everything :func:`gymnasium.make` passes on arrives here as keywords; an
+unknown keyword is a TypeError naming it, a bad value a ValueError naming the
+parameter and the allowed range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from suspension import _validate as v
+from suspension.road import ISO8608_CLASSES, ROADS, Road
+from suspension.simulator import check_valve_model
+
+#: Default reward weights: each term is dimensionless (see envs/core.py).
+DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
+    "comfort": 1.0,
+    "travel": 1.0,
+    "tyre_load": 0.5,
+    "power": 0.05,
+}
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an ActiveSuspension task.
+
+    Attributes
+    ----------
+    valve_model : {"full", "reduced"}
+        Valve model the kernel integrates.
+    road : str, Road or dict
+        ``"random"``: an ISO 8608 road of a class drawn from ``road_classes``
+        at a speed drawn uniformly from ``speed_range_m_s``, a fresh profile
+        per episode. A road name of :data:`suspension.road.ROADS` with
+        ``road_kwargs``, or a :class:`~suspension.road.Road` itself: the same
+        road every episode.
+    road_classes : tuple of str
+        ISO 8608 classes of the random road.
+    speed_range_m_s : tuple of float
+        (low, high) speed of the random road, m/s.
+    road_kwargs : dict
+        Keywords of a named road.
+    control_period_s : float
+        Time between actions, s; a whole multiple of the physics step.
+    physics_step_s : float or None
+        Kernel step, s; None for the valve model's default.
+    episode_s : float
+        Episode length, s (truncation).
+    fade_in_s : float
+        The road rises from level over the first this many seconds, s.
+    vehicle_randomisation : float
+        Relative spread (uniform, +-) of sprung mass, tyre stiffness and the
+        sphere's precharge, drawn per episode; 0 for the nominal car.
+    sensor_noise : float
+        Standard deviation of each sensor's noise as a fraction of its scale.
+    preview_s : float
+        Road preview horizon, s (0: none); ``preview_points`` samples of the
+        road ahead are appended to the observation.
+    preview_points : int
+        Number of preview samples.
+    full_state : bool
+        Append the full, normalised physical state to the observation.
+    reward_weights : dict
+        Weights of the reward terms (``comfort``, ``travel``, ``tyre_load``,
+        ``power``); missing ones take the defaults.
+    comfort_band_m : float
+        Suspension travel beyond which the travel term grows, m.
+    stop_impact_speed_m_s : float
+        Terminate when the travel reaches a bump stop at more than this speed, m/s.
+    max_lift_off_s : float
+        Terminate when the tyre has been off the road longer than this, s.
+    """
+
+    valve_model: str = "full"
+    road: Any = "random"
+    road_classes: tuple[str, ...] = ("A", "B", "C", "D")
+    speed_range_m_s: tuple[float, float] = (10.0, 30.0)
+    road_kwargs: dict = field(default_factory=dict)
+    control_period_s: float = 0.01
+    physics_step_s: float | None = None
+    episode_s: float = 10.0
+    fade_in_s: float = 0.5
+    vehicle_randomisation: float = 0.0
+    sensor_noise: float = 0.0
+    preview_s: float = 0.0
+    preview_points: int = 5
+    full_state: bool = False
+    reward_weights: dict = field(default_factory=dict)
+    comfort_band_m: float = 0.03
+    stop_impact_speed_m_s: float = 0.5
+    max_lift_off_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        check_valve_model(self.valve_model)
+        if isinstance(self.road, str):
+            if self.road != "random" and self.road not in ROADS:
+                raise ValueError(
+                    f"road must be 'random', a Road or one of {sorted(ROADS)}, got {self.road!r}"
+                )
+        elif not isinstance(self.road, Road):
+            raise ValueError(f"road must be a str or a Road, got {type(self.road).__name__}")
+        classes = tuple(self.road_classes)
+        if not classes or any(c not in ISO8608_CLASSES for c in classes):
+            raise ValueError(
+                f"road_classes must be a non-empty tuple of {ISO8608_CLASSES}, got {classes}"
+            )
+        object.__setattr__(self, "road_classes", classes)
+        lo, hi = (float(x) for x in self.speed_range_m_s)
+        if not (0 < lo <= hi <= 60.0):
+            raise ValueError(f"speed_range_m_s must satisfy 0 < low <= high <= 60, got {(lo, hi)}")
+        object.__setattr__(self, "speed_range_m_s", (lo, hi))
+        v.positive("control_period_s", self.control_period_s)
+        if self.physics_step_s is not None:
+            v.positive("physics_step_s", self.physics_step_s)
+        v.positive("episode_s", self.episode_s)
+        v.non_negative("fade_in_s", self.fade_in_s)
+        v.in_range("vehicle_randomisation", self.vehicle_randomisation, 0.0, 0.3)
+        v.in_range("sensor_noise", self.sensor_noise, 0.0, 1.0)
+        v.in_range("preview_s", self.preview_s, 0.0, 2.0)
+        if not isinstance(self.preview_points, int) or not 1 <= self.preview_points <= 50:
+            raise ValueError(
+                f"preview_points must be an integer in [1, 50], got {self.preview_points!r}"
+            )
+        if not isinstance(self.full_state, bool):
+            raise ValueError(f"full_state must be a bool, got {self.full_state!r}")
+        unknown = sorted(set(self.reward_weights) - set(DEFAULT_REWARD_WEIGHTS))
+        if unknown:
+            raise ValueError(
+                f"reward_weights has unknown term(s) {unknown}; "
+                f"terms are {sorted(DEFAULT_REWARD_WEIGHTS)}"
+            )
+        weights = DEFAULT_REWARD_WEIGHTS | {k: float(x) for k, x in self.reward_weights.items()}
+        for k, x in weights.items():
+            if not (math.isfinite(x) and x >= 0):
+                raise ValueError(f"reward_weights[{k!r}] must be finite and >= 0, got {x}")
+        object.__setattr__(self, "reward_weights", weights)
+        v.positive("comfort_band_m", self.comfort_band_m)
+        v.positive("stop_impact_speed_m_s", self.stop_impact_speed_m_s)
+        v.positive("max_lift_off_s", self.max_lift_off_s)
+        n_steps = self.episode_s / self.control_period_s
+        if abs(n_steps - round(n_steps)) > 1e-9 * n_steps:
+            raise ValueError(
+                f"episode_s ({self.episode_s}) must be a whole multiple of control_period_s "
+                f"({self.control_period_s})"
+            )
+
+    @property
+    def episode_steps(self) -> int:
+        """Control steps per episode."""
+        return round(self.episode_s / self.control_period_s)
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+        """Build from ``make``'s keywords; TypeError naming any unknown one."""
+        allowed = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - allowed)
+        if unknown:
+            raise TypeError(
+                f"ActiveSuspension-v0 got unknown keyword(s) {unknown}; it takes {sorted(allowed)}"
+            )
+        return cls(**kwargs)

@@ -1,0 +1,507 @@
+"""The engine shared by every ActiveSuspension environment: ``N`` cars, one batched kernel.
+
+The scalar env is this engine with ``N = 1``; the Gymnasium vector env and the
+stable-baselines3 adapter are it with ``N`` cars. It owns, per car: the
+kernel state (:class:`~suspension.simulator.BatchSimulator`), the road of the
+current episode tabulated at the kernel's sample times, a random generator,
+pre-drawn sensor noise, the ISO 2631 Wk filter of the reward, the body
+velocity estimate and the episode clocks.
+
+Observation (normalised, clipped to +-:data:`OBS_CLIP`), in order:
+
+========================  ======================================  =========
+slot                      signal                                  scale
+========================  ======================================  =========
+``body_accel``            body acceleration (accelerometer)       5 m/s^2
+``travel``                suspension travel (+ rebound)           0.08 m
+``travel_rate``           its rate                                1 m/s
+``strut_pressure``        strut pressure less the static one      3 MPa
+``coil_current``          solenoid coil current (driver sense)    as action
+``last_action``           the action held over the last period    1
+``body_velocity_est``     leaky integral of the measured accel    0.5 m/s
+========================  ======================================  =========
+
+then ``preview_points`` road elevations ahead (less the one under the
+tyre, over 0.05 m) if ``preview_s > 0``, then the full state less its rest
+value over :func:`state_scale` if ``full_state``. The coil current and last
+action carry the valve's slow state (its 78 ms coil lag), which keeps the
+sensor observation close to Markov; ``full_state`` makes it exactly so.
+
+Reward: ``-sum_k w_k c_k`` over the terms (each dimensionless):
+``comfort = (a_wk / 1 m/s^2)^2`` with the Wk-weighted body acceleration
+(ISO 2631-1, filtered online at the control rate; the weighting's 100 Hz band
+limit lies above the Nyquist frequency and is left out);
+``travel = (max(|travel| - band, 0) / 0.02 m)^2``;
+``tyre_load = ((F_tyre - F_static) / F_static)^2``;
+``power = P_hydraulic / 1 kW``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import scipy.signal as sps
+from numba import njit
+
+from suspension.metrics import WK_PARAMS, _wk_analog
+from suspension.plant import N_PLANT_STATES, PP, PlantParams, Y, pack_plant_params
+from suspension.plant_model import Plant
+from suspension.quarter_car import QuarterCarParams
+from suspension.road import FadeIn, Road, iso8608, make_road
+from suspension.simulator import BatchSimulator, reduced_equilibrium
+from suspension.strut import StrutParams
+
+from .config import EnvConfig
+
+OBS_NAMES = (
+    "body_accel",
+    "travel",
+    "travel_rate",
+    "strut_pressure",
+    "coil_current",
+    "last_action",
+    "body_velocity_est",
+)
+N_SENSOR_OBS = len(OBS_NAMES)
+OBS_CLIP = 10.0
+REWARD_TERMS = ("comfort", "travel", "tyre_load", "power")
+#: Sensors that carry noise: accelerometer, travel, travel rate, pressure (their scales).
+NOISY_SCALES = np.array([5.0, 0.08, 1.0, 3e6])
+#: Time constant of the ECU's leaky integrator for the body velocity, s.
+VELOCITY_ESTIMATE_TAU_S = 1.0
+PREVIEW_SCALE_M = 0.05
+ROAD_DX_M = 0.05
+
+
+def state_scale() -> np.ndarray:
+    """Scale of each state's excursion from rest, for the ``full_state`` observation."""
+    from suspension.plant import X
+    from suspension.valve_model import VX
+
+    s = np.empty(N_PLANT_STATES)
+    s[VX.I_SOL] = 0.8
+    s[[VX.X_P]] = 1e-4
+    s[[VX.V_P, VX.V_S]] = 0.1
+    s[[VX.Z_P, VX.Z_S]] = 1e-7
+    s[VX.X_S] = 1e-3
+    s[VX.P1 : VX.P6 + 1] = 5e6
+    s[X.P_CYL] = 3e6
+    s[X.V_GAS] = 1e-4
+    s[[X.Z_BODY, X.Z_WHEEL]] = 0.1
+    s[[X.V_BODY, X.V_WHEEL]] = 1.0
+    return s
+
+
+def wk_sos(fs_Hz: float) -> np.ndarray:
+    """Second-order sections of the Wk weighting at sample rate ``fs_Hz`` (bilinear).
+
+    Below 250 Hz the 100 Hz band-limiting low-pass, above the Nyquist
+    frequency, is left out.
+    """
+    num, den = _wk_analog()
+    if fs_Hz < 250.0:
+        w2 = 2 * math.pi * WK_PARAMS["f2"]
+        num = np.polydiv(num, [w2**2])[0]
+        den = np.polydiv(den, [1, w2 * math.sqrt(2.0), w2**2])[0]
+    z, p, k = sps.tf2zpk(num, den)
+    return sps.zpk2sos(*sps.bilinear_zpk(z, p, k, fs_Hz))
+
+
+@njit(cache=True)
+def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
+    """One sample through second-order sections (transposed direct form II), state in ``zi``."""
+    for s in range(sos.shape[0]):
+        b0, b1, b2, a0, a1, a2 = sos[s]
+        y = (b0 * x + zi[s, 0]) / a0
+        zi[s, 0] = (b1 * x - a1 * y) / a0 + zi[s, 1]
+        zi[s, 1] = (b2 * x - a2 * y) / a0
+        x = y
+    return x
+
+
+@njit(cache=True)
+def _post_step(
+    mask,
+    out,
+    y,
+    rest,
+    action,
+    noise,
+    step,
+    sos,
+    wk_zi,
+    v_est,
+    lift_off_s,
+    failed,
+    p_static,
+    f_static,
+    rated_A,
+    dt,
+    band_m,
+    stop_speed,
+    max_lift_s,
+    bump_m,
+    weights,
+    obs,
+    terms,
+    reward,
+    terminated,
+):
+    """Observation, reward terms and termination of every car after a step (compiled)."""
+    alpha = math.exp(-dt / VELOCITY_ESTIMATE_TAU_S)
+    for b in range(out.shape[0]):
+        if not mask[b]:
+            continue
+        k = step[b]
+        if failed[b]:
+            reward[b] = 0.0
+            terminated[b] = True
+            for j in range(4):
+                terms[b, j] = 0.0
+            continue
+        a = out[b, Y.BODY_ACCEL]
+        travel = out[b, Y.TRAVEL]
+        rate = out[b, Y.TRAVEL_RATE]
+        a_m = a + noise[b, k, 0]
+        v_est[b] = alpha * v_est[b] + dt * a_m
+        obs[b, 0] = a_m / 5.0
+        obs[b, 1] = (travel + noise[b, k, 1]) / 0.08
+        obs[b, 2] = (rate + noise[b, k, 2]) / 1.0
+        obs[b, 3] = (out[b, Y.STRUT_PRESSURE] - p_static[b] + noise[b, k, 3]) / 3e6
+        obs[b, 4] = 2.0 * y[b, 0] / rated_A - 1.0
+        obs[b, 5] = action[b]
+        obs[b, 6] = v_est[b] / 0.5
+        a_wk = _sos_step(sos, wk_zi[b], a)
+        over = max(abs(travel) - band_m, 0.0) / 0.02
+        dtyre = (out[b, Y.TYRE_LOAD] - f_static[b]) / f_static[b]
+        terms[b, 0] = a_wk * a_wk
+        terms[b, 1] = over * over
+        terms[b, 2] = dtyre * dtyre
+        terms[b, 3] = max(out[b, Y.HYDRAULIC_POWER], 0.0) / 1000.0
+        r = 0.0
+        for j in range(4):
+            r -= weights[j] * terms[b, j]
+        reward[b] = r
+        if out[b, Y.TYRE_LOAD] <= 0.0:
+            lift_off_s[b] += dt
+        else:
+            lift_off_s[b] = 0.0
+        hit = travel <= -bump_m[b] and rate < -stop_speed
+        terminated[b] = hit or lift_off_s[b] > max_lift_s
+    for b in range(obs.shape[0]):
+        if not mask[b]:
+            continue
+        for j in range(obs.shape[1]):
+            v = obs[b, j]
+            if not math.isfinite(v):
+                v = 0.0
+            obs[b, j] = min(max(v, -OBS_CLIP), OBS_CLIP)
+
+
+@njit(cache=True)
+def _gather_windows(z, dz, start, z_out, dz_out):
+    """``z_out[b] = z[b, start[b] : start[b] + n]`` (and the same for ``dz``), every car."""
+    n = z_out.shape[1]
+    for b in range(z.shape[0]):
+        s = start[b]
+        for j in range(n):
+            z_out[b, j] = z[b, s + j]
+            dz_out[b, j] = dz[b, s + j]
+
+
+@functools.lru_cache(maxsize=256)
+def _full_rest(params: PlantParams) -> tuple[np.ndarray, float]:
+    """Rest state and current of the full plant for a randomised car (cached)."""
+    eq = Plant(params).equilibrium()
+    return eq.state.copy(), eq.current_A
+
+
+class SuspensionBatch:
+    """``n_cars`` ActiveSuspension episodes advanced together."""
+
+    def __init__(self, config: EnvConfig, n_cars: int) -> None:
+        self.config = c = config
+        self.n_cars = n_cars
+        self.plant = Plant()
+        self.sim = BatchSimulator(
+            self.plant, n_cars, valve_model=c.valve_model,
+            control_period_s=c.control_period_s, physics_step_s=c.physics_step_s,
+        )  # fmt: skip
+        self.rated_A = self.plant.params.valve.solenoid.rated_current_A
+        self.n_steps = c.episode_steps
+        self.dt = c.control_period_s
+        n_preview = c.preview_points if c.preview_s > 0 else 0
+        self.n_preview = n_preview
+        self.obs_dim = N_SENSOR_OBS + n_preview + (N_PLANT_STATES if c.full_state else 0)
+        ns = self.sim.n_road_samples
+        self.n_road_samples = ns
+        # road samples of the whole episode, per car, at the kernel's sample times
+        stride = self.sim.n_substeps if c.valve_model == "full" else 2 * self.sim.n_substeps
+        self._stride = stride
+        n_tab = stride * (self.n_steps - 1) + ns
+        self._offs = self.sim.road_sample_times()[0]  # at t = 0
+        self._t_tab = self._offs[0] + np.arange(n_tab) * (
+            self._offs[1] - self._offs[0] if ns > 1 else 0
+        )
+        self._t_ctrl = np.arange(self.n_steps + 1) * self.dt
+        self.road_z = np.zeros((n_cars, n_tab))
+        self.road_dz = np.zeros((n_cars, n_tab))
+        self._z_win = np.zeros((n_cars, ns))
+        self._dz_win = np.zeros((n_cars, ns))
+        self.road_ctrl = np.zeros((n_cars, self.n_steps + 1, 2))
+        self.road_preview = np.zeros((n_cars, self.n_steps + 1, max(n_preview, 1)))
+        self.rngs = [np.random.default_rng() for _ in range(n_cars)]
+        self.noise = np.zeros((n_cars, self.n_steps + 1, 4))
+        self.step_count = np.zeros(n_cars, dtype=np.int64)
+        self.current_A = np.zeros(n_cars)
+        self.action = np.zeros(n_cars)
+        self.v_est = np.zeros(n_cars)
+        self.lift_off_s = np.zeros(n_cars)
+        self.sos = wk_sos(1.0 / self.dt)
+        self.wk_zi = np.zeros((n_cars, self.sos.shape[0], 2))
+        self.p_static = np.zeros(n_cars)
+        self.f_static = np.zeros(n_cars)
+        self.rest = np.tile(self.sim.rest_state, (n_cars, 1))
+        self.rest_current_A = np.full(n_cars, self.sim.rest_current_A)
+        self.weights = np.array([c.reward_weights[k] for k in REWARD_TERMS])
+        self.obs = np.zeros((n_cars, self.obs_dim))
+        self.terms = np.zeros((n_cars, 4))
+        self.reward = np.zeros(n_cars)
+        self.terminated = np.zeros(n_cars, dtype=bool)
+        self.truncated = np.zeros(n_cars, dtype=bool)
+        self.road_info = ["" for _ in range(n_cars)]
+        self._fixed_road = self._fixed_road_tables() if c.road != "random" else None
+        self._state_scale = state_scale()
+        self._out = np.zeros((n_cars, len(Y)))
+
+    # --- episodes ------------------------------------------------------------------
+
+    def seed(self, car: int, seed: int | None) -> None:
+        """Give ``car`` a fresh generator (``seed`` None: from the OS)."""
+        self.rngs[car] = np.random.default_rng(seed)
+
+    def _fixed_road_tables(self):
+        c = self.config
+        road = c.road if isinstance(c.road, Road) else make_road(c.road, **c.road_kwargs)
+        if c.fade_in_s > 0:
+            road = FadeIn(road, c.fade_in_s)
+        return self._tabulate(road), repr(road)
+
+    def _tabulate(self, road: Road):
+        t_prev = self._t_ctrl[:, None] + self._preview_offsets()[None, :]
+        return (
+            np.asarray(road.elevation(self._t_tab), dtype=float),
+            np.asarray(road.rate(self._t_tab), dtype=float),
+            np.stack([road.elevation(self._t_ctrl), road.rate(self._t_ctrl)], axis=1),
+            np.asarray(road.elevation(t_prev), dtype=float) * np.ones_like(t_prev),
+        )
+
+    def _preview_offsets(self) -> np.ndarray:
+        c = self.config
+        if self.n_preview == 0:
+            return np.zeros(1)
+        return c.preview_s * np.arange(1, self.n_preview + 1) / self.n_preview
+
+    def _random_road_tables(self, rng: np.random.Generator):
+        """An ISO 8608 road of a random class and speed, linear between its 5 cm samples."""
+        c = self.config
+        cls = c.road_classes[int(rng.integers(len(c.road_classes)))]
+        speed = float(rng.uniform(*c.speed_range_m_s))
+        seed = int(rng.integers(2**31))
+        horizon = self.n_steps * self.dt + c.preview_s + 0.1
+        length = speed * horizon + 2 * ROAD_DX_M
+        prof = iso8608(cls, length, ROAD_DX_M, seed)
+        xs = np.arange(prof.size) * ROAD_DX_M
+        slope = np.diff(prof) / ROAD_DX_M
+
+        def fade(t):
+            if c.fade_in_s <= 0:
+                return np.ones_like(t), np.zeros_like(t)
+            tau = np.clip(t / c.fade_in_s, 0.0, 1.0)
+            return tau * tau * (3 - 2 * tau), 6 * tau * (1 - tau) / c.fade_in_s
+
+        def elev(t):
+            s, _ = fade(t)
+            return s * np.interp(speed * t, xs, prof)
+
+        def rate(t):
+            s, ds = fade(t)
+            k = np.clip((speed * t / ROAD_DX_M).astype(np.int64), 0, slope.size - 1)
+            return ds * np.interp(speed * t, xs, prof) + s * speed * slope[k]
+
+        t_prev = self._t_ctrl[:, None] + self._preview_offsets()[None, :]
+        tables = (
+            elev(self._t_tab), rate(self._t_tab),
+            np.stack([elev(self._t_ctrl), rate(self._t_ctrl)], axis=1), elev(t_prev),
+        )  # fmt: skip
+        return tables, f"ISO 8608 class {cls} at {speed:.1f} m/s (profile seed {seed})"
+
+    def reset_cars(self, cars: np.ndarray) -> None:
+        """Start a new episode for each of ``cars`` (indices), drawing from its generator."""
+        c = self.config
+        for b in np.atleast_1d(cars):
+            rng = self.rngs[b]
+            if self._fixed_road is None:
+                (z, dz, ctrl, prev), info = self._random_road_tables(rng)
+            else:
+                (z, dz, ctrl, prev), info = self._fixed_road
+            self.road_z[b], self.road_dz[b], self.road_ctrl[b] = z, dz, ctrl
+            if self.n_preview:
+                self.road_preview[b] = prev
+            self.road_info[b] = info
+            self._reset_vehicle(b, rng)
+            if c.sensor_noise > 0:
+                self.noise[b] = rng.normal(0.0, 1.0, (self.n_steps + 1, 4)) * (
+                    c.sensor_noise * NOISY_SCALES
+                )
+            self.step_count[b] = 0
+            self.v_est[b] = 0.0
+            self.lift_off_s[b] = 0.0
+            self.wk_zi[b] = 0.0
+            self.action[b] = 2.0 * self.rest_current_A[b] / self.rated_A - 1.0
+            self.current_A[b] = self.rest_current_A[b]
+            self.terminated[b] = self.truncated[b] = False
+        self.sim.reset(np.atleast_1d(cars), self.rest[np.atleast_1d(cars)])
+        self._observe(np.atleast_1d(cars))
+
+    def _reset_vehicle(self, b: int, rng: np.random.Generator) -> None:
+        c = self.config
+        nominal = self.plant.params
+        spread = c.vehicle_randomisation
+        for _attempt in range(10):
+            f = rng.uniform(1 - spread, 1 + spread, 3) if spread > 0 else np.ones(3)
+            f = np.round(f, 3)  # a thousandth: keeps the full valve's rest states cacheable
+            if spread == 0:
+                break
+            params = PlantParams(
+                strut=StrutParams(precharge_Pa=nominal.strut.precharge_Pa * f[2]),
+                car=QuarterCarParams(
+                    sprung_mass_kg=nominal.car.sprung_mass_kg * f[0],
+                    tyre_stiffness_N_m=nominal.car.tyre_stiffness_N_m * f[1],
+                ),
+            )
+            try:
+                if c.valve_model == "full":
+                    rest, i_rest = _full_rest(params)
+                else:
+                    rest, i_rest = reduced_equilibrium(Plant(params), self.sim.reduced_valve)
+                break
+            except RuntimeError:  # no static equilibrium found for this draw: draw again
+                continue
+        else:
+            raise RuntimeError("vehicle_randomisation: 10 draws without a static equilibrium")
+        if spread > 0:
+            self.sim.pp[b] = pack_plant_params(params)[1]
+            self.rest[b] = rest
+            self.rest_current_A[b] = i_rest
+        else:
+            self.sim.pp[b] = self.plant.pp
+            self.rest[b] = self.sim.rest_state
+            self.rest_current_A[b] = self.sim.rest_current_A
+        pp = self.sim.pp[b]
+        self.p_static[b] = pp[PP.M_S] * pp[PP.G] / pp[PP.A_PISTON]
+        self.f_static[b] = (pp[PP.M_S] + pp[PP.M_U]) * pp[PP.G]
+
+    # --- stepping --------------------------------------------------------------------
+
+    def step(self, action: np.ndarray) -> None:
+        """Advance every car one control period with ``action`` (normalised, (N,))."""
+        a = np.asarray(action, dtype=float).reshape(self.n_cars)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a}")
+        a = np.clip(a, -1.0, 1.0)
+        self.action[:] = a
+        self.current_A[:] = 0.5 * (a + 1.0) * self.rated_A
+        k = np.minimum(self.step_count, self.n_steps - 1)
+        _gather_windows(self.road_z, self.road_dz, k * self._stride, self._z_win, self._dz_win)
+        self.sim.advance(self.current_A, self._z_win, self._dz_win)
+        self.step_count += 1
+        self._observe(None)
+        self.truncated[:] = self.step_count >= self.n_steps
+
+    def _observe(self, cars: np.ndarray | None) -> None:
+        k = np.minimum(self.step_count, self.n_steps)
+        rows = np.arange(self.n_cars)
+        road = self.road_ctrl[rows, k]
+        out = self.sim.outputs(self.current_A, road[:, 0], road[:, 1])
+        self._out = out
+        failed = self.sim.failed()
+        mask = np.ones(self.n_cars, dtype=bool) if cars is None else np.isin(rows, cars)
+        obs = np.zeros((self.n_cars, N_SENSOR_OBS))
+        _post_step(
+            mask, out, self.sim.y, self.rest, self.action, self.noise, k, self.sos, self.wk_zi,
+            self.v_est, self.lift_off_s, failed, self.p_static, self.f_static, self.rated_A,
+            self.dt, self.config.comfort_band_m, self.config.stop_impact_speed_m_s,
+            self.config.max_lift_off_s, self.sim.pp[:, PP.BUMP], self.weights,
+            obs, self.terms, self.reward, self.terminated,
+        )  # fmt: skip
+        sel = rows if cars is None else np.asarray(cars)
+        if cars is not None:  # a reset: its observation, no reward, not terminated
+            self.reward[sel] = 0.0
+            self.terms[sel] = 0.0
+            self.terminated[sel] = False
+        full = self.obs
+        full[sel, :N_SENSOR_OBS] = obs[sel]
+        col = N_SENSOR_OBS
+        if self.n_preview:
+            prev = self.road_preview[sel, k[sel]] - road[sel, :1]
+            full[sel, col : col + self.n_preview] = np.clip(
+                prev / PREVIEW_SCALE_M, -OBS_CLIP, OBS_CLIP
+            )
+            col += self.n_preview
+        if self.config.full_state:
+            st = (self.sim.y[sel] - self.rest[sel]) / self._state_scale
+            full[sel, col:] = np.clip(np.nan_to_num(st), -OBS_CLIP, OBS_CLIP)
+
+    # --- copies ----------------------------------------------------------------------
+
+    _STATE = (
+        "road_z", "road_dz", "road_ctrl", "road_preview", "rngs", "noise", "step_count",
+        "current_A", "action", "v_est", "lift_off_s", "wk_zi", "p_static", "f_static", "rest",
+        "rest_current_A", "obs", "terms", "reward", "terminated", "truncated", "road_info", "_out",
+    )  # fmt: skip
+    _SIM_STATE = ("y", "t", "status", "pp")
+
+    def state_dict(self) -> dict:
+        """Everything that changes while stepping, for pickling (deep copies)."""
+        import copy
+
+        d = {k: copy.deepcopy(getattr(self, k)) for k in self._STATE}
+        d["sim"] = {k: getattr(self.sim, k).copy() for k in self._SIM_STATE}
+        return d
+
+    def load_state_dict(self, d: dict) -> None:
+        """Restore :meth:`state_dict`'s output into an engine of the same configuration."""
+        import copy
+
+        for k in self._STATE:
+            setattr(self, k, copy.deepcopy(d[k]))
+        for k in self._SIM_STATE:
+            getattr(self.sim, k)[:] = d["sim"][k]
+
+    # --- views -----------------------------------------------------------------------
+
+    def observations(self) -> np.ndarray:
+        """Observations (N, obs_dim), float32."""
+        return self.obs.astype(np.float32)
+
+    def infos(self) -> dict[str, np.ndarray]:
+        """Unscaled signals, physical state, reward terms and status of every car."""
+        out = self._out.copy()  # one private copy; the entries are views of it
+        terms = self.terms.copy()
+        return {
+            "state": self.sim.y.copy(),
+            "time_s": self.step_count * self.dt,
+            "current_A": self.current_A.copy(),
+            "body_accel_m_s2": out[:, Y.BODY_ACCEL],
+            "travel_m": out[:, Y.TRAVEL],
+            "travel_rate_m_s": out[:, Y.TRAVEL_RATE],
+            "tyre_load_N": out[:, Y.TYRE_LOAD],
+            "strut_pressure_Pa": out[:, Y.STRUT_PRESSURE],
+            "hydraulic_power_W": out[:, Y.HYDRAULIC_POWER],
+            "body_velocity_m_s": out[:, Y.BODY_VELOCITY],
+            "reward_terms": {k: terms[:, j] for j, k in enumerate(REWARD_TERMS)},
+            "diverged": self.sim.failed().copy(),
+        }

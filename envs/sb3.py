@@ -1,0 +1,87 @@
+"""The batched ActiveSuspension engine as a stable-baselines3 ``VecEnv``.
+
+stable-baselines3 trains on its own ``VecEnv`` API, not on Gymnasium's
+``VectorEnv``: it wants ``dones`` (terminated or truncated), a list of info
+dicts, and a sub-env that ends to be reset at once, with its last
+observation in ``infos[i]["terminal_observation"]`` and
+``infos[i]["TimeLimit.truncated"]`` set when the time limit ended it. This
+adapter gives that on top of :class:`~envs.core.SuspensionBatch`, so a PPO run
+steps N cars with one batched kernel call, not N Python environments.
+
+Seeding follows stable-baselines3: ``venv.seed(s)`` seeds sub-env ``k`` with
+``s + k`` at the next reset.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+from .active_suspension import ACTION_SPACE, observation_space, scalar_info
+from .config import EnvConfig
+from .core import SuspensionBatch
+
+
+class SB3VecEnv(VecEnv):
+    """``num_envs`` quarter cars as one stable-baselines3 ``VecEnv`` (keywords: EnvConfig)."""
+
+    def __init__(self, num_envs: int = 8, **kwargs: Any) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.core = SuspensionBatch(self.config, int(num_envs))
+        self.render_mode = None
+        super().__init__(int(num_envs), observation_space(self.core.obs_dim), ACTION_SPACE)
+        self._actions = np.zeros(self.num_envs)
+        self._started = False
+
+    def reset(self) -> np.ndarray:
+        seeds = self._seeds
+        for k in range(self.num_envs):
+            if seeds[k] is not None or not self._started:
+                self.core.seed(k, seeds[k])
+        self._started = True
+        self._reset_seeds()
+        self.core.reset_cars(np.arange(self.num_envs))
+        return self.core.observations()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, dtype=float).reshape(self.num_envs)
+
+    def step_wait(self):
+        c = self.core
+        c.step(self._actions)
+        obs = c.observations()
+        rewards = c.reward.astype(np.float32)
+        terminated = c.terminated.copy()
+        truncated = c.truncated & ~terminated
+        dones = terminated | truncated
+        infos: list[dict] = [{} for _ in range(self.num_envs)]
+        ended = np.flatnonzero(dones)
+        if ended.size:
+            batch_info = c.infos()
+            for k in ended:
+                infos[k] = scalar_info(batch_info, k)
+                infos[k]["terminal_observation"] = obs[k].copy()
+                infos[k]["TimeLimit.truncated"] = bool(truncated[k])
+            c.reset_cars(ended)
+            obs = c.observations()
+        return obs, rewards, dones, infos
+
+    def close(self) -> None:
+        pass
+
+    # Attribute access as stable-baselines3 expects of a VecEnv of identical sub-envs.
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *args, indices=None, **kwargs) -> list[Any]:
+        return [getattr(self, method_name)(*args, **kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]

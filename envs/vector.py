@@ -1,0 +1,91 @@
+"""The natively batched ActiveSuspension environment: N cars, one batched kernel call a step.
+
+A :class:`gymnasium.vector.VectorEnv` with Gymnasium's default autoreset
+mode (next step): a sub-env that ends returns its last observation with
+``terminated`` or ``truncated``; the step after, it is reset and returns its
+first observation with reward 0. ``reset(seed=s)`` seeds sub-env ``k`` with
+``s + k``, so that it equals a scalar env reset with that seed, step for step.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .active_suspension import ACTION_SPACE, observation_space
+from .config import EnvConfig
+from .core import SuspensionBatch
+
+
+class ActiveSuspensionVectorEnv(VectorEnv):
+    """``num_envs`` quarter cars stepped together by the batched kernel."""
+
+    metadata: ClassVar[dict] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None, **kwargs: Any) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError("the vector env does not render; render a scalar env instead")
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.num_envs = int(num_envs)
+        self.core = SuspensionBatch(self.config, self.num_envs)
+        self.single_observation_space = observation_space(self.core.obs_dim)
+        self.single_action_space = ACTION_SPACE
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.render_mode = None
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._kwargs = kwargs
+        self._started = False
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        if seed is not None:
+            seeds = [seed + k for k in range(self.num_envs)] if isinstance(seed, int) else seed
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or {self.num_envs} ints, got {seed!r}")
+            for k, s in enumerate(seeds):
+                self.core.seed(k, s)
+        elif not self._started:
+            for k in range(self.num_envs):
+                self.core.seed(k, None)
+        self._started = True
+        self.core.reset_cars(np.arange(self.num_envs))
+        self._autoreset[:] = False
+        return self.core.observations(), self.core.infos()
+
+    def step(self, actions):
+        a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
+        if a.shape[1] != 1:
+            raise ValueError(f"actions must be ({self.num_envs}, 1), got {np.shape(actions)}")
+        c = self.core
+        c.step(a[:, 0])
+        done_before = np.flatnonzero(self._autoreset)
+        if done_before.size:
+            c.reset_cars(done_before)
+        term = c.terminated.copy()
+        trunc = c.truncated.copy()
+        term[done_before] = trunc[done_before] = False
+        self._autoreset = term | trunc
+        return c.observations(), c.reward.copy(), term, trunc, c.infos()
+
+    def __getstate__(self):
+        return {"kwargs": self._kwargs, "num_envs": self.num_envs, "core": self.core.state_dict(),
+                "autoreset": self._autoreset.copy(), "started": self._started}  # fmt: skip
+
+    def __setstate__(self, state):
+        self.__init__(state["num_envs"], **state["kwargs"])
+        self.core.load_state_dict(state["core"])
+        self._autoreset = state["autoreset"]
+        self._started = state["started"]
+
+
+def make_vec(num_envs: int, **kwargs: Any) -> ActiveSuspensionVectorEnv:
+    """``gymnasium.make_vec("ActiveSuspension-v0", num_envs, "vector_entry_point", **kwargs)``."""
+    return gym.make_vec(
+        "ActiveSuspension-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+    )

@@ -1,0 +1,240 @@
+"""The ActiveSuspension environments: checkers, seeding, batching, robustness, copies, SB3."""
+
+import copy
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401  (registers ActiveSuspension-v0)
+from envs.active_suspension import ActiveSuspensionEnv
+from envs.config import EnvConfig
+from envs.core import REWARD_TERMS, wk_sos
+from envs.sb3 import SB3VecEnv
+from envs.vector import ActiveSuspensionVectorEnv
+
+FAST = {"valve_model": "reduced", "episode_s": 2.0}
+
+
+def make(**kw):
+    return gym.make("ActiveSuspension-v0", **(FAST | kw))
+
+
+def test_gymnasium_and_sb3_checkers_pass_without_warnings():
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check(make().unwrapped)
+        gym_check(make(valve_model="full", episode_s=0.5).unwrapped)
+        sb3_check(make(preview_s=0.5, sensor_noise=0.01).unwrapped)
+
+
+def test_make_vec_uses_the_native_vector_env():
+    venv = gym.make_vec("ActiveSuspension-v0", num_envs=3,
+                        vectorization_mode="vector_entry_point", **FAST)  # fmt: skip
+    assert isinstance(venv, ActiveSuspensionVectorEnv)
+    obs, _ = venv.reset(seed=0)
+    assert obs.shape == (3, venv.single_observation_space.shape[0])
+
+
+def rollout_scalar(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    rows = [(obs, 0.0, False, False)]
+    for a in actions:
+        obs, r, te, tr, _ = env.step(a)
+        rows.append((obs, r, te, tr))
+        if te or tr:
+            obs, _ = env.reset()
+            rows.append((obs, 0.0, False, False))  # what the vector env returns next
+    return rows
+
+
+def test_same_seed_same_actions_same_everything_and_sub_env_k_equals_a_scalar_env():
+    rng = np.random.default_rng(5)
+    n_steps, n_envs, seed = 230, 3, 11  # 2 s episodes: crosses an autoreset
+    actions = rng.uniform(-1, 1, (n_steps, n_envs, 1))
+    kw = FAST | {"sensor_noise": 0.02, "vehicle_randomisation": 0.1, "preview_s": 0.3}
+    venv = ActiveSuspensionVectorEnv(n_envs, **kw)
+    obs0, _ = venv.reset(seed=seed)
+    vec = [obs0]
+    vec_r = []
+    for a in actions:
+        o, r, te, tr, _ = venv.step(a)
+        vec.append(o)
+        vec_r.append(r)
+    vec, vec_r = np.array(vec), np.array(vec_r)
+    for k in range(n_envs):
+        env = ActiveSuspensionEnv(**kw)
+        obs, _ = env.reset(seed=seed + k)
+        np.testing.assert_array_equal(obs, vec[0, k])
+        pending = False
+        for j, a in enumerate(actions[:, k]):
+            if pending:
+                obs, _ = env.reset()
+                r = 0.0
+                pending = False
+            else:
+                obs, r, te, tr, _ = env.step(a)
+                pending = te or tr
+            np.testing.assert_array_equal(obs, vec[j + 1, k], err_msg=f"env {k} step {j}")
+            assert r == pytest.approx(vec_r[j, k], rel=1e-6, abs=1e-7)
+    # the same seed again: the same numbers
+    venv2 = ActiveSuspensionVectorEnv(n_envs, **kw)
+    np.testing.assert_array_equal(venv2.reset(seed=seed)[0], vec[0])
+    for j, a in enumerate(actions[:20]):
+        np.testing.assert_array_equal(venv2.step(a)[0], vec[j + 1])
+
+
+def test_random_policy_50000_steps_over_mixed_roads_stays_finite_and_in_space():
+    n_envs = 50
+    venv = ActiveSuspensionVectorEnv(
+        n_envs, valve_model="reduced", episode_s=2.0, road_classes=("A", "B", "C", "D", "E"),
+        speed_range_m_s=(5.0, 40.0), vehicle_randomisation=0.2, sensor_noise=0.05, preview_s=0.5,
+    )  # fmt: skip
+    space = venv.single_observation_space
+    obs, _ = venv.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(1000):
+        obs, r, _te, _tr, info = venv.step(rng.uniform(-1.5, 1.5, (n_envs, 1)))
+        assert np.all(np.isfinite(obs)) and np.all(np.isfinite(r))
+        assert np.all(obs >= space.low) and np.all(obs <= space.high)
+        assert not info["diverged"].any()
+
+
+def test_full_valve_env_runs_a_rough_episode_without_diverging():
+    env = make(valve_model="full", road_classes=("D",), speed_range_m_s=(15.0, 15.0),
+               episode_s=1.5)  # fmt: skip
+    env.reset(seed=0)
+    for _ in range(150):
+        _, r, _te, tr, info = env.step(np.array([-0.14]))
+        assert not info["diverged"] and np.isfinite(r)
+    assert tr
+
+
+def test_actions_are_clipped_and_nan_is_refused():
+    env = make()
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([5.0]))
+    assert info["current_A"] == pytest.approx(0.8)
+    _, _, _, _, info = env.step(np.array([-5.0]))
+    assert info["current_A"] == 0.0
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan]))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.inf]))
+
+
+def test_info_carries_state_signals_and_every_reward_term():
+    env = make(reward_weights={"comfort": 2.0, "power": 0.0})
+    env.reset(seed=1)
+    _, r, _, _, info = env.step(np.array([0.3]))
+    assert info["state"].shape == (19,)
+    assert set(info["reward_terms"]) == set(REWARD_TERMS)
+    w = env.unwrapped.config.reward_weights
+    assert r == pytest.approx(-sum(w[k] * v for k, v in info["reward_terms"].items()))
+    assert info["body_accel_m_s2"] == pytest.approx(info["body_accel_m_s2"])
+    assert 0 < info["strut_pressure_Pa"] < 2e7
+
+
+def test_configuration_is_validated():
+    with pytest.raises(TypeError, match="not_a_keyword"):
+        make(not_a_keyword=1)
+    with pytest.raises(ValueError, match="control_period_s"):
+        make(control_period_s=0.0105)  # not a multiple of the 2 ms step
+    with pytest.raises(ValueError, match="valve_model"):
+        make(valve_model="magic")
+    with pytest.raises(ValueError, match="road_classes"):
+        make(road_classes=("Z",))
+    with pytest.raises(ValueError, match="reward_weights"):
+        make(reward_weights={"speed": 1.0})
+    with pytest.raises(ValueError, match="sensor_noise"):
+        EnvConfig(sensor_noise=-0.1)
+
+
+def test_a_named_road_every_episode():
+    kw = {"height_m": 0.05, "length_m": 0.5, "speed_m_s": 10.0, "start_s": 0.5}
+    env = make(road="bump", road_kwargs=kw)
+    env.reset(seed=0)
+    peak = 0.0
+    for _ in range(100):
+        _, _, _te, _, info = env.step(np.array([-0.14]))
+        peak = max(peak, abs(info["body_accel_m_s2"]))
+    assert peak > 1.0  # the bump is felt
+
+
+def test_termination_on_a_hard_bump_stop_strike():
+    kw = {"height_m": 0.1, "speed_m_s": 20.0, "start_s": 0.3, "rise_length_m": 0.05}
+    env = make(road="step", road_kwargs=kw, fade_in_s=0.0)
+    env.reset(seed=0)
+    for _ in range(200):
+        _, _, te, _tr, info = env.step(np.array([-1.0]))
+        if te:
+            break
+    assert te and info["travel_m"] <= -0.07
+
+
+def test_pickle_and_deepcopy_continue_identically():
+    env = make(sensor_noise=0.01).unwrapped
+    env.reset(seed=3)
+    for _ in range(10):
+        env.step(np.array([0.1]))
+    for copier in (lambda e: pickle.loads(pickle.dumps(e)), copy.deepcopy):
+        clone = copier(env)
+        for _ in range(5):
+            a, b = env.step(np.array([0.2]))[0], clone.step(np.array([0.2]))[0]
+            np.testing.assert_array_equal(a, b)
+    venv = ActiveSuspensionVectorEnv(2, **FAST)
+    venv.reset(seed=0)
+    twin = pickle.loads(pickle.dumps(venv))
+    np.testing.assert_array_equal(venv.step(np.zeros((2, 1)))[0], twin.step(np.zeros((2, 1)))[0])
+
+
+def test_render_rgb_array():
+    env = make(render_mode="rgb_array", preview_s=0.5)
+    env.reset(seed=0)
+    img = env.render()
+    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) >= 4  # sky, road, wheel, body, strut
+    with pytest.raises(ValueError, match="render_mode"):
+        ActiveSuspensionEnv(render_mode="ascii", **FAST)
+
+
+def test_online_wk_filter_matches_the_weighting_gain():
+    from scipy.signal import sosfreqz
+
+    from suspension.metrics import wk_gain
+
+    sos = wk_sos(100.0)
+    f = np.array([1.0, 4.0, 8.0])
+    _, h = sosfreqz(sos, worN=f, fs=100.0)
+    np.testing.assert_allclose(np.abs(h), wk_gain(f), rtol=0.05)
+
+
+def test_sb3_adapter_resets_ended_envs_and_reports_terminal_observations():
+    venv = SB3VecEnv(4, valve_model="reduced", episode_s=0.1)
+    venv.seed(7)
+    obs = venv.reset()
+    for _k in range(10):
+        obs, _r, dones, infos = venv.step(np.zeros((4, 1)))
+    assert dones.all()
+    for info in infos:
+        assert info["TimeLimit.truncated"]
+        assert info["terminal_observation"].shape == obs[0].shape
+
+
+def test_ppo_trains_saves_reloads_and_runs_on_the_batched_reduced_env(tmp_path):
+    from stable_baselines3 import PPO
+
+    venv = SB3VecEnv(16, valve_model="reduced", episode_s=2.0)
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=256, n_epochs=2, seed=0, verbose=0)
+    model.learn(2048)
+    model.save(tmp_path / "ppo")
+    loaded = PPO.load(tmp_path / "ppo")
+    obs = venv.reset()
+    actions, _ = loaded.predict(obs, deterministic=True)
+    assert actions.shape == (16, 1)
+    np.testing.assert_array_equal(actions, model.predict(obs, deterministic=True)[0])

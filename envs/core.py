@@ -66,9 +66,24 @@ OBS_NAMES = (
 )
 N_SENSOR_OBS = len(OBS_NAMES)
 OBS_CLIP = 10.0
+ACCEL_SCALE_M_S2 = 5.0
+TRAVEL_SCALE_M = 0.08
+TRAVEL_RATE_SCALE_M_S = 1.0
+PRESSURE_SCALE_PA = 3e6
+VELOCITY_SCALE_M_S = 0.5
+#: Physical value of one unit of each normalised sensor observation.
+SENSOR_SCALES = {
+    "body_accel": ACCEL_SCALE_M_S2,
+    "travel": TRAVEL_SCALE_M,
+    "travel_rate": TRAVEL_RATE_SCALE_M_S,
+    "strut_pressure": PRESSURE_SCALE_PA,
+    "body_velocity_est": VELOCITY_SCALE_M_S,
+}
 REWARD_TERMS = ("comfort", "travel", "tyre_load", "power")
 #: Sensors that carry noise: accelerometer, travel, travel rate, pressure (their scales).
-NOISY_SCALES = np.array([5.0, 0.08, 1.0, 3e6])
+NOISY_SCALES = np.array(
+    [ACCEL_SCALE_M_S2, TRAVEL_SCALE_M, TRAVEL_RATE_SCALE_M_S, PRESSURE_SCALE_PA]
+)
 #: Time constant of the ECU's leaky integrator for the body velocity, s.
 VELOCITY_ESTIMATE_TAU_S = 1.0
 PREVIEW_SCALE_M = 0.05
@@ -166,13 +181,13 @@ def _post_step(
         rate = out[b, Y.TRAVEL_RATE]
         a_m = a + noise[b, k, 0]
         v_est[b] = alpha * v_est[b] + dt * a_m
-        obs[b, 0] = a_m / 5.0
-        obs[b, 1] = (travel + noise[b, k, 1]) / 0.08
-        obs[b, 2] = (rate + noise[b, k, 2]) / 1.0
-        obs[b, 3] = (out[b, Y.STRUT_PRESSURE] - p_static[b] + noise[b, k, 3]) / 3e6
+        obs[b, 0] = a_m / ACCEL_SCALE_M_S2
+        obs[b, 1] = (travel + noise[b, k, 1]) / TRAVEL_SCALE_M
+        obs[b, 2] = (rate + noise[b, k, 2]) / TRAVEL_RATE_SCALE_M_S
+        obs[b, 3] = (out[b, Y.STRUT_PRESSURE] - p_static[b] + noise[b, k, 3]) / PRESSURE_SCALE_PA
         obs[b, 4] = 2.0 * y[b, 0] / rated_A - 1.0
         obs[b, 5] = action[b]
-        obs[b, 6] = v_est[b] / 0.5
+        obs[b, 6] = v_est[b] / VELOCITY_SCALE_M_S
         a_wk = _sos_step(sos, wk_zi[b], a)
         over = max(abs(travel) - band_m, 0.0) / 0.02
         dtyre = (out[b, Y.TYRE_LOAD] - f_static[b]) / f_static[b]

@@ -34,6 +34,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .fluid import effective_bulk_modulus
 from .plant import N_INPUTS, PP, U, X, plant_rhs
 from .plant_jacobian import jacobian_pattern, plant_jacobian
 from .sparse_lu import EliminationPlan, plan_elimination, sparse_lu_factor, sparse_lu_solve
@@ -74,6 +75,12 @@ def _step_error_scale() -> np.ndarray:
 #: A step whose embedded error estimate exceeds this in a slot is split (see _ros2_step).
 STEP_ERROR_SCALE = _step_error_scale()
 
+#: Below this gauge pressure a chamber is aerated (cavitating): its recovery, when the
+#: cavity closes, is resolved with steps no longer than CAVITATION_STEP_S.
+CAVITATION_PA = -0.02e6
+CAVITATION_STEP_S = 5e-5
+#: Below this gauge pressure the bulk modulus is checked for a 2-fold change in a step.
+LOW_PRESSURE_PA = 1.0e6
 #: A poppet or spool this far past a stop has left physics (steel stops: about 0.5 um).
 MAX_STOP_PENETRATION_M = 20e-6
 #: A poppet or spool faster than this has left physics (their flow-driven speeds: ~0.1 m/s).
@@ -178,19 +185,29 @@ def factor_step_matrix(
     """``w <- LU(I - gamma h J(y, u))``; return how (:data:`FACTOR_SPARSE`, ...).
 
     The sparse no-pivot elimination (:mod:`~suspension.sparse_lu`) first; if a
-    pivot is small, the dense factorisation with partial pivoting.
+    pivot is small, the dense factorisation with partial pivoting. The code is
+    negative if a diagonal entry of ``gamma h J`` exceeds one (a growth the
+    step cannot resolve).
     """  # fmt: skip
     _assemble_step_matrix(y, u, h, vp, pp, w)
+    # A state growing faster than the step resolves (gamma h J_ii > 1: a cavitated
+    # chamber being refilled, its bulk modulus rising with its pressure) would be
+    # damped away by an L-stable step; flag it (negative code) so that it is split.
+    sign = 1
+    for i in range(y.size):
+        if w[i, i] < 0.0:
+            sign = -1
+            break
     if sparse_lu_factor(w, _L_PTR, _L_ROWS, _U_PTR, _U_COLS):
-        return FACTOR_SPARSE
+        return sign * FACTOR_SPARSE
     _assemble_step_matrix(y, u, h, vp, pp, w)
-    return FACTOR_DENSE if lu_factor(w, piv) else FACTOR_FAILED
+    return sign * FACTOR_DENSE if lu_factor(w, piv) else FACTOR_FAILED
 
 
 @njit(cache=True)
 def step_matrix_solve(w: np.ndarray, piv: np.ndarray, how: int, b: np.ndarray) -> None:
     """Solve with the step matrix factored by :func:`factor_step_matrix`, in place."""
-    if how == FACTOR_SPARSE:
+    if abs(how) == FACTOR_SPARSE:
         sparse_lu_solve(w, _L_PTR, _L_ROWS, _U_PTR, _U_COLS, b)
     else:
         lu_solve(w, piv, b)
@@ -302,7 +319,7 @@ def _check_state(y: np.ndarray, vp: np.ndarray) -> tuple[int, int]:
 
 
 @njit(cache=True)
-def _ros2_step(y, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
+def _ros2_step(y, y_old, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
     """One ROS2 step with the bristle bound; return :func:`_check_state`'s verdict.
 
     A step whose embedded error estimate (the second-order result against the
@@ -317,6 +334,20 @@ def _ros2_step(y, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
     code, sig = _check_state(y, vp)
     if code != STATUS_OK:
         return code, sig
+    if how < 0:
+        return STATUS_STEP_ERROR, -1
+    # Near vacuum the oil's bulk modulus (entrained air) changes by decades over
+    # a small pressure change: a cavity closing inside one step is missed by the
+    # linearisation at its start. Split any step over which it changes 2-fold.
+    for s in _PRESSURE_SLOTS:
+        lo = min(y[s], y_old[s])
+        if lo < CAVITATION_PA and h > CAVITATION_STEP_S:
+            return STATUS_STEP_ERROR, s  # an aerated chamber: resolve its recovery
+        if lo < LOW_PRESSURE_PA:
+            b_new = effective_bulk_modulus(y[s], vp[VP.BETA], vp[VP.AIR], vp[VP.N_AIR])
+            b_old = effective_bulk_modulus(y_old[s], vp[VP.BETA], vp[VP.AIR], vp[VP.N_AIR])
+            if b_new > 2.0 * b_old or b_old > 2.0 * b_new:
+                return STATUS_STEP_ERROR, s
     for i in range(y.size):  # y_new - (y_old + h k1) = h (k1 + k2) / 2
         if abs(0.5 * h * (k1[i] + k2[i])) > STEP_ERROR_SCALE[i]:
             return STATUS_STEP_ERROR, i
@@ -340,7 +371,7 @@ def _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
         for i in range(n):
             y_try[i] = y[i]
         how = factor_step_matrix(y, u, dt, vp, pp, w, piv)
-        code, sig = _ros2_step(y, u, dt, vp, pp, w, piv, how, k1, k2, tmp)
+        code, sig = _ros2_step(y, y_try, u, dt, vp, pp, w, piv, how, k1, k2, tmp)
         if code == STATUS_STEP_ERROR and dt <= h_min * (1.0 + 1e-9):
             code = STATUS_OK
         if code == STATUS_OK:
@@ -396,7 +427,7 @@ def _rollout_one(
             last_regime = reg
         for i in range(n):
             y_start[i] = y[i]
-        code, sig = _ros2_step(y, u, h, vp, pp, w, piv, how, k1, k2, tmp)
+        code, sig = _ros2_step(y, y_start, u, h, vp, pp, w, piv, how, k1, k2, tmp)
         if code != STATUS_OK:
             # The step left physics or its error estimate is too large (a poppet
             # striking its seat inside the step, say): cover it with shorter

@@ -138,3 +138,21 @@ def test_control_period_must_be_a_multiple_of_the_physics_step():
         substeps(0.01, 3e-4)
     with pytest.raises(ValueError, match="physics_step_s must be > 0"):
         substeps(0.01, 0.0)
+
+
+def test_a_cavitated_strut_recovers_at_the_default_step(plant):
+    """A 5 cm bump at 10 m/s throws the wheel: the strut cavitates, then refills.
+
+    At the default step, a linearly implicit step over the closing cavity (the
+    aerated oil's bulk modulus rising by decades) would leave the strut stuck
+    at vacuum and the car falling onto its bump stop; the kernel resolves the
+    recovery with shorter steps and follows the reference.
+    """
+    road = Bump(height_m=0.05, length_m=0.5, speed_m_s=10.0, start_s=1.0)
+    t, states = rollout(plant, road, 1.3, control_period_s=0.01)
+    ref = plant.simulate(road, np.concatenate([[0.0], t]), rtol=1e-8, max_step_s=1e-3)
+    p_ref, p = ref.states[X.P_CYL, 1:], states[:, X.P_CYL]
+    assert p_ref.min() < 0  # the reference cavitates too
+    err = np.max(np.abs(p - p_ref)) / np.ptp(p_ref)
+    assert err < 0.15, err
+    assert p[-1] == pytest.approx(p_ref[-1], rel=0.05)

@@ -1,0 +1,104 @@
+"""Passive, skyhook, groundhook and hybrid control of the active strut.
+
+Each asks for a strut force and turns it into a current through the valve's
+static characteristic (:class:`~controllers.base.ValveMap`); a slow ride
+height hold (:class:`~controllers.base.HeightHold`) is added to every one,
+the passive car included, since a pressure-controlled strut at a constant
+current has no static stiffness of its own. Default gains come from
+:func:`controllers.tuning.tune_skyhook` and friends (their docstrings say on
+which roads); rerunning them reproduces these numbers.
+
+- skyhook (Karnopp et al. 1974): ``F = -c_sky v_body``, a damper to the sky;
+- groundhook: ``F = +c_ground v_wheel``, a damper from the wheel to the ground
+  (the strut pushes the body up by what it pushes the wheel down);
+- hybrid: ``F = alpha F_sky + (1 - alpha) F_ground``.
+
+The body velocity is the env's ECU estimate (a leaky integral of the
+measured acceleration); the wheel velocity is it less the travel rate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Controller, HeightHold, Sensors
+
+#: Defaults produced by controllers.tuning (see there): dampers in N s/m, the
+#: ride-height hold's stiffness in N/m (its integral gain is half of it, per s).
+SKYHOOK_C_SKY = 12000.0
+SKYHOOK_HEIGHT_N_M = 40000.0
+GROUNDHOOK_C_GROUND = 500.0
+HYBRID_ALPHA = 0.9
+PASSIVE_HEIGHT_N_M = 4000.0
+
+
+class Passive(Controller):
+    """The constant current that holds the static pressure, with the height hold."""
+
+    name = "passive"
+
+    def __init__(self, config=None, plant=None, height_hold: bool = True,
+                 height_stiffness_N_m: float = PASSIVE_HEIGHT_N_M) -> None:  # fmt: skip
+        super().__init__(config, plant)
+        if not (height_stiffness_N_m >= 0):
+            raise ValueError(f"height_stiffness_N_m must be >= 0, got {height_stiffness_N_m}")
+        k = height_stiffness_N_m
+        self.height = HeightHold(k, 0.5 * k) if height_hold else None
+
+    def act(self, s: Sensors, episode_start: np.ndarray) -> np.ndarray:
+        f = np.zeros_like(s.travel_m)
+        if self.height is not None:
+            f = f + self.height.force(s.travel_m, episode_start, self.dt)
+        return self.valve.current_for_force(f)
+
+    def reset(self) -> None:
+        if self.height is not None:
+            self.height.reset()
+
+
+class Hybrid(Passive):
+    """``F = alpha (-c_sky v_body) + (1 - alpha) (c_ground v_wheel)`` plus the height hold."""
+
+    name = "hybrid"
+
+    def __init__(self, config=None, plant=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
+                 c_ground_N_s_m: float = GROUNDHOOK_C_GROUND, alpha: float = HYBRID_ALPHA,
+                 height_hold: bool = True,
+                 height_stiffness_N_m: float = SKYHOOK_HEIGHT_N_M) -> None:  # fmt: skip
+        super().__init__(config, plant, height_hold, height_stiffness_N_m)
+        for name, val in (("c_sky_N_s_m", c_sky_N_s_m), ("c_ground_N_s_m", c_ground_N_s_m)):
+            if not (np.isfinite(val) and val >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {val}")
+        if not 0.0 <= alpha <= 1.0:
+            raise ValueError(f"alpha must lie in [0, 1], got {alpha}")
+        self.c_sky, self.c_ground, self.alpha = c_sky_N_s_m, c_ground_N_s_m, alpha
+
+    def act(self, s: Sensors, episode_start: np.ndarray) -> np.ndarray:
+        v_body = s.body_velocity_m_s
+        v_wheel = v_body - s.travel_rate_m_s
+        f = self.alpha * (-self.c_sky * v_body) + (1 - self.alpha) * self.c_ground * v_wheel
+        if self.height is not None:
+            f = f + self.height.force(s.travel_m, episode_start, self.dt)
+        return self.valve.current_for_force(f)
+
+
+class Skyhook(Hybrid):
+    """``F = -c_sky v_body`` plus the height hold."""
+
+    name = "skyhook"
+
+    def __init__(self, config=None, plant=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
+                 height_hold: bool = True,
+                 height_stiffness_N_m: float = SKYHOOK_HEIGHT_N_M) -> None:  # fmt: skip
+        super().__init__(config, plant, c_sky_N_s_m, 0.0, 1.0, height_hold, height_stiffness_N_m)
+
+
+class Groundhook(Hybrid):
+    """``F = c_ground v_wheel`` plus the height hold."""
+
+    name = "groundhook"
+
+    def __init__(self, config=None, plant=None, c_ground_N_s_m: float = GROUNDHOOK_C_GROUND,
+                 height_hold: bool = True,
+                 height_stiffness_N_m: float = PASSIVE_HEIGHT_N_M) -> None:  # fmt: skip
+        super().__init__(config, plant, 0.0, c_ground_N_s_m, 0.0, height_hold, height_stiffness_N_m)

@@ -17,10 +17,12 @@ where the valve follows the current; an unweighted acceleration cost spends
 the actuator on the wheel hop it cannot reach) and ``q`` the integral of the
 travel (the ride height, which a pressure valve does not hold). Both are
 states of the design that the controller computes from measured signals. Defaults
-from :func:`controllers.tuning.tune_lqr`.
+from :func:`tune_lqr` (end of this module).
 """
 
 from __future__ import annotations
+
+import itertools
 
 import control
 import numpy as np
@@ -30,7 +32,7 @@ from suspension.road import iso8608_gd0
 from .base import Controller, Sensors
 from .design_model import design_model
 
-#: Defaults produced by controllers.tuning.tune_lqr (see there).
+#: Defaults produced by tune_lqr (at the end of this module).
 LQR_TRAVEL_REF_M = 0.1
 LQR_TYRE_REF_N = 1.0e4
 LQR_CURRENT_REF_A = 0.3
@@ -125,3 +127,12 @@ class LQR(Controller):
         self._u = np.zeros(0)
         self._a_lp = np.zeros(0)
         self._q = np.zeros(0)
+
+
+def tune_lqr(height_grid=(0.02, 0.05, 0.1), current_grid=(0.3, 1.0)) -> tuple[float, float]:
+    """LQR's ``(height_ref_m_s, current_ref_A)`` of :mod:`controllers.tuning`'s criterion."""
+    from . import tuning
+
+    cands = [((h, i), LQR(height_ref_m_s=h, current_ref_A=i))
+             for h, i in itertools.product(height_grid, current_grid)]  # fmt: skip
+    return tuning.best(cands, tuning.comfort)[0]

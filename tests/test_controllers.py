@@ -93,3 +93,14 @@ def test_skyhook_and_lqr_lower_the_0_2_hz_band_on_the_reduced_car(plant):
                 [7, 8], 6.0)  # fmt: skip
     p, sky, lqr = (r["accel_band_rms_m_s2"]["0-2Hz"] for r in res)
     assert sky < 0.85 * p and lqr < 0.85 * p
+
+
+def test_default_gains_are_what_the_tuning_functions_produce():
+    from controllers import classical, lqr
+
+    c_sky, height = classical.tune_skyhook()
+    assert (c_sky, height) == (classical.SKYHOOK_C_SKY, classical.SKYHOOK_HEIGHT_N_M)
+    c_ground = classical.tune_groundhook()
+    assert c_ground == classical.GROUNDHOOK_C_GROUND
+    assert classical.tune_hybrid(c_sky, c_ground, height) == classical.HYBRID_ALPHA
+    assert lqr.tune_lqr() == (lqr.LQR_HEIGHT_REF_M_S, lqr.LQR_CURRENT_REF_A)

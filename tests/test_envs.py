@@ -81,7 +81,7 @@ def test_same_seed_same_actions_same_everything_and_sub_env_k_equals_a_scalar_en
                 obs, r, te, tr, _ = env.step(a)
                 pending = te or tr
             np.testing.assert_array_equal(obs, vec[j + 1, k], err_msg=f"env {k} step {j}")
-            assert r == pytest.approx(vec_r[j, k], rel=1e-6, abs=1e-7)
+            assert r == vec_r[j, k]
     # the same seed again: the same numbers
     venv2 = ActiveSuspensionVectorEnv(n_envs, **kw)
     np.testing.assert_array_equal(venv2.reset(seed=seed)[0], vec[0])

@@ -145,6 +145,28 @@ def orifice_flow_partials(
 
 
 @njit(cache=True)
+def effective_bulk_modulus_and_slope(
+    p_Pa: float, beta_oil_Pa: float, air_fraction: float, polytropic_index: float
+) -> tuple[float, float]:
+    """:func:`effective_bulk_modulus` and :func:`effective_bulk_modulus_slope` at once.
+
+    One power instead of two, for the Jacobian (Pa, dimensionless).
+    """
+    x = p_Pa + P_ATM_PA - 1.0e3
+    p_abs = 1.0e3 + smooth_pos(x, 1.0e3)
+    if air_fraction <= 0.0:
+        return beta_oil_Pa, 0.0
+    n = polytropic_index
+    theta = air_fraction * (P_ATM_PA / p_abs) ** (1.0 / n)
+    num = 1.0 + theta
+    den = 1.0 + theta * beta_oil_Pa / (n * p_abs)
+    dtheta = -theta / (n * p_abs)
+    dden = beta_oil_Pa / n * (dtheta / p_abs - theta / (p_abs * p_abs))
+    slope = beta_oil_Pa * (dtheta * den - num * dden) / (den * den) * smooth_pos_slope(x, 1.0e3)
+    return beta_oil_Pa * num / den, slope
+
+
+@njit(cache=True)
 def effective_bulk_modulus_slope(
     p_Pa: float, beta_oil_Pa: float, air_fraction: float, polytropic_index: float
 ) -> float:

@@ -12,8 +12,7 @@ from numba import njit
 
 from .fluid import (
     P_ATM_PA,
-    effective_bulk_modulus,
-    effective_bulk_modulus_slope,
+    effective_bulk_modulus_and_slope,
     orifice_flow,
     orifice_flow_partials,
     smooth_pos_slope,
@@ -23,7 +22,6 @@ from .plant import (
     PP,
     U,
     X,
-    cylinder_bulk_modulus,
     damper_flow,
     gas_pressure,
 )
@@ -71,11 +69,9 @@ def plant_jacobian(
     )
     q_d = damper_flow(p_cyl, v_gas, vp, pp)
     v_cyl = pp[PP.V_CYL] + a_p * travel
-    b_oil = effective_bulk_modulus(p_cyl, vp[VP.BETA], vp[VP.AIR], vp[VP.N_AIR])
-    b_c = cylinder_bulk_modulus(p_cyl, vp, pp)
-    db_c = (b_c / b_oil) ** 2 * effective_bulk_modulus_slope(
-        p_cyl, vp[VP.BETA], vp[VP.AIR], vp[VP.N_AIR]
-    )
+    b_oil, db_oil = effective_bulk_modulus_and_slope(p_cyl, vp[VP.BETA], vp[VP.AIR], vp[VP.N_AIR])
+    b_c = 1.0 / (1.0 / b_oil + 1.0 / pp[PP.BETA_LINE])  # as cylinder_bulk_modulus
+    db_c = (b_c / b_oil) ** 2 * db_oil
     net = q_c - q_d - a_p * rate
     bv = b_c / v_cyl
     J[X.P_CYL, X.P_CYL] = db_c / v_cyl * net + bv * (-g_c - g_d)

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from .fluid import (
-    effective_bulk_modulus_slope,
+    effective_bulk_modulus_and_slope,
     orifice_flow_partials,
     smooth_abs,
     smooth_pos_slope,
@@ -20,7 +20,6 @@ from .valve_model import (
     N_VALVE_STATES,
     VP,
     VX,
-    bulk_modulus,
     flows_through,
     metering_area_slopes,
     metering_areas,
@@ -181,18 +180,20 @@ def valve_jacobian(
     )
     slots = (VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6)
     beta_oil, air, n_air = prm[VP.BETA], prm[VP.AIR], prm[VP.N_AIR]
+    beta1, s1 = effective_bulk_modulus_and_slope(p1, beta_oil, air, n_air)
+    beta2, s2 = effective_bulk_modulus_and_slope(p2, beta_oil, air, n_air)
+    beta3, s3 = effective_bulk_modulus_and_slope(p3, beta_oil, air, n_air)
+    beta4, s4 = effective_bulk_modulus_and_slope(p4, beta_oil, air, n_air)
+    beta5, s5 = effective_bulk_modulus_and_slope(p5, beta_oil, air, n_air)
+    beta6, s6 = effective_bulk_modulus_and_slope(p6, beta_oil, air, n_air)
     bv = (
-        bulk_modulus(p1, prm) / vol[0],
-        bulk_modulus(p2, prm) / vol[1],
-        bulk_modulus(p3, prm) / vol[2],
-        bulk_modulus(p4, prm) / vol[3],
-        bulk_modulus(p5, prm) / vol[4],
-        bulk_modulus(p6, prm) / vol[5],
-    )
+        beta1 / vol[0], beta2 / vol[1], beta3 / vol[2], beta4 / vol[3], beta5 / vol[4],
+        beta6 / vol[5],
+    )  # fmt: skip
+    slopes = (s1, s2, s3, s4, s5, s6)
     for k in range(6):
         # d(beta/V)/dP_k * net_k
-        slope = effective_bulk_modulus_slope(x[slots[k]], beta_oil, air, n_air)
-        J[slots[k], slots[k]] += slope / vol[k] * nets[k]
+        J[slots[k], slots[k]] += slopes[k] / vol[k] * nets[k]
     # d(beta/V)/dx through the swept volumes
     J[VX.P2, VX.X_P] += -bv[1] * nets[1] / vol[1] * seat
     J[VX.P6, VX.X_P] += bv[5] * nets[5] / vol[5] * seat

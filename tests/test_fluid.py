@@ -80,3 +80,17 @@ def test_smooth_pos_is_within_half_eps_of_max():
     x = np.linspace(-1, 1, 101)
     s = np.array([smooth_pos(v, 1e-2) for v in x])
     assert np.max(np.abs(s - np.maximum(x, 0))) <= 0.5e-2 + 1e-15
+
+
+def test_bulk_modulus_and_slope_together_equal_them_apart():
+    from suspension.fluid import (
+        effective_bulk_modulus,
+        effective_bulk_modulus_and_slope,
+        effective_bulk_modulus_slope,
+    )
+
+    for p in (-0.1e6, -0.05e6, 0.0, 3e4, 1e6, 5e6, 2e7):
+        for air in (0.0, 0.002, 0.02):
+            b, s = effective_bulk_modulus_and_slope(p, 1.8e9, air, 1.4)
+            assert b == effective_bulk_modulus(p, 1.8e9, air, 1.4)
+            assert s == pytest.approx(effective_bulk_modulus_slope(p, 1.8e9, air, 1.4), rel=1e-12)

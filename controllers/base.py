@@ -61,24 +61,17 @@ class ValveMap:
     """
 
     def __init__(self, plant: Plant) -> None:
-        rv = ReducedValveParams.from_full(plant.params)
-        p = np.asarray(rv.table_set_pressures_Pa)
-        i = np.asarray(rv.table_currents_A)
-        rising = np.flatnonzero(np.diff(p) > 0)
-        span = slice(rising[0], rising[-1] + 2)
-        self._p, self._i = p[span], i[span]
+        self._rv = ReducedValveParams.from_full(plant.params)
+        self._i, self._p = self._rv.rising_table()
         self.p_static_Pa = plant.params.static_pressure_Pa
         self.area_m2 = plant.params.strut.piston_area_m2
         self.rated_A = plant.params.valve.solenoid.rated_current_A
-        self.static_current_A = float(np.interp(self.p_static_Pa, self._p, self._i))
-        #: d(set pressure)/d(current) at the static point, Pa/A
-        slopes = np.diff(self._p) / np.diff(self._i)
-        self.gain_Pa_A = float(np.interp(self.static_current_A, self._i[1:], slopes))
+        self.static_current_A = float(self._rv.current_for_pressure_A(self.p_static_Pa))
 
     def current_for_force(self, force_N: np.ndarray) -> np.ndarray:
         """Current (A) whose set pressure makes the strut push ``force_N`` more than at rest."""
         p = self.p_static_Pa + np.asarray(force_N, dtype=float) / self.area_m2
-        return np.interp(p, self._p, self._i)
+        return self._rv.current_for_pressure_A(p)
 
     def action(self, current_A: np.ndarray) -> np.ndarray:
         """Normalised action of a current."""

@@ -79,11 +79,8 @@ def design_model(plant: Plant | None = None, e_typ_Pa: float = 0.3e6) -> DesignM
     )
     r_d = np.sqrt(prm.strut.damper_transition_pressure_Pa) / k_d
     k_q = rv.flow_m3_s(e_typ_Pa) / e_typ_Pa
-    i_tab, p_tab = np.asarray(rv.table_currents_A), np.asarray(rv.table_set_pressures_Pa)
-    rising = np.flatnonzero(np.diff(p_tab) > 0)
-    span = slice(rising[0], rising[-1] + 2)
-    i0 = float(np.interp(p0, p_tab[span], i_tab[span]))
-    g = float(np.interp(i0, i_tab[1:], np.diff(p_tab) / np.diff(i_tab)))
+    i0 = float(rv.current_for_pressure_A(p0))
+    g = rv.set_pressure_slope_Pa_A(i0)
     tau_c, tau_s = rv.coil_time_constant_s, rv.flow_time_constant_s
     # dP as a row over the states [dI, e, dVg, s, vb, d, vw]; v_rel = vb - vw
     dp = np.array([0.0, r_d * k_q, -k_g, 0.0, -r_d * a, 0.0, r_d * a])

@@ -92,7 +92,7 @@ def metrics(tr: Traces, car: int, static_load_N: float, skip_s: float = 1.0) -> 
         "accel_rms_m_s2": float(np.sqrt(np.mean(a**2))),
         "accel_wk_rms_m_s2": float(np.sqrt(np.mean(tr.accel_wk_sq[k0:k1, car]))),
         "accel_band_rms_m_s2": bands,
-        "travel_rms_m": float(np.sqrt(np.mean((s - s.mean()) ** 2) + s.mean() ** 2)),
+        "travel_rms_m": float(np.sqrt(np.mean(s**2))),
         "travel_max_m": float(np.max(np.abs(s))),
         "tyre_load_rms_ratio": float(np.sqrt(np.mean((f - static_load_N) ** 2)) / static_load_N),
         "energy_J": float(np.sum(tr.power_W[k0:k1, car]) * dt),

@@ -80,7 +80,7 @@ def rollout(
     for k in range(n_periods):
         t0 = k * control_period_s
         z, dz = road_samples(road, t0, h, n_sub)
-        rollout_batch(y, cur, z[None, :], dz[None, :], vp, pp, h, 1, np.array([t0]), status)
+        rollout_batch(y, cur, z[None, :], dz[None, :], vp, pp, h, np.array([t0]), status)
         if status[0, 0] != 0:
             raise SimulationDivergedError(describe_status(status[0]))
         out[k] = y[0]

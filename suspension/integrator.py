@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit, prange
 
 from .fluid import effective_bulk_modulus
-from .plant import N_INPUTS, PP, U, X, plant_rhs
+from .plant import N_INPUTS, U, X, plant_rhs
 from .plant_jacobian import jacobian_pattern, plant_jacobian
 from .sparse_lu import EliminationPlan, plan_elimination, sparse_lu_factor, sparse_lu_solve
 from .valve_model import VP, VX
@@ -229,9 +229,7 @@ def ros2_advance(
 ) -> None:
     """Advance ``y`` in place by one ROS2 step with the factored matrix ``w``.
 
-    ROS2 is of order 2 for any matrix W (a W-method: Verwer et al. 1999), so
-    ``w`` may come from an earlier step's Jacobian; only stability asks that
-    it stay close to the current one.
+    ``w`` is factored from this step's Jacobian (:func:`factor_step_matrix`).
     """
     n = y.size
     plant_rhs(y, u, vp, pp, k1)
@@ -264,36 +262,11 @@ def bound_bristles(y: np.ndarray, vp: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def regime(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray) -> int:
-    """An integer that changes whenever a non-smooth element changes state.
-
-    Spool land 1 or 2 open, poppet on its seat or stop, tyre in contact, a
-    travel stop engaged: the Jacobian jumps when any of these does, so the
-    step matrix is refreshed then, whatever the refresh interval.
-    """
-    xs = y[VX.X_S]
-    ov = vp[VP.SP_OVERLAP]
-    xp = y[VX.X_P]
-    travel = y[X.Z_BODY] - y[X.Z_WHEEL]
-    f_t = pp[PP.K_T] * (u[U.ROAD] - y[X.Z_WHEEL] + pp[PP.TYRE_PRELOAD]) + pp[PP.C_T] * (
-        u[U.ROAD_RATE] - y[X.V_WHEEL]
-    )
-    code = 0
-    if xs > ov:
-        code |= 1
-    if xs < -ov:
-        code |= 2
-    if xp < 0.0:
-        code |= 4
-    if xp > vp[VP.PO_MAX_LIFT]:
-        code |= 8
-    if f_t > 0.0:
-        code |= 16
-    if travel < -pp[PP.BUMP]:
-        code |= 32
-    if travel > pp[PP.REBOUND]:
-        code |= 64
-    return code
+def set_status(status: np.ndarray, code: int, signal: int, time_s: float) -> None:
+    """Record a car's failure in its status row ``[code, signal, time]``."""
+    status[STATUS_CODE] = code
+    status[STATUS_SIGNAL] = signal
+    status[STATUS_TIME] = time_s
 
 
 @njit(cache=True)
@@ -395,7 +368,6 @@ def _rollout_one(
     vp: np.ndarray,
     pp: np.ndarray,
     h: float,
-    jacobian_interval: int,
     t0: float,
     status: np.ndarray,
 ) -> None:
@@ -408,23 +380,16 @@ def _rollout_one(
     y_start = np.empty(n)
     u = np.empty(N_INPUTS)
     u[U.CURRENT] = current_A
-    last_factor = -jacobian_interval
-    last_regime = -1
-    how = FACTOR_FAILED
     code, sig = _check_state(y, vp)
     if code != STATUS_OK:  # handed a state already outside the physical range
-        status[STATUS_CODE] = code
-        status[STATUS_SIGNAL] = sig
-        status[STATUS_TIME] = t0
+        set_status(status, code, sig, t0)
         return
     for k in range(road_m.size):
         u[U.ROAD] = road_m[k]
         u[U.ROAD_RATE] = road_rate_m_s[k]
-        reg = regime(y, u, vp, pp)
-        if k - last_factor >= jacobian_interval or reg != last_regime:
-            how = factor_step_matrix(y, u, h, vp, pp, w, piv)
-            last_factor = k
-            last_regime = reg
+        # A fresh Jacobian every step: reusing it (a W-method) is unstable here,
+        # the friction bristles' stiffness changing with velocity.
+        how = factor_step_matrix(y, u, h, vp, pp, w, piv)
         for i in range(n):
             y_start[i] = y[i]
         code, sig = _ros2_step(y, y_start, u, h, vp, pp, w, piv, how, k1, k2, tmp)
@@ -436,11 +401,8 @@ def _rollout_one(
             for i in range(n):
                 y[i] = y_start[i]
             code, sig = _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_start)
-            last_regime = -1  # refactor at the full step next time
         if code != STATUS_OK:
-            status[STATUS_CODE] = code
-            status[STATUS_SIGNAL] = sig
-            status[STATUS_TIME] = t0 + (k + 1) * h
+            set_status(status, code, sig, t0 + (k + 1) * h)
             return
 
 
@@ -453,7 +415,6 @@ def rollout_batch(
     vp: np.ndarray,
     pp: np.ndarray,
     h: float,
-    jacobian_interval: int,
     t0: np.ndarray,
     status: np.ndarray,
 ) -> None:
@@ -471,9 +432,6 @@ def rollout_batch(
         Packed parameters of each car.
     h : float
         Physics step, s.
-    jacobian_interval : int
-        The step matrix is refactored every this many steps, and whenever a
-        non-smooth element changes state (:func:`regime`).
     t0 : ndarray, shape (B,)
         Time of each car at the start of the call, s (for the status report).
     status : ndarray, shape (B, 3)
@@ -484,9 +442,8 @@ def rollout_batch(
         if status[b, STATUS_CODE] != STATUS_OK:
             continue
         _rollout_one(
-            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h,
-            jacobian_interval, t0[b], status[b],
-        )  # fmt: skip
+            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h, t0[b], status[b]
+        )
 
 
 @njit(cache=True)
@@ -498,7 +455,6 @@ def rollout_serial(
     vp: np.ndarray,
     pp: np.ndarray,
     h: float,
-    jacobian_interval: int,
     t0: np.ndarray,
     status: np.ndarray,
 ) -> None:
@@ -511,9 +467,8 @@ def rollout_serial(
         if status[b, STATUS_CODE] != STATUS_OK:
             continue
         _rollout_one(
-            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h,
-            jacobian_interval, t0[b], status[b],
-        )  # fmt: skip
+            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h, t0[b], status[b]
+        )
 
 
 def empty_status(n_cars: int) -> np.ndarray:

@@ -47,8 +47,7 @@ from .integrator import (
     STATUS_NON_FINITE,
     STATUS_OK,
     STATUS_PRESSURE_RANGE,
-    STATUS_SIGNAL,
-    STATUS_TIME,
+    set_status,
 )
 from .plant import PP, X, Y, gas_pressure, travel_stop_force, tyre_force
 from .valve_model import VP, VX
@@ -229,9 +228,7 @@ def _rk4_one(
     n_steps = (road_m.size - 1) // 2
     for i in _ADVANCED:  # handed a state already outside the physical range?
         if not math.isfinite(y[i]):
-            status[STATUS_CODE] = STATUS_NON_FINITE
-            status[STATUS_SIGNAL] = i
-            status[STATUS_TIME] = t0
+            set_status(status, STATUS_NON_FINITE, i, t0)
             return
     for k in range(n_steps):
         z0, zm, z1 = road_m[2 * k], road_m[2 * k + 1], road_m[2 * k + 2]
@@ -261,9 +258,7 @@ def _rk4_one(
             bad = X.P_CYL
             code = STATUS_PRESSURE_RANGE
         if code != STATUS_OK:
-            status[STATUS_CODE] = code
-            status[STATUS_SIGNAL] = bad
-            status[STATUS_TIME] = t0 + (k + 1) * h
+            set_status(status, code, bad, t0 + (k + 1) * h)
             return
 
 

@@ -116,6 +116,25 @@ class ReducedValveParams:
         """Blocked-port pressure at a coil current, Pa (linear in the table)."""
         return np.interp(current_A, self.table_currents_A, self.table_set_pressures_Pa)
 
+    def rising_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(currents_A, set_pressures_Pa)`` on the table's rising part (past the dead zone)."""
+        i = np.asarray(self.table_currents_A)
+        p = np.asarray(self.table_set_pressures_Pa)
+        rising = np.flatnonzero(np.diff(p) > 0)
+        span = slice(rising[0], rising[-1] + 2)
+        return i[span], p[span]
+
+    def current_for_pressure_A(self, pressure_Pa: float | np.ndarray) -> float | np.ndarray:
+        """The current whose set pressure is ``pressure_Pa`` (A; clamped to the rising part)."""
+        i, p = self.rising_table()
+        return np.interp(pressure_Pa, p, i)
+
+    def set_pressure_slope_Pa_A(self, current_A: float) -> float:
+        """``d p_set / d I`` of the table at ``current_A``, Pa/A."""
+        i = np.asarray(self.table_currents_A)
+        p = np.asarray(self.table_set_pressures_Pa)
+        return float(np.interp(current_A, i[1:], np.diff(p) / np.diff(i)))
+
     def flow_m3_s(self, error_Pa: float) -> float:
         """Flow into the strut at a pressure error ``p_set - p_strut``, m^3/s."""
         return float(regulation_flow(error_Pa, self.pack()))

@@ -56,11 +56,7 @@ def reduced_equilibrium(plant: Plant, rv: ReducedValveParams) -> tuple[np.ndarra
     """
     pp = plant.pp
     p_static = plant.params.static_pressure_Pa
-    p_tab = np.asarray(rv.table_set_pressures_Pa)
-    i_tab = np.asarray(rv.table_currents_A)
-    rising = np.flatnonzero(np.diff(p_tab) > 0)
-    span = slice(rising[0], rising[-1] + 2)
-    i_rest = float(np.interp(p_static, p_tab[span], i_tab[span]))
+    i_rest = float(rv.current_for_pressure_A(p_static))
     y = np.zeros(N_PLANT_STATES)
     y[VX.I_SOL] = i_rest
     y[SENSED_ERROR] = 0.0
@@ -201,7 +197,7 @@ class BatchSimulator:
         serial = self.n_cars < SERIAL_BELOW
         if self.valve_model == "full":
             (rollout_serial if serial else rollout_batch)(
-                self.y, cur, z, dz, self.vp, self.pp, self.physics_step_s, 1, self.t, self.status
+                self.y, cur, z, dz, self.vp, self.pp, self.physics_step_s, self.t, self.status
             )
         else:
             (reduced_rollout_serial if serial else reduced_rollout_batch)(

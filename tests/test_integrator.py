@@ -93,12 +93,12 @@ def test_batched_cars_equal_single_cars(plant):
     vp = np.repeat(plant.vp[None, :], 3, axis=0)
     pp = np.repeat(plant.pp[None, :], 3, axis=0)
     for _ in range(4):  # four control periods
-        rollout_batch(y_batch, currents, z, dz, vp, pp, h, 1, np.zeros(3), empty_status(3))
+        rollout_batch(y_batch, currents, z, dz, vp, pp, h, np.zeros(3), empty_status(3))
     for k in range(3):
         y = eq.state.copy()[None, :]
         for _ in range(4):
             rollout_batch(
-                y, currents[k : k + 1], z[k : k + 1], dz[k : k + 1], vp[:1], pp[:1], h, 1,
+                y, currents[k : k + 1], z[k : k + 1], dz[k : k + 1], vp[:1], pp[:1], h,
                 np.zeros(1), empty_status(1),
             )  # fmt: skip
         np.testing.assert_array_equal(y[0], y_batch[k])
@@ -116,7 +116,7 @@ def test_a_diverging_car_is_reported_and_the_others_go_on(plant):
     vp = np.repeat(plant.vp[None, :], 3, axis=0)
     pp = np.repeat(plant.pp[None, :], 3, axis=0)
     cur = np.full(3, eq.current_A)
-    rollout_batch(y, cur, zeros, zeros, vp, pp, 1e-4, 1, np.array([0.5, 0.5, 0.5]), status)
+    rollout_batch(y, cur, zeros, zeros, vp, pp, 1e-4, np.array([0.5, 0.5, 0.5]), status)
     assert status[0, 0] == STATUS_OK
     assert status[1, 0] == STATUS_NON_FINITE
     assert status[2, 0] == STATUS_PRESSURE_RANGE

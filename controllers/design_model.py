@@ -3,15 +3,20 @@
 Linearising the full plant at rest puts the spool in its overlap: the lands
 are closed and the current has no small-signal path to the strut (README).
 The design model is therefore the reduced valve (:mod:`~suspension.reduced_valve`,
-identified from the full model) linearised in its *regulating* regime: its
-pressure-flow law by the secant through ``e_typ`` (a typical pressure error
-past the dead band) instead of its slope at zero.
+derived from the full model) linearised in its *regulating* regime, with the
+spool at rest where it holds a typical pressure error ``e_typ`` (a land open,
+past the overlap): its static pressure-flow law by the secant through
+``e_typ`` instead of its slope at zero, and the spool's regulation as a
+first-order lag ``tau_s`` of the error its position stands for (the
+reduced spool linearised at that position:
+:meth:`~suspension.reduced_valve.ReducedValveParams.regulation_time_constant_s`,
+about 1 ms).
 
 States, in the road's frame so that the road velocity ``w`` is the only
 disturbance (for ISO 8608 roads it is white, ``Gd(n) ~ n^-2``):
 
 ``[dI, e, dV_gas, s, v_b, d, v_w]`` = coil current less its static value (A),
-the spool's sensed pressure error (Pa), gas volume less static (m^3), travel
+the pressure error the spool's position balances (Pa), gas volume less static (m^3), travel
 ``z_b - z_w`` (m), body velocity (m/s), tyre deflection ``z_w - z_r``
 (m, + extended), wheel velocity (m/s).
 
@@ -78,10 +83,11 @@ def design_model(plant: Plant | None = None, e_typ_Pa: float = 0.3e6) -> DesignM
         * np.sqrt(2.0 / prm.valve.oil.density_kg_m3)
     )
     r_d = np.sqrt(prm.strut.damper_transition_pressure_Pa) / k_d
-    k_q = rv.flow_m3_s(e_typ_Pa) / e_typ_Pa
     i0 = float(rv.current_for_pressure_A(p0))
+    k_q = rv.flow_m3_s(e_typ_Pa, i0, plant.vp) / e_typ_Pa
     g = rv.set_pressure_slope_Pa_A(i0)
-    tau_c, tau_s = rv.coil_time_constant_s, rv.flow_time_constant_s
+    tau_c = rv.coil_time_constant_s
+    tau_s = rv.regulation_time_constant_s(e_typ_Pa, i0, plant.vp)
     # dP as a row over the states [dI, e, dVg, s, vb, d, vw]; v_rel = vb - vw
     dp = np.array([0.0, r_d * k_q, -k_g, 0.0, -r_d * a, 0.0, r_d * a])
     A = np.zeros((7, 7))

@@ -37,7 +37,7 @@ LQR_TRAVEL_REF_M = 0.1
 LQR_TYRE_REF_N = 1.0e4
 LQR_CURRENT_REF_A = 0.3
 LQR_COMFORT_CUTOFF_HZ = 1.5
-LQR_HEIGHT_REF_M_S = 0.1
+LQR_HEIGHT_REF_M_S = 0.05
 
 
 def road_velocity_intensity(road_class: str = "C", speed_m_s: float = 20.0) -> float:

@@ -2,34 +2,60 @@
 
 State layout: the full plant's (:class:`~suspension.plant.X`, 19 slots), so
 that every consumer reads one layout. The reduced model advances the coil
-current ``VX.I_SOL``, the pressure error the spool senses (kept in the
-spool's slot, :data:`SENSED_ERROR`: at rest the spool's position is that
-error over its spring), the gas volume and the car; ``X.P_CYL`` holds the
-strut pressure that goes with them; the other valve slots are held at
-whatever they were.
+current ``VX.I_SOL``, the spool's position ``VX.X_S`` (:data:`SPOOL`), the
+gas volume and the car; ``X.P_CYL`` holds the strut pressure that goes with
+them; the other valve slots are held at whatever they were.
 
-The spool senses the pressure error ``p_set(I) - P`` with a lag ``tau_s``
-(its travel, and the feedback orifice that feeds its end chamber), and the
-valve passes the flow of its static law (:mod:`~suspension.reduced_valve`)
-at the sensed error:
+**The valve** (:mod:`~suspension.reduced_valve`) is the full valve's main
+stage with everything faster than the spool's travel taken as instantaneous:
 
-``de/dt = (p_set(I) - P - e) / tau_s``, ``Q = Q_static(e)``.
+- the pilot stage holds ``P2 = p_set(I) - R Q_sp``: the set pressure of the
+  blocked port (a table identified from the full model), less the pilot's
+  droop ``R`` times the oil the moving spool draws through its end orifices,
+  ``Q_sp = A_s dx_s/dt``;
+- the spool is massless (its spring-mass mode is at 370 Hz) and its end
+  chambers incompressible: the feedback and pilot orifices, in series, pass
+  ``Q_sp``, which is what lets it move;
+- the control chamber P3 is incompressible, so the flow the lands pass goes
+  through the control orifice; the lands see the supply at its relief
+  pressure and P3 at its set value; the inflow is capped by what the pump
+  gives less the pilot's flow.
 
-When the flow reverses, the sensed error has to cross the dead band (the
-spool its overlap) before the other land opens: a dead time that grows as
-the error moves slowly, as in the full valve.
+At a spool position ``x`` the lands pass ``Q(x)`` (eqs. 1-2, 8 with the
+full model's land areas, eqs. 10-12), and the spool's force balance (eq. 21
+with its flow force, eqs. 22-24, without the inertia) holds at a pressure
+error ``s(x) = (K_s x + F_fls(x)) / A_s + dp_c(Q(x))``: the spring and flow
+force over the spool's end area, plus the control orifice's drop. With
+``e = p_set(I) - P`` the error of the strut pressure, the spool moves at the
+speed its end orifices allow under the force left over,
 
-The strut pressure is then not a stiff state (its oil column's mode is at
+``E = e - s(x) - R A_s dx_s/dt``, ``A_s dx_s/dt = Q_orifices(E)``,
+
+solved in closed form (:func:`spool_speed`: the orifice law with a laminar
+core, the spool's Coulomb friction a smooth dead band on ``E``). Crossing
+the overlap (``|x| < 0.2 mm``, where ``Q = 0`` and ``s = K_s x / A_s`` is
+small) takes 10-50 ms at the errors a road causes; once a land is open,
+``s`` grows steeply and the spool regulates within a millisecond.
+
+**The strut pressure** is not a stiff state (its oil column's mode is at
 kilohertz) but follows from the cylinder's flow balance in closed form: the
 damper passes what the valve and the piston leave,
 ``Q_d = Q - A_p d(travel)/dt``, and ``P = P_gas + dp_d(Q_d)`` inverts the
 orifice law (:func:`damper_pressure_drop`). Neglecting the oil's
-compressibility here costs the ratio of the oil column's stiffness to the
-gas spring's (below 1 %). What is left is not stiff: the classical RK4 at
-its default 5 ms step resolves the wheel hop (11.7 Hz) with ``omega h = 0.37``
-and the spool's lag with ``|lambda| h`` about 1 (RK4's bound is 2.8); against
-the same model at 1 ms it is 0.7 % of the strut pressure's range off on 10 s
-of ISO C road.
+compressibility costs the ratio of the oil column's stiffness to the gas
+spring's (below 1 %).
+
+**The integrator** is the classical RK4 at 5 ms. The spool's regulating
+mode, ``lambda = -d(dx_s/dt)/dx_s`` (analytic, :func:`reduced_rhs`), reaches
+1700 1/s on an ISO C road at 20 m/s once a land is open (``h lambda = 8.5``
+at 5 ms); RK4 is stable for ``h lambda < 2.78``. Where ``h lambda`` exceeds :data:`STIFF_THRESHOLD`, the
+spool's rate is divided by ``1 + (h lambda - STIFF_THRESHOLD) / 2``, which
+bounds the effective ``h lambda`` by 2: the mode still settles within a step
+(it is far faster than anything at the control period), and where the step
+resolves it (``h lambda`` below the threshold, always as ``h -> 0``) the
+kernel is plain RK4, fourth order. Against the full model on the throughput
+benchmark's road the strut pressure is 7.9 % of its range off at its worst
+instant at 5 ms (6.7 % at 2.5 ms, 31 % at 10 ms), RMS 1.0 %.
 """
 
 from __future__ import annotations
@@ -40,6 +66,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._layout import ZeroBasedEnum
+from .fluid import orifice_flow
 from .integrator import (
     MAX_PRESSURE_PA,
     MIN_PRESSURE_PA,
@@ -50,30 +77,30 @@ from .integrator import (
     set_status,
 )
 from .plant import PP, X, Y, gas_pressure, travel_stop_force, tyre_force
-from .valve_model import VP, VX
+from .valve_model import VP, VX, metering_area_slopes, metering_areas
 
 #: Floor of the strut pressure, Pa (gauge): a vacuum.
 P_ROOT_LOW_PA = -0.1e6
+
+#: ``h lambda`` of the spool's regulating mode above which its rate is filtered.
+STIFF_THRESHOLD = 0.25
 
 
 class RV(ZeroBasedEnum):
     """Slots of the packed reduced-valve array; the set-pressure table follows them."""
 
-    TAU = 0
-    AREA = 1
-    DEAD_BAND = 2
-    CD = 3
-    DP_CR = 4
-    Q_MAX = 5
-    RHO = 6
-    TAU_FLOW = 7
-    N_TABLE = 8
+    TAU = 0  #: coil L/R, s
+    P_SUPPLY = 1  #: supply pressure at rest (the relief's), Pa
+    Q_MAX = 2  #: largest inflow (pump less pilot), m^3/s
+    Q_PILOT = 3  #: pilot stage's flow from the supply, m^3/s
+    DROOP = 4  #: pilot pressure drop per unit of spool displacement flow, Pa s/m^3
+    N_TABLE = 5  #: number of set-pressure table points
 
 
-N_RV_HEADER = 9
+N_RV_HEADER = 6
 
-#: Slot of the pressure error the reduced valve's spool senses, Pa (the spool's own slot).
-SENSED_ERROR = VX.X_S
+#: Slot of the reduced valve's spool position, m (the full valve's own).
+SPOOL = VX.X_S
 
 
 def pack_reduced_valve(p) -> np.ndarray:
@@ -81,13 +108,10 @@ def pack_reduced_valve(p) -> np.ndarray:
     n = len(p.table_currents_A)
     a = np.empty(N_RV_HEADER + 2 * n)
     a[RV.TAU] = p.coil_time_constant_s
-    a[RV.AREA] = p.flow_area_m2
-    a[RV.DEAD_BAND] = p.dead_band_Pa
-    a[RV.CD] = p.discharge_coefficient
-    a[RV.DP_CR] = p.transition_pressure_Pa
+    a[RV.P_SUPPLY] = p.supply_pressure_Pa
     a[RV.Q_MAX] = p.max_inflow_m3_s
-    a[RV.RHO] = p.density_kg_m3
-    a[RV.TAU_FLOW] = p.flow_time_constant_s
+    a[RV.Q_PILOT] = p.pilot_flow_m3_s
+    a[RV.DROOP] = p.pilot_droop_Pa_s_m3
     a[RV.N_TABLE] = n
     a[N_RV_HEADER : N_RV_HEADER + n] = p.table_currents_A
     a[N_RV_HEADER + n :] = p.table_set_pressures_Pa
@@ -116,90 +140,157 @@ def set_pressure(i_A: float, rv: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def _orifice_q_g(k: float, dp: float, dp_cr: float) -> tuple[float, float]:
-    """Flow and conductance of an orifice (:func:`~suspension.fluid.orifice_flow`).
+def orifice_pressure_drop(q_m3_s: float, k: float, dp_cr_Pa: float) -> tuple[float, float]:
+    """Pressure drop that drives ``q_m3_s`` through an orifice, and its slope ``d dp / dQ``.
 
-    ``k = Cd A sqrt(2 / rho)``.
+    The exact inverse of :func:`~suspension.fluid.orifice_flow` with
+    ``k = Cd A sqrt(2 / rho)``: with ``D = dp^2``,
+    ``Q = k dp / (D + c^2)^(1/4)`` gives ``k^4 D^2 - Q^4 D - Q^4 c^2 = 0``,
+    whose positive root is taken. Returns ``(dp_Pa, ddp_dQ_Pa_s_m3)``.
     """
-    s = dp * dp + dp_cr * dp_cr
+    c = dp_cr_Pa
+    q2 = (q_m3_s / k) ** 2
+    q4 = q2 * q2
+    d = 0.5 * (q4 + math.sqrt(q4 * q4 + 4.0 * q4 * c * c))
+    dp = math.copysign(math.sqrt(d), q_m3_s)
+    s = d + c * c
     sq = math.sqrt(math.sqrt(s))
-    return k * dp / sq, k * (0.5 * dp * dp + dp_cr * dp_cr) / (s * sq)
-
-
-@njit(cache=True)
-def _valve_flow_and_slope(error_Pa: float, rv: np.ndarray) -> tuple[float, float]:
-    d = rv[RV.DEAD_BAND]
-    if d > 0.0:
-        r = math.sqrt(error_Pa * error_Pa + d * d)
-        e = error_Pa - d * error_Pa / r
-        de = 1.0 - d * d * d / (r * r * r)
-    else:
-        e, de = error_Pa, 1.0
-    k = rv[RV.CD] * rv[RV.AREA] * math.sqrt(2.0 / rv[RV.RHO])
-    q, g = _orifice_q_g(k, e, rv[RV.DP_CR])
-    dq = g * de
-    if q > 0.0:  # inflow: no more than the pump can give (a smooth minimum)
-        r = q / rv[RV.Q_MAX]
-        s = 1.0 / math.sqrt(math.sqrt(1.0 + r * r * r * r))
-        return q * s, dq * s**5
-    return q, dq
-
-
-@njit(cache=True)
-def valve_flow(error_Pa: float, rv: np.ndarray) -> float:
-    """Reduced valve's flow into the strut at pressure error ``p_set - p``, m^3/s."""
-    return _valve_flow_and_slope(error_Pa, rv)[0]
+    return dp, (s * sq) / (k * (0.5 * d + c * c))
 
 
 @njit(cache=True)
 def damper_pressure_drop(q_d_m3_s: float, vp: np.ndarray, pp: np.ndarray) -> float:
-    """Pressure drop that drives ``q_d_m3_s`` through the damping orifice, Pa.
+    """Pressure drop that drives ``q_d_m3_s`` through the damping orifice, Pa."""
+    k = pp[PP.CD_DAMPER] * pp[PP.A_DAMPER] * math.sqrt(2.0 / vp[VP.RHO])
+    return orifice_pressure_drop(q_d_m3_s, k, pp[PP.DPCR_DAMPER])[0]
 
-    The exact inverse of :func:`~suspension.fluid.orifice_flow`: with
-    ``k = Cd A sqrt(2/rho)`` and ``D = dp^2``, ``Q = k dp / (D + c^2)^(1/4)``
-    gives ``k^4 D^2 - Q^4 D - Q^4 c^2 = 0``, whose positive root is taken.
+
+@njit(cache=True)
+def strut_pressure_and_slope(
+    q_valve_m3_s: float, v_gas_m3: float, rate_m_s: float, vp: np.ndarray, pp: np.ndarray
+) -> tuple[float, float]:
+    """Strut pressure from the cylinder's flow balance (Pa) and ``dP/dQ_valve`` (Pa s/m^3).
+
+    Floored at :data:`P_ROOT_LOW_PA`: a strut extending faster than the valve
+    can fill it cavitates rather than pulling a deeper vacuum (slope 0 there).
     """
     k = pp[PP.CD_DAMPER] * pp[PP.A_DAMPER] * math.sqrt(2.0 / vp[VP.RHO])
-    c = pp[PP.DPCR_DAMPER]
-    q2 = (q_d_m3_s / k) ** 2  # Q^2 / k^2
-    q4 = q2 * q2
-    d = 0.5 * (q4 + math.sqrt(q4 * q4 + 4.0 * q4 * c * c))
-    return math.copysign(math.sqrt(d), q_d_m3_s)
+    dp, slope = orifice_pressure_drop(q_valve_m3_s - pp[PP.A_PISTON] * rate_m_s, k,
+                                      pp[PP.DPCR_DAMPER])  # fmt: skip
+    p = gas_pressure(v_gas_m3, pp) + dp
+    if p < P_ROOT_LOW_PA:
+        return P_ROOT_LOW_PA, 0.0
+    return p, slope
 
 
 @njit(cache=True)
 def strut_pressure(
     q_valve_m3_s: float, v_gas_m3: float, rate_m_s: float, vp: np.ndarray, pp: np.ndarray
 ) -> float:
-    """Strut pressure from the cylinder's flow balance, Pa (module docstring).
+    """Strut pressure from the cylinder's flow balance, Pa (module docstring)."""
+    return strut_pressure_and_slope(q_valve_m3_s, v_gas_m3, rate_m_s, vp, pp)[0]
 
-    Floored at :data:`P_ROOT_LOW_PA`: a strut extending faster than the valve
-    can fill it cavitates rather than pulling a deeper vacuum.
+
+@njit(cache=True)
+def spool_stage(x_m: float, p_set_Pa: float, rv: np.ndarray, vp: np.ndarray):
+    """The lands' flow and the spool's balancing pressure error at spool position ``x_m``.
+
+    ``p_set_Pa`` is the set pressure of the coil's current
+    (:func:`set_pressure`). Returns ``(q, s, dq_dx, ds_dx, q_in)``: the flow
+    into the strut ``Q(x)`` (m^3/s), the pressure error ``s(x)`` at which
+    the spool is at rest there (Pa, module docstring), their slopes (m^2/s,
+    Pa/m) and the flow drawn through land 1 from the supply (m^3/s).
     """
-    q_d = q_valve_m3_s - pp[PP.A_PISTON] * rate_m_s
-    p = gas_pressure(v_gas_m3, pp) + damper_pressure_drop(q_d, vp, pp)
-    return max(p, P_ROOT_LOW_PA)
+    c_ff, a_s, k_s = vp[VP.SP_FLOW_FORCE], vp[VP.SP_AREA], vp[VP.SP_SPRING]
+    if abs(x_m) <= vp[VP.SP_OVERLAP]:  # both lands closed: the spring alone
+        return 0.0, k_s * x_m / a_s, 0.0, k_s / a_s, 0.0
+    p3 = p_set_Pa
+    dp1 = rv[RV.P_SUPPLY] - p3
+    a1, a2 = metering_areas(x_m, vp)
+    da1, da2 = metering_area_slopes(x_m, vp)
+    rho = vp[VP.RHO]
+    q_in = dq_in = q_out = dq_out = 0.0
+    if x_m > 0.0:  # land 1 open: supply to strut
+        u1 = orifice_flow(vp[VP.SP_CD], 1.0, dp1, rho, vp[VP.SP_DP_CR])  # flow per unit area
+        q_in, dq_in = u1 * a1, u1 * da1
+        if q_in > 0.0:  # no more than the pump can give (a smooth minimum)
+            r = q_in / rv[RV.Q_MAX]
+            f = 1.0 / math.sqrt(math.sqrt(1.0 + r * r * r * r))
+            q_in, dq_in = q_in * f, dq_in * f**5
+    else:  # land 2 open: strut to tank
+        u2 = orifice_flow(vp[VP.SP_CD], 1.0, p3, rho, vp[VP.SP_DP_CR])
+        q_out, dq_out = u2 * a2, u2 * da2
+    q = q_in - q_out
+    dq = dq_in - dq_out
+    droop = (k_s * x_m + c_ff * (a1 * dp1 - a2 * p3)) / a_s
+    d_droop = (k_s + c_ff * (da1 * dp1 - da2 * p3)) / a_s
+    k_c = vp[VP.OR_CD] * vp[VP.A_CONTROL] * math.sqrt(2.0 / rho)
+    dp_c, dp_c_slope = orifice_pressure_drop(q, k_c, vp[VP.DPCR_CONTROL])
+    return q, droop + dp_c, dq, d_droop + dp_c_slope * dq, q_in
+
+
+@njit(cache=True)
+def spool_speed(error_Pa: float, rv: np.ndarray, vp: np.ndarray) -> tuple[float, float]:
+    """Spool velocity under the unbalanced pressure ``E`` (m/s) and ``dv/dE`` (m/(s Pa)).
+
+    The feedback and pilot orifices in series (one orifice of area
+    ``(1/A_f^2 + 1/A_p^2)^(-1/2)``, transition pressure the sum of theirs,
+    ``c``) and the pilot's droop ``R`` share ``E``:
+    ``(m / E') Q^2 / k^2 + R Q = E'`` with ``m = sqrt(E'^2 + c^2)`` (the
+    turbulent law, ``Q^2 / k^2 = |E'|``, with a laminar core as in
+    :func:`~suspension.fluid.orifice_flow`), whose root is
+    ``Q = 2 E' / (R + sqrt(R^2 + 4 m / k^2))``; ``v = Q / A_s``. The spool's
+    Coulomb friction ``F_c`` is a smooth dead band,
+    ``E' = E - f E / sqrt(E^2 + f^2)``, ``f = F_c / A_s``. Smooth in ``E``,
+    with a slope below ``1 / (A_s R)``: the mode has a bounded rate.
+    """
+    a_s = vp[VP.SP_AREA]
+    f = vp[VP.SP_FR_FC] / a_s
+    r = math.sqrt(error_Pa * error_Pa + f * f)
+    e = error_Pa - f * error_Pa / r
+    de = 1.0 - f * f * f / (r * r * r)
+    a_eq = 1.0 / math.sqrt(1.0 / vp[VP.A_FEEDBACK] ** 2 + 1.0 / vp[VP.A_PILOT] ** 2)
+    k2 = vp[VP.OR_CD] ** 2 * a_eq * a_eq * 2.0 / vp[VP.RHO]
+    c = vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]
+    droop = rv[RV.DROOP]
+    m = math.sqrt(e * e + c * c)
+    root = math.sqrt(droop * droop + 4.0 * m / k2)
+    d = droop + root
+    q = 2.0 * e / d
+    dq = 2.0 / d - 4.0 * e * e / (d * d * k2 * root * m)
+    return q / a_s, dq * de / a_s
 
 
 @njit(cache=True)
 def reduced_rhs(
     y: np.ndarray, i_cmd_A: float, road_m: float, road_rate_m_s: float,
-    rv: np.ndarray, vp: np.ndarray, pp: np.ndarray, dy: np.ndarray,
-) -> None:  # fmt: skip
+    rv: np.ndarray, vp: np.ndarray, pp: np.ndarray, h_stiff_s: float, dy: np.ndarray,
+) -> float:  # fmt: skip
     """Rates of the reduced plant's states; writes the solved strut pressure into ``y``.
 
-    Only ``dy[VX.I_SOL]``, ``dy[X.V_GAS]`` and the car's four are meaningful;
-    the rest are zero.
+    Writes only the rates of :data:`ADVANCED` (``VX.I_SOL``, ``SPOOL``,
+    ``X.V_GAS`` and the car's four); the other slots of ``dy`` are left as
+    they were. ``h_stiff_s`` is the step whose
+    stability the spool's rate is filtered for (module docstring; 0: none).
+    Returns the spool's regulating rate ``lambda``, 1/s.
     """
-    for i in range(dy.size):
-        dy[i] = 0.0
     travel = y[X.Z_BODY] - y[X.Z_WHEEL]
     rate = y[X.V_BODY] - y[X.V_WHEEL]
-    q = valve_flow(y[SENSED_ERROR], rv)
-    p = strut_pressure(q, y[X.V_GAS], rate, vp, pp)
+    x = y[SPOOL]
+    p_set = set_pressure(y[VX.I_SOL], rv)
+    q, s, dq, ds, _ = spool_stage(x, p_set, rv, vp)
+    p, dp_dq = strut_pressure_and_slope(q, y[X.V_GAS], rate, vp, pp)
     y[X.P_CYL] = p
+    v, dv = spool_speed(p_set - p - s, rv, vp)
+    lam = dv * (dp_dq * dq + ds)  # -d(dx/dt)/dx: the error falls as the spool opens
+    excess = h_stiff_s * lam - STIFF_THRESHOLD
+    if excess > 0.0:
+        v /= 1.0 + 0.5 * excess
+    stroke = vp[VP.SP_STROKE]
+    if (x >= stroke and v > 0.0) or (x <= -stroke and v < 0.0):
+        v = 0.0  # on its end stop
     dy[VX.I_SOL] = (i_cmd_A - y[VX.I_SOL]) / rv[RV.TAU]
-    dy[SENSED_ERROR] = (set_pressure(y[VX.I_SOL], rv) - p - y[SENSED_ERROR]) / rv[RV.TAU_FLOW]
+    dy[SPOOL] = v
     dy[X.V_GAS] = -(q - pp[PP.A_PISTON] * rate)
     f_strut = pp[PP.A_PISTON] * p + travel_stop_force(travel, rate, pp)
     f_tyre = tyre_force(y, road_m, road_rate_m_s, pp)
@@ -207,10 +298,14 @@ def reduced_rhs(
     dy[X.V_BODY] = f_strut / pp[PP.M_S] - pp[PP.G]
     dy[X.Z_WHEEL] = y[X.V_WHEEL]
     dy[X.V_WHEEL] = (f_tyre - f_strut) / pp[PP.M_U] - pp[PP.G]
+    return lam
 
 
-_ADVANCED = np.array(
-    [VX.I_SOL, SENSED_ERROR, X.V_GAS, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL], dtype=np.int64
+_P_CYL = int(X.P_CYL)  # a plain int for numba's status row
+
+#: Slots the reduced plant advances.
+ADVANCED = np.array(
+    [VX.I_SOL, SPOOL, X.V_GAS, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL], dtype=np.int64
 )
 
 
@@ -220,46 +315,42 @@ def _rk4_one(
     rv: np.ndarray, vp: np.ndarray, pp: np.ndarray, h: float, t0: float, status: np.ndarray,
 ) -> None:  # fmt: skip
     n = y.size
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    ys = np.empty(n)
+    k1 = np.zeros(n)
+    k2 = np.zeros(n)
+    k3 = np.zeros(n)
+    k4 = np.zeros(n)
+    ys = y.copy()  # the slots not advanced keep their values
     n_steps = (road_m.size - 1) // 2
-    for i in _ADVANCED:  # handed a state already outside the physical range?
+    for i in ADVANCED:  # handed a state already outside the physical range?
         if not math.isfinite(y[i]):
             set_status(status, STATUS_NON_FINITE, i, t0)
             return
     for k in range(n_steps):
         z0, zm, z1 = road_m[2 * k], road_m[2 * k + 1], road_m[2 * k + 2]
         r0, rm, r1 = road_rate_m_s[2 * k], road_rate_m_s[2 * k + 1], road_rate_m_s[2 * k + 2]
-        reduced_rhs(y, current_A, z0, r0, rv, vp, pp, k1)
-        for i in range(n):
-            ys[i] = y[i] + 0.5 * h * k1[i]
-        reduced_rhs(ys, current_A, zm, rm, rv, vp, pp, k2)
-        for i in range(n):
-            ys[i] = y[i] + 0.5 * h * k2[i]
-        reduced_rhs(ys, current_A, zm, rm, rv, vp, pp, k3)
-        for i in range(n):
-            ys[i] = y[i] + h * k3[i]
-        reduced_rhs(ys, current_A, z1, r1, rv, vp, pp, k4)
-        for i in _ADVANCED:
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        q = valve_flow(y[SENSED_ERROR], rv)
-        y[X.P_CYL] = strut_pressure(q, y[X.V_GAS], y[X.V_BODY] - y[X.V_WHEEL], vp, pp)
-        bad = -1
-        code = STATUS_OK
-        for i in _ADVANCED:
-            if not math.isfinite(y[i]):
-                bad = i
-                code = STATUS_NON_FINITE
-                break
-        if code == STATUS_OK and not (MIN_PRESSURE_PA <= y[X.P_CYL] <= MAX_PRESSURE_PA):
-            bad = X.P_CYL
-            code = STATUS_PRESSURE_RANGE
-        if code != STATUS_OK:
-            set_status(status, code, bad, t0 + (k + 1) * h)
+        reduced_rhs(y, current_A, z0, r0, rv, vp, pp, h, k1)  # also solves y's strut pressure
+        if k > 0 and not (MIN_PRESSURE_PA <= y[X.P_CYL] <= MAX_PRESSURE_PA):
+            set_status(status, STATUS_PRESSURE_RANGE, _P_CYL, t0 + k * h)
             return
+        for i in ADVANCED:
+            ys[i] = y[i] + 0.5 * h * k1[i]
+        reduced_rhs(ys, current_A, zm, rm, rv, vp, pp, h, k2)
+        for i in ADVANCED:
+            ys[i] = y[i] + 0.5 * h * k2[i]
+        reduced_rhs(ys, current_A, zm, rm, rv, vp, pp, h, k3)
+        for i in ADVANCED:
+            ys[i] = y[i] + h * k3[i]
+        reduced_rhs(ys, current_A, z1, r1, rv, vp, pp, h, k4)
+        for i in ADVANCED:
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        for i in ADVANCED:
+            if not math.isfinite(y[i]):
+                set_status(status, STATUS_NON_FINITE, i, t0 + (k + 1) * h)
+                return
+    q = spool_stage(y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv, vp)[0]
+    y[X.P_CYL] = strut_pressure(q, y[X.V_GAS], y[X.V_BODY] - y[X.V_WHEEL], vp, pp)
+    if not (MIN_PRESSURE_PA <= y[X.P_CYL] <= MAX_PRESSURE_PA):
+        set_status(status, STATUS_PRESSURE_RANGE, _P_CYL, t0 + n_steps * h)
 
 
 @njit(cache=True, parallel=True)
@@ -305,22 +396,22 @@ def reduced_outputs(
 ) -> None:  # fmt: skip
     """Fill ``out`` (slots :class:`~suspension.plant.Y`) for the reduced plant.
 
-    Hydraulic power is the pump's delivery at the strut's pressure,
-    ``P max(Q, 0)`` (the supply pressure is not modelled); supply pressure
-    is reported as the set pressure.
+    Hydraulic power is what the valve draws from the supply at its
+    pressure, ``P1 (Q_in + Q_pilot)``, as the full model's; the supply
+    pressure is its value at rest (the relief's; the reduced model does not
+    follow its sag when the pump saturates).
     """
     travel = y[X.Z_BODY] - y[X.Z_WHEEL]
     rate = y[X.V_BODY] - y[X.V_WHEEL]
-    q = valve_flow(y[SENSED_ERROR], rv)
+    q, _, _, _, q_in = spool_stage(y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv, vp)
     p = strut_pressure(q, y[X.V_GAS], rate, vp, pp)
     f_strut = pp[PP.A_PISTON] * p + travel_stop_force(travel, rate, pp)
-    p_set = set_pressure(y[VX.I_SOL], rv)
     out[Y.BODY_ACCEL] = f_strut / pp[PP.M_S] - pp[PP.G]
     out[Y.TRAVEL] = travel
     out[Y.TRAVEL_RATE] = rate
     out[Y.TYRE_LOAD] = tyre_force(y, road_m, road_rate_m_s, pp)
     out[Y.STRUT_PRESSURE] = p
-    out[Y.HYDRAULIC_POWER] = p * max(q, 0.0)
+    out[Y.HYDRAULIC_POWER] = rv[RV.P_SUPPLY] * (max(q_in, 0.0) + rv[RV.Q_PILOT])
     out[Y.VALVE_FLOW] = q
-    out[Y.SUPPLY_PRESSURE] = p_set
+    out[Y.SUPPLY_PRESSURE] = rv[RV.P_SUPPLY]
     out[Y.BODY_VELOCITY] = y[X.V_BODY]

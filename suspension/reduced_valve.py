@@ -1,38 +1,38 @@
-"""Reduced-order valve: current to control flow, identified from the full model.
+"""Reduced-order valve: the full valve's main stage with its fast parts taken as instantaneous.
 
 The full valve (:mod:`~suspension.valve_model`) has 13 states and modes of a
-few microseconds. Seen from the strut it does three things, and this model
-keeps exactly those:
+few microseconds. Seen from the strut it does four things, and this model
+keeps exactly those (the equations are in :mod:`~suspension.reduced_plant`):
 
 1. **Lag.** The coil current follows the command with the coil's time
    constant ``L/R`` (:class:`~suspension.valve_params.SolenoidParams`):
-   ``dI/dt = (i_cmd - I) / tau``. The pilot and spool add milliseconds to
-   that; the coil's 78 ms is what sets the valve's 310 ms settling time.
-2. **Dead zone and gain.** The pressure the valve holds on a blocked port,
-   ``p_set(I)``, tabulated from the full model's steady states at 33 currents
-   from 0 to the rated current (Newton's method on the full right-hand
-   side, control port blocked). The table keeps the dead zone and the
-   non-zero pressure at zero current; it has no hysteresis (the full model's
-   2.3 % of friction hysteresis is dropped).
-3. **Pressure regulation.** Off its set pressure the valve passes flow into
-   or out of the strut, ``Q = Cd A_eff sign(e') sqrt(2 |e'| / rho)`` with the
-   pressure error ``e = p_set - p_strut`` less a dead band (the spool's
-   overlap): ``e' = e - d e / sqrt(e^2 + d^2)``. ``A_eff`` and ``d`` are fitted
-   by least squares to the full model's steady flow against load pressure
-   at the static current, 0.1-1.5 MPa either side of the set pressure
-   (:func:`identify_reduced_valve`); the fit is dominated by the control
-   orifice, which the spool keeps fed at nearly constant pressure. Inflow
-   saturates at what the pump can give (its flow less the pilot's), through
-   the smooth minimum ``Q / (1 + (Q / Q_max)^4)^(1/4)``.
+   ``dI/dt = (i_cmd - I) / tau``. The coil's 78 ms is what sets the valve's
+   310 ms settling time.
+2. **Dead zone and gain.** The pilot stage holds the pressure the valve
+   keeps on a blocked port, ``p_set(I)``, tabulated from the full model's
+   steady states at 33 currents from 0 to the rated current (Newton's
+   method on the full right-hand side, control port blocked). The table
+   keeps the dead zone and the non-zero pressure at zero current; it has no
+   hysteresis (the full model's 2.3 % of friction hysteresis is dropped).
+3. **Pressure regulation.** The spool, massless, with incompressible end
+   chambers, moves as fast as its end orifices pass oil under the pressure
+   its spring, flow force and the control orifice leave unbalanced; its
+   lands meter the flow (the full model's geometry, eqs. 10-12, and orifice
+   laws, eqs. 1-9, called, not copied). Its 0.4 mm of overlap is what the
+   flow has to wait for when it reverses: 10-50 ms on a road.
+4. **The pilot's droop.** The oil the moving spool draws from, or pushes
+   back into, the pilot chamber makes the poppet pass less or more, and the
+   pilot pressure sags or rises against the spool: ``P2 = p_set - R Q_sp``.
+   ``R`` is identified by least squares from the full model's own pilot
+   pressure and spool velocity over 2 s of an ISO C road at 20 m/s
+   (seed 101: not a road any benchmark or test scores it on). It is 50 %
+   above the droop of the pilot's steady states (about 8e10 Pa s/m^3 at the
+   static current) because the poppet's Coulomb friction (0.45 N on its
+   seat area: 92 kPa) has to be overcome before it moves.
 
-4. **The spool's lag.** When the flow reverses the full valve's spool has to
-   cross its overlap (0.4 mm) before the other land opens; meanwhile the
-   strut is sealed and its pressure spikes. The reduced valve passes the
-   static law's flow at the pressure error its spool senses, which lags the
-   true error with a time constant ``tau_s`` (:mod:`~suspension.reduced_plant`).
-   ``tau_s`` is fitted by least squares on the strut pressure to the full
-   model driven by the compiled kernel over 2 s of an ISO C road at 20 m/s
-   (seed 101: not a road any benchmark or test scores it on).
+The supply is at its relief pressure (its sag when the pump saturates is
+not followed) and the inflow is capped by what the pump gives less the
+pilot's flow.
 """
 
 from __future__ import annotations
@@ -40,10 +40,10 @@ from __future__ import annotations
 import dataclasses
 import functools
 import os
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import brentq
 
 from . import _validate as v
 
@@ -55,51 +55,43 @@ N_TABLE = 33
 class ReducedValveParams:
     """Parameters of the reduced valve; :meth:`from_full` identifies them.
 
+    The spool stage's geometry (lands, spring, end orifices, control
+    orifice) is the full valve's: the kernel reads it from the same packed
+    valve parameters as the full model.
+
     Attributes
     ----------
     coil_time_constant_s : float
         Coil ``L/R``, s.
     table_currents_A, table_set_pressures_Pa : tuple of float
         Set pressure on a blocked port against coil current (increasing).
-    flow_area_m2 : float
-        Effective flow area of the regulation law, m^2.
-    dead_band_Pa : float
-        Pressure error taken up by the spool's overlap, Pa.
-    discharge_coefficient : float
-        Discharge coefficient of the regulation law, dimensionless.
-    transition_pressure_Pa : float
-        Laminar-turbulent transition of the regulation law, Pa.
+    supply_pressure_Pa : float
+        Supply pressure at rest (the relief valve's), Pa.
     max_inflow_m3_s : float
-        Largest flow the valve can pass into the strut, m^3/s.
-    density_kg_m3 : float
-        Oil density, kg/m^3.
-    flow_time_constant_s : float
-        Lag ``tau_s`` of the pressure error the spool senses, s.
+        Largest flow the valve can pass into the strut (pump less pilot), m^3/s.
+    pilot_flow_m3_s : float
+        Flow the pilot stage takes from the supply, m^3/s.
+    pilot_droop_Pa_s_m3 : float
+        Pilot pressure drop per unit of the spool's displacement flow, Pa s/m^3.
     """
 
     coil_time_constant_s: float
     table_currents_A: tuple[float, ...]
     table_set_pressures_Pa: tuple[float, ...]
-    flow_area_m2: float
-    dead_band_Pa: float
-    discharge_coefficient: float
-    transition_pressure_Pa: float
+    supply_pressure_Pa: float
     max_inflow_m3_s: float
-    density_kg_m3: float
-    flow_time_constant_s: float = 3e-3
+    pilot_flow_m3_s: float
+    pilot_droop_Pa_s_m3: float
 
     def __post_init__(self) -> None:
         for name in (
             "coil_time_constant_s",
-            "flow_area_m2",
-            "discharge_coefficient",
-            "transition_pressure_Pa",
+            "supply_pressure_Pa",
             "max_inflow_m3_s",
-            "density_kg_m3",
-            "flow_time_constant_s",
+            "pilot_droop_Pa_s_m3",
         ):
             v.positive(name, getattr(self, name))
-        v.non_negative("dead_band_Pa", self.dead_band_Pa)
+        v.non_negative("pilot_flow_m3_s", self.pilot_flow_m3_s)
         i = np.asarray(self.table_currents_A, dtype=float)
         p = np.asarray(self.table_set_pressures_Pa, dtype=float)
         if i.ndim != 1 or i.size < 2 or i.shape != p.shape:
@@ -135,9 +127,51 @@ class ReducedValveParams:
         p = np.asarray(self.table_set_pressures_Pa)
         return float(np.interp(current_A, i[1:], np.diff(p) / np.diff(i)))
 
-    def flow_m3_s(self, error_Pa: float) -> float:
-        """Flow into the strut at a pressure error ``p_set - p_strut``, m^3/s."""
-        return float(regulation_flow(error_Pa, self.pack()))
+    def static_spool_position_m(self, error_Pa: float, current_A: float, vp: np.ndarray) -> float:
+        """Spool position at rest under a pressure error ``p_set - p_strut``, m.
+
+        The root of ``s(x) = error`` (:func:`~suspension.reduced_plant.spool_stage`),
+        ``s`` rising in ``x`` across the stroke. ``vp``: the full valve's
+        packed parameters.
+        """
+        from .reduced_plant import spool_stage
+        from .valve_model import VP
+
+        rv = self.pack()
+        p_set = float(self.set_pressure_Pa(current_A))
+        stroke = float(vp[VP.SP_STROKE])
+
+        def f(x: float) -> float:
+            return spool_stage(x, p_set, rv, vp)[1] - error_Pa
+
+        if f(stroke) <= 0.0:
+            return stroke
+        if f(-stroke) >= 0.0:
+            return -stroke
+        return brentq(f, -stroke, stroke, xtol=1e-12)
+
+    def flow_m3_s(self, error_Pa: float, current_A: float, vp: np.ndarray) -> float:
+        """Steady flow into the strut at a pressure error ``p_set - p_strut``, m^3/s."""
+        from .reduced_plant import spool_stage
+
+        x = self.static_spool_position_m(error_Pa, current_A, vp)
+        return float(spool_stage(x, float(self.set_pressure_Pa(current_A)), self.pack(), vp)[0])
+
+    def regulation_time_constant_s(
+        self, error_Pa: float, current_A: float, vp: np.ndarray
+    ) -> float:
+        """Time constant of the spool's regulation at rest under ``error_Pa``, s.
+
+        Linearised at its static position ``x*``: ``tau = A_s R / s'(x*)`` (the
+        spool's speed per unbalanced pascal at zero speed is ``1 / (A_s R)``,
+        friction aside). Used by the linear design model of LQR.
+        """
+        from .reduced_plant import spool_stage
+        from .valve_model import VP
+
+        x = self.static_spool_position_m(error_Pa, current_A, vp)
+        ds_dx = spool_stage(x, float(self.set_pressure_Pa(current_A)), self.pack(), vp)[3]
+        return float(vp[VP.SP_AREA] * self.pilot_droop_Pa_s_m3 / ds_dx)
 
     def pack(self) -> np.ndarray:
         """The packed array of :mod:`~suspension.reduced_plant` (slots :class:`RV`)."""
@@ -153,23 +187,15 @@ class ReducedValveParams:
         return identify_reduced_valve(params if params is not None else PlantParams.default())
 
 
-def regulation_flow(error_Pa: float, rv: np.ndarray) -> float:
-    """Python view of :func:`~suspension.reduced_plant.valve_flow` (for fitting and tests)."""
-    from .reduced_plant import valve_flow
-
-    return valve_flow(error_Pa, rv)
-
-
 @functools.lru_cache(maxsize=8)
 def identify_reduced_valve(params) -> ReducedValveParams:
     """Identify :class:`ReducedValveParams` from the full valve of ``params``.
 
-    Steady states of the full valve by Newton's method (about 50 of them):
-    the set-pressure table on a blocked port, and the flow against load
-    pressure at the static current, to which the regulation law is fitted by
-    least squares in the relative flow error; then the spool's lag against
-    the full model on a road. About 10 s, so the result is kept on disk
-    (:func:`suspension.cache_dir`, keyed by the sources and ``params``).
+    The set-pressure table from 33 steady states of the full valve on a
+    blocked port (Newton's method), the supply and pilot flows at rest, and
+    the pilot's droop by least squares on a road (module docstring). A few
+    seconds, so the result is kept on disk (:func:`suspension.cache_dir`,
+    keyed by the sources and ``params``).
     """
     import hashlib
     import json
@@ -193,7 +219,8 @@ def identify_reduced_valve(params) -> ReducedValveParams:
 
 def _identify(params) -> ReducedValveParams:
     from .plant_model import Plant
-    from .valve_steady_state import valve_flow_curve, valve_steady_state
+    from .valve_model import VX
+    from .valve_steady_state import valve_steady_state
 
     plant = Plant(params)
     eq = plant.equilibrium()
@@ -210,81 +237,51 @@ def _identify(params) -> ReducedValveParams:
         x0 = done[nearest] if nearest is not None else x
         xs = valve_steady_state(vp, pp, currents[k], None, x0)
         done[k] = xs
-        set_p[k] = xs[9]  # P3: the control chamber
-    p_static = eq.strut_pressure_Pa
-    offsets = np.concatenate([-np.geomspace(1.5e6, 1e5, 8), np.geomspace(1e5, 1.5e6, 8)])
-    p_load = p_static + offsets
-    q = valve_flow_curve(vp, pp, eq.current_A, p_load, eq.state[:13])
-    pump = params.supply.pump_flow_m3_s
-    q_max = pump - _pilot_flow(vp, pp, eq)
-    rho = params.valve.oil.density_kg_m3
-    cd = params.valve.orifices.discharge_coefficient
-    dp_cr = 1e3
-    set_at_static = float(np.interp(eq.current_A, currents, set_p))
-
-    def residual(theta: np.ndarray) -> np.ndarray:
-        area, db = np.exp(theta)
-        trial = ReducedValveParams(
-            params.valve.solenoid.time_constant_s, tuple(currents), tuple(set_p), area, db, cd,
-            dp_cr, q_max, rho,
-        )  # fmt: skip
-        rv = trial.pack()
-        model = np.array([regulation_flow(set_at_static - p, rv) for p in p_load])
-        return (model - q) / (np.abs(q) + 0.05 * pump)
-
-    a0 = np.pi / 4 * params.valve.orifices.control_diameter_m**2
-    fit = least_squares(residual, np.log([a0, 3e4]), method="lm")
-    area, db = np.exp(fit.x)
-    static = ReducedValveParams(
-        params.valve.solenoid.time_constant_s, tuple(currents), tuple(set_p), float(area),
-        float(db), cd, dp_cr, float(q_max), rho,
-    )  # fmt: skip
-    return _fit_dynamics(plant, static)
+        set_p[k] = xs[VX.P3]
+    q_pilot = _pilot_flow(vp, eq)
+    rv = ReducedValveParams(
+        coil_time_constant_s=params.valve.solenoid.time_constant_s,
+        table_currents_A=tuple(currents),
+        table_set_pressures_Pa=tuple(set_p),
+        supply_pressure_Pa=float(eq.state[VX.P1]),
+        max_inflow_m3_s=float(params.supply.pump_flow_m3_s - q_pilot),
+        pilot_flow_m3_s=float(q_pilot),
+        pilot_droop_Pa_s_m3=1e11,  # replaced below
+    )
+    return dataclasses.replace(rv, pilot_droop_Pa_s_m3=_fit_pilot_droop(plant, rv))
 
 
-def _fit_dynamics(plant, static: ReducedValveParams, duration_s: float = 2.0) -> ReducedValveParams:
-    """Fit the spool's lag to the full model on a road; the static law stays as fitted.
+def _fit_pilot_droop(plant, rv: ReducedValveParams, duration_s: float = 2.0) -> float:
+    """``R`` minimising ``sum (P2 - p_set(I) + R A_s v_s)^2`` over the full model on a road.
 
-    Least squares on the strut pressure every 10 ms against the full model
-    driven by the compiled kernel. (Refitting the flow area and dead band
-    here as well lowers the RMS error only from 2.5 % to 2.2 % of the
-    pressure range and costs the static law 15-25 % of its flow: not kept.)
+    The full model driven by the compiled kernel at the static current,
+    sampled every 2 ms: a linear least-squares fit of the pilot pressure's
+    departure from its set value against the spool's displacement flow.
     """
-    from .plant import Y
     from .road import FadeIn, RandomRoad
     from .simulator import BatchSimulator
+    from .valve_model import VP, VX
 
     road = FadeIn(RandomRoad("C", 20.0, 20.0 * duration_s + 2.0, 0.05, 101), 0.5)
-
-    def pressures(valve_model: str, rv: ReducedValveParams | None) -> np.ndarray:
-        sim = BatchSimulator(plant, 1, valve_model=valve_model, control_period_s=1e-2,
-                             reduced_valve=rv)  # fmt: skip
-        cur = np.array([sim.rest_current_A])
-        out = []
-        for _ in range(round(duration_s / sim.control_period_s)):
-            tt = sim.road_sample_times()
-            sim.advance(cur, road.elevation(tt), road.rate(tt))
-            te = sim.t
-            out.append(sim.outputs(cur, road.elevation(te), road.rate(te))[0, Y.STRUT_PRESSURE])
-        if sim.failed().any():
-            raise RuntimeError(f"identifying the reduced valve's dynamics: {sim.failures()}")
-        return np.array(out)
-
-    full = pressures("full", None)
-    scale = np.ptp(full)
-
-    def trial(theta: np.ndarray) -> ReducedValveParams:
-        return replace(static, flow_time_constant_s=float(np.exp(theta[0])))
-
-    def residual(theta: np.ndarray) -> np.ndarray:
-        return (pressures("reduced", trial(theta)) - full) / scale
-
-    fit = least_squares(residual, [np.log(5e-3)], bounds=([np.log(2e-4)], [np.log(0.1)]),
-                        diff_step=0.02, xtol=1e-3)  # fmt: skip
-    return trial(fit.x)
+    sim = BatchSimulator(plant, 1, valve_model="full", control_period_s=2e-3)
+    cur = np.array([sim.rest_current_A])
+    dp2, q_sp = [], []
+    for _ in range(round(duration_s / sim.control_period_s)):
+        tt = sim.road_sample_times()
+        sim.advance(cur, road.elevation(tt), road.rate(tt))
+        y = sim.y[0]
+        dp2.append(y[VX.P2] - rv.set_pressure_Pa(y[VX.I_SOL]))
+        q_sp.append(plant.vp[VP.SP_AREA] * y[VX.V_S])
+    if sim.failed().any():
+        raise RuntimeError(f"identifying the reduced valve's pilot droop: {sim.failures()}")
+    dp2, q_sp = np.array(dp2), np.array(q_sp)
+    r = -float(dp2 @ q_sp) / float(q_sp @ q_sp)
+    if not r > 0.0:
+        raise RuntimeError(f"identifying the reduced valve: pilot droop {r} Pa s/m^3 <= 0")
+    return r
 
 
-def _pilot_flow(vp: np.ndarray, pp: np.ndarray, eq) -> float:
+def _pilot_flow(vp: np.ndarray, eq) -> float:
     """Flow the pilot stage takes from the pump at rest (through the return orifice), m^3/s."""
     from .valve_model import flows
 
@@ -306,44 +303,52 @@ def rig_step_response(
     The same experiment as :func:`~suspension.valve_experiments.step_response`
     (0 -> ``current_A`` at ``t_step_s``), with the line and throttle of the
     rig (eq. 20 with the throttle of eq. 9) fed by the reduced valve:
-    ``dP7/dt = beta_line / V_line (Q(e) - Q_th(P7))``, ``e`` the sensed error.
+    ``dP7/dt = beta_line / V_line (Q(x) - Q_th(P7))``, the spool moving as in
+    :func:`~suspension.reduced_plant.spool_speed` under
+    ``p_set(I) - P7 - s(x)``.
     """
     from scipy.integrate import solve_ivp
 
     from .fluid import orifice_flow
+    from .reduced_plant import set_pressure, spool_speed, spool_stage
     from .test_rig import line_bulk_modulus
+    from .valve_model import VP
 
     rp, vp = rig._rp, rig._vp
     pr = rig.params
     packed = rv.pack()
     a_th = pr.throttle_area_m2
     cd_th = pr.throttle_discharge_coefficient
-    rho = rv.density_kg_m3
+    rho = float(vp[VP.RHO])
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         i_cmd = current_A if t >= t_step_s else 0.0
-        i_sol, e, p7 = y
-        q = regulation_flow(e, packed)
+        i_sol, x, p7 = y
+        p_set = set_pressure(i_sol, packed)
+        q, s, _, _, _ = spool_stage(x, p_set, packed, vp)
         q_th = orifice_flow(cd_th, a_th, p7, rho, 1e3)
         dp7 = line_bulk_modulus(p7, vp, rp) / pr.line_volume_m3 * (q - q_th)
-        de = (float(rv.set_pressure_Pa(i_sol)) - p7 - e) / rv.flow_time_constant_s
-        return np.array([(i_cmd - i_sol) / rv.coil_time_constant_s, de, dp7])
+        vx = spool_speed(p_set - p7 - s, packed, vp)[0]
+        return np.array([(i_cmd - i_sol) / rv.coil_time_constant_s, vx, dp7])
 
     t = np.arange(0.0, duration_s + 0.5 * sample_step_s, sample_step_s)
-    p0 = _rest_line_pressure(rv, packed, cd_th, a_th, rho)
-    e0 = rv.table_set_pressures_Pa[0] - p0
-    sol = solve_ivp(rhs, (0.0, duration_s), [0.0, e0, p0], method="Radau", t_eval=t, rtol=1e-8,
-                    atol=[1e-9, 1.0, 1.0], max_step=1e-3)  # fmt: skip
+    x0, p0 = _rest_on_the_rig(rv, packed, vp, cd_th, a_th, rho)
+    sol = solve_ivp(rhs, (0.0, duration_s), [0.0, x0, p0], method="Radau", t_eval=t, rtol=1e-8,
+                    atol=[1e-9, 1e-10, 1.0], max_step=1e-3)  # fmt: skip
     return sol.t, sol.y[2]
 
 
-def _rest_line_pressure(rv, packed, cd_th, a_th, rho) -> float:
-    from scipy.optimize import brentq
-
+def _rest_on_the_rig(rv, packed, vp, cd_th, a_th, rho) -> tuple[float, float]:
+    """Spool position and line pressure at rest at zero current: the lands feed the throttle."""
     from .fluid import orifice_flow
+    from .reduced_plant import spool_stage
 
     p_set0 = rv.table_set_pressures_Pa[0]
-    return brentq(
-        lambda p: regulation_flow(p_set0 - p, packed) - orifice_flow(cd_th, a_th, p, rho, 1e3),
-        0.0, p_set0 + 1.0,
-    )  # fmt: skip
+
+    def flow_gap(p: float) -> float:
+        x = rv.static_spool_position_m(p_set0 - p, 0.0, vp)
+        q = spool_stage(x, p_set0, packed, vp)[0]
+        return q - orifice_flow(cd_th, a_th, p, rho, 1e3)
+
+    p0 = brentq(flow_gap, 0.0, p_set0 + 1.0)
+    return rv.static_spool_position_m(p_set0 - p0, 0.0, vp), p0

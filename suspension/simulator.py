@@ -21,7 +21,7 @@ from .integrator import describe_status, empty_status, rollout_batch, rollout_se
 from .plant import N_INPUTS, N_OUTPUTS, N_PLANT_STATES, PP, U, X, plant_outputs
 from .plant_model import Plant
 from .reduced_plant import (
-    SENSED_ERROR,
+    SPOOL,
     reduced_outputs,
     reduced_rollout_batch,
     reduced_rollout_serial,
@@ -59,7 +59,7 @@ def reduced_equilibrium(plant: Plant, rv: ReducedValveParams) -> tuple[np.ndarra
     i_rest = float(rv.current_for_pressure_A(p_static))
     y = np.zeros(N_PLANT_STATES)
     y[VX.I_SOL] = i_rest
-    y[SENSED_ERROR] = 0.0
+    y[SPOOL] = 0.0  # centred: both lands closed, the set pressure is the strut's
     y[X.P_CYL] = p_static
     y[X.V_GAS] = pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_static + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
     return y, i_rest

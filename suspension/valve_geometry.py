@@ -66,10 +66,22 @@ def land_area(opening_m: float, diameter_m: float, angle_rad: float, chamfer_m: 
     chamfer_m : float
         Chamfer length x, m.
     """
+    return chamfered_land_area(
+        opening_m, diameter_m, math.sin(angle_rad), math.sin(2.0 * angle_rad), chamfer_m
+    )
+
+
+@njit(cache=True)
+def chamfered_land_area(
+    opening_m: float, diameter_m: float, sin_t: float, sin_2t: float, chamfer_m: float
+) -> float:
+    """:func:`land_area` with the chamfer angle given by ``sin(theta)`` and ``sin(2 theta)``.
+
+    The valve's hot loop packs the two sines once
+    (:func:`~suspension.valve_model.pack_valve_params`).
+    """
     if opening_m <= 0.0:
         return 0.0
-    sin_t = math.sin(angle_rad)
-    sin_2t = math.sin(2.0 * angle_rad)
     if opening_m <= chamfer_m:
         return math.pi * sin_t * opening_m * (diameter_m - 0.5 * opening_m * sin_2t)
     a_chamfer = math.pi * sin_t * chamfer_m * (diameter_m - 0.5 * chamfer_m * sin_2t)
@@ -98,10 +110,20 @@ def land_area_slope(
     opening_m: float, diameter_m: float, angle_rad: float, chamfer_m: float
 ) -> float:
     """``dA/ds`` of :func:`land_area`, m (one-sided at the zone edges: the upper side)."""
+    return chamfered_land_area_slope(
+        opening_m, diameter_m, math.sin(angle_rad), math.sin(2.0 * angle_rad), chamfer_m
+    )
+
+
+@njit(cache=True)
+def chamfered_land_area_slope(
+    opening_m: float, diameter_m: float, sin_t: float, sin_2t: float, chamfer_m: float
+) -> float:
+    """``dA/ds`` of :func:`chamfered_land_area`, m."""
     if opening_m <= 0.0:
         return 0.0
     if opening_m <= chamfer_m:
-        return math.pi * math.sin(angle_rad) * (diameter_m - opening_m * math.sin(2.0 * angle_rad))
+        return math.pi * sin_t * (diameter_m - opening_m * sin_2t)
     return math.pi * diameter_m
 
 

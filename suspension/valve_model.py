@@ -39,8 +39,8 @@ from ._layout import ZeroBasedEnum
 from .fluid import effective_bulk_modulus, orifice_flow, smooth_abs, smooth_pos
 from .valve_geometry import (
     EDGE_ROUNDING_M,
-    land_area,
-    land_area_slope,
+    chamfered_land_area,
+    chamfered_land_area_slope,
     poppet_area,
     poppet_area_slope,
     rounded_opening,
@@ -134,8 +134,10 @@ class VP(ZeroBasedEnum):
     SP_D = auto()
     SP_OVERLAP = auto()
     SP_CHAMFER = auto()
-    SP_ANGLE1 = auto()
-    SP_ANGLE2 = auto()
+    SP_SIN_T1 = auto()  #: sin of land 1's chamfer angle
+    SP_SIN_2T1 = auto()  #: sin of twice land 1's chamfer angle
+    SP_SIN_T2 = auto()
+    SP_SIN_2T2 = auto()
     SP_CD = auto()
     SP_FLOW_FORCE = auto()
     SP_STROKE = auto()
@@ -208,8 +210,10 @@ def pack_valve_params(params: ValveParams) -> np.ndarray:
     p[VP.SP_D] = sp.diameter_m
     p[VP.SP_OVERLAP] = sp.overlap_m
     p[VP.SP_CHAMFER] = sp.chamfer_m
-    p[VP.SP_ANGLE1] = math.radians(sp.land1_angle_deg)
-    p[VP.SP_ANGLE2] = math.radians(sp.land2_angle_deg)
+    for slot, slot2, deg in ((VP.SP_SIN_T1, VP.SP_SIN_2T1, sp.land1_angle_deg),
+                             (VP.SP_SIN_T2, VP.SP_SIN_2T2, sp.land2_angle_deg)):  # fmt: skip
+        p[slot] = math.sin(math.radians(deg))
+        p[slot2] = math.sin(2.0 * math.radians(deg))
     p[VP.SP_CD] = sp.discharge_coefficient
     p[VP.SP_FLOW_FORCE] = sp.flow_force_coefficient
     p[VP.SP_STROKE] = sp.stroke_m
@@ -307,7 +311,10 @@ def metering_areas(xs: float, prm: np.ndarray) -> tuple[float, float]:
     ov, d, ch = prm[VP.SP_OVERLAP], prm[VP.SP_D], prm[VP.SP_CHAMFER]
     s1 = rounded_opening(xs - ov, EDGE_ROUNDING_M)
     s2 = rounded_opening(-xs - ov, EDGE_ROUNDING_M)
-    return land_area(s1, d, prm[VP.SP_ANGLE1], ch), land_area(s2, d, prm[VP.SP_ANGLE2], ch)
+    return (
+        chamfered_land_area(s1, d, prm[VP.SP_SIN_T1], prm[VP.SP_SIN_2T1], ch),
+        chamfered_land_area(s2, d, prm[VP.SP_SIN_T2], prm[VP.SP_SIN_2T2], ch),
+    )
 
 
 @njit(cache=True)
@@ -318,8 +325,10 @@ def metering_area_slopes(xs: float, prm: np.ndarray) -> tuple[float, float]:
     s1 = rounded_opening(r1, EDGE_ROUNDING_M)
     s2 = rounded_opening(r2, EDGE_ROUNDING_M)
     return (
-        land_area_slope(s1, d, prm[VP.SP_ANGLE1], ch) * rounded_opening_slope(r1, EDGE_ROUNDING_M),
-        -land_area_slope(s2, d, prm[VP.SP_ANGLE2], ch) * rounded_opening_slope(r2, EDGE_ROUNDING_M),
+        chamfered_land_area_slope(s1, d, prm[VP.SP_SIN_T1], prm[VP.SP_SIN_2T1], ch)
+        * rounded_opening_slope(r1, EDGE_ROUNDING_M),
+        -chamfered_land_area_slope(s2, d, prm[VP.SP_SIN_T2], prm[VP.SP_SIN_2T2], ch)
+        * rounded_opening_slope(r2, EDGE_ROUNDING_M),
     )
 
 

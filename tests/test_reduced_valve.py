@@ -6,13 +6,21 @@ import pytest
 from suspension.integrator import STATUS_NON_FINITE
 from suspension.plant import PP, X, Y
 from suspension.plant_model import Plant
-from suspension.reduced_plant import strut_pressure
+from suspension.reduced_plant import (
+    SPOOL,
+    damper_pressure_drop,
+    orifice_pressure_drop,
+    reduced_rhs,
+    spool_speed,
+    spool_stage,
+    strut_pressure,
+)
 from suspension.reduced_valve import ReducedValveParams, rig_step_response
 from suspension.response_measures import settling_time
 from suspension.road import Bump, Sinusoid
 from suspension.simulator import BatchSimulator
-from suspension.valve_model import VX
-from suspension.valve_steady_state import valve_flow_curve, valve_steady_state
+from suspension.valve_model import VP, VX
+from suspension.valve_steady_state import valve_steady_state
 
 
 @pytest.fixture(scope="module")
@@ -38,15 +46,145 @@ def test_dead_zone_survives(rv):
     assert p[2] > p[1] * 1.1
 
 
-def test_regulation_law_follows_full_flow_at_loads_not_fitted(plant, rv):
+def test_static_flow_and_spool_position_follow_the_full_valves_steady_states(plant, rv):
+    """Nothing of the spool stage is fitted: its steady flow is the full valve's within 2 %."""
+    from suspension.valve_steady_state import _rates
+
     eq = plant.equilibrium()
     p_set = rv.set_pressure_Pa(eq.current_A)
-    offsets = np.array([-1.2e6, -0.3e6, 0.3e6, 1.2e6])  # between the fitted points
-    q_full = valve_flow_curve(plant.vp, plant.pp, eq.current_A, eq.strut_pressure_Pa + offsets,
-                              eq.state[:13])  # fmt: skip
-    q_red = np.array([rv.flow_m3_s(p_set - (eq.strut_pressure_Pa + o)) for o in offsets])
-    np.testing.assert_allclose(q_red, q_full, rtol=0.15)
-    assert np.all(np.sign(q_red) == np.sign(q_full))
+    x_block = valve_steady_state(plant.vp, plant.pp, eq.current_A, None, eq.state[:13])
+    for errors in ([0.1e6, 0.3e6, 1.0e6], [-0.1e6, -0.3e6, -1.0e6]):
+        x = x_block
+        for e in errors:  # each steady state from the last, away from the blocked port
+            x = valve_steady_state(plant.vp, plant.pp, eq.current_A, p_set - e, x)
+            q_full = _rates(x, eq.current_A, p_set - e, plant.vp, plant.pp)[1]
+            q_red = rv.flow_m3_s(e, eq.current_A, plant.vp)
+            assert q_red == pytest.approx(q_full, rel=0.02), e
+            x_red = rv.static_spool_position_m(e, eq.current_A, plant.vp)
+            # within 12 um: at 1 MPa the full valve's supply sags 0.2 MPa, the reduced one's not
+            assert x_red == pytest.approx(x[VX.X_S], abs=12e-6), e
+
+
+def test_spool_stage_slopes_match_finite_differences(plant, rv):
+    packed = rv.pack()
+    p_set = rv.set_pressure_Pa(0.34)
+    for x in (-0.45e-3, -0.25e-3, -0.1e-3, 0.0, 0.15e-3, 0.23e-3, 0.32e-3):
+        _, _, dq, ds, _ = spool_stage(x, p_set, packed, plant.vp)
+        d = 1e-9
+        hi = spool_stage(x + d, p_set, packed, plant.vp)
+        lo = spool_stage(x - d, p_set, packed, plant.vp)
+        assert dq == pytest.approx((hi[0] - lo[0]) / (2 * d), rel=1e-4, abs=1e-9)
+        assert ds == pytest.approx((hi[1] - lo[1]) / (2 * d), rel=1e-4)
+
+
+def test_spool_speed_solves_its_orifice_and_droop_balance(plant, rv):
+    """``(m/E') Q^2/k^2 + R Q = E'`` with ``Q = A_s v``; and ``dv/dE`` by finite differences."""
+    vp = plant.vp
+    packed = rv.pack()
+    a_eq = 1.0 / np.sqrt(1.0 / vp[VP.A_FEEDBACK] ** 2 + 1.0 / vp[VP.A_PILOT] ** 2)
+    k = vp[VP.OR_CD] * a_eq * np.sqrt(2.0 / vp[VP.RHO])
+    f = vp[VP.SP_FR_FC] / vp[VP.SP_AREA]
+    c = vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]
+    for e in (-2e6, -1e5, -3e3, 50.0, 8e3, 4e5, 3e6):
+        v, dv = spool_speed(e, packed, vp)
+        q = v * vp[VP.SP_AREA]
+        e_net = e - f * e / np.hypot(e, f)
+        m = np.hypot(e_net, c)
+        assert np.sign(v) == np.sign(e)
+        balance = m / e_net * q**2 / k**2 + rv.pilot_droop_Pa_s_m3 * q
+        assert balance == pytest.approx(e_net, rel=1e-9)
+        if abs(e) > 1e5:  # the turbulent law, far from the laminar core
+            assert q**2 / k**2 + rv.pilot_droop_Pa_s_m3 * abs(q) == pytest.approx(abs(e_net), 1e-3)
+        d = 1e-3 * max(abs(e), 1e3)
+        fd = (spool_speed(e + d, packed, vp)[0] - spool_speed(e - d, packed, vp)[0]) / (2 * d)
+        assert dv == pytest.approx(fd, rel=1e-4)
+
+
+def test_orifice_pressure_drop_inverts_the_orifice_law():
+    from suspension.fluid import orifice_flow
+
+    cd, area, rho, c = 0.7, 3e-6, 850.0, 2e4
+    k = cd * area * np.sqrt(2.0 / rho)
+    for q in (-3e-4, -1e-6, 0.0, 2e-8, 5e-5):
+        dp, slope = orifice_pressure_drop(q, k, c)
+        assert orifice_flow(cd, area, dp, rho, c) == pytest.approx(q, rel=1e-10, abs=1e-18)
+        d = 1e-3 * max(abs(q), 1e-8)
+        fd = (orifice_pressure_drop(q + d, k, c)[0] - orifice_pressure_drop(q - d, k, c)[0]) / (
+            2 * d
+        )
+        assert slope == pytest.approx(fd, rel=1e-5)
+
+
+def test_regulating_rate_is_the_slope_of_the_spools_rate(plant):
+    """``reduced_rhs`` returns ``lambda = -d(dx_s/dt)/dx_s`` (unfiltered): finite differences."""
+    sim = BatchSimulator(plant, 1, valve_model="reduced")
+    y0 = sim.rest_state.copy()
+    dy = np.empty_like(y0)
+    for x, rate in ((0.26e-3, 0.2), (-0.3e-3, -0.4), (0.05e-3, 0.1), (0.22e-3, -0.3)):
+        y0[SPOOL] = x
+        y0[X.V_BODY] = rate
+        lam = reduced_rhs(y0.copy(), sim.rest_current_A, 0.0, 0.0, sim.rv[0], plant.vp, plant.pp,
+                          0.0, dy)  # fmt: skip
+        rates = []
+        for d in (1e-9, -1e-9):
+            y = y0.copy()
+            y[SPOOL] = x + d
+            reduced_rhs(y, sim.rest_current_A, 0.0, 0.0, sim.rv[0], plant.vp, plant.pp, 0.0, dy)
+            rates.append(dy[SPOOL])
+        assert lam == pytest.approx(-(rates[0] - rates[1]) / 2e-9, rel=1e-4, abs=1e-3)
+
+
+def test_stiff_filter_bounds_the_regulating_mode_and_vanishes_for_small_steps(plant, rv):
+    """At the default step the filtered rate keeps ``h lambda_eff <= 2``; at small steps it is off.
+
+    The case: the spool at rest where it regulates a 0.3 MPa error (land 1
+    open, the unbalanced pressure zero), the strut's gas set to match.
+    """
+    from suspension.fluid import P_ATM_PA
+
+    pp = plant.pp
+    sim = BatchSimulator(plant, 1, valve_model="reduced")
+    i0 = sim.rest_current_A
+    x = rv.static_spool_position_m(0.3e6, i0, plant.vp)
+    q = spool_stage(x, rv.set_pressure_Pa(i0), sim.rv[0], plant.vp)[0]
+    p_gas = rv.set_pressure_Pa(i0) - 0.3e6 - damper_pressure_drop(q, plant.vp, pp)
+    y = sim.rest_state.copy()
+    y[SPOOL] = x
+    y[X.V_GAS] = pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_gas + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
+    dy_plain, dy_filtered = np.empty_like(y), np.empty_like(y)
+    y[SPOOL] = x + 2e-6  # a little past its rest: closing again
+    args = (i0, 0.0, 0.0, sim.rv[0], plant.vp, pp)
+    lam = reduced_rhs(y.copy(), *args, 0.0, dy_plain)
+    h = sim.physics_step_s
+    assert dy_plain[SPOOL] < 0.0
+    assert h * lam > 2.0  # RK4 alone would be at the edge of its stability (2.78)
+    reduced_rhs(y.copy(), *args, h, dy_filtered)
+    ratio = dy_filtered[SPOOL] / dy_plain[SPOOL]
+    assert 0.0 < ratio < 1.0
+    assert h * lam * ratio <= 2.0
+    reduced_rhs(y.copy(), *args, 0.2 / lam, dy_filtered)
+    assert dy_filtered[SPOOL] == dy_plain[SPOOL]
+
+
+def test_reduced_model_follows_the_full_one_on_a_road_it_was_not_identified_on(plant):
+    """Strut pressure within 10 % of its range of the full kernel's over 3 s of ISO C."""
+    from suspension.road import FadeIn, RandomRoad
+
+    road = FadeIn(RandomRoad("C", 20.0, 80.0, 0.05, 7), 0.5)
+    p = {}
+    for model in ("full", "reduced"):
+        sim = BatchSimulator(plant, 1, valve_model=model, control_period_s=0.01)
+        cur = np.array([sim.rest_current_A])
+        out = []
+        for _ in range(300):
+            tt = sim.road_sample_times()
+            sim.advance(cur, road.elevation(tt), road.rate(tt))
+            te = sim.t.copy()
+            out.append(sim.outputs(cur, road.elevation(te), road.rate(te))[0, Y.STRUT_PRESSURE])
+        p[model] = np.array(out)
+    err = np.abs(p["reduced"] - p["full"]) / np.ptp(p["full"])
+    assert err.max() < 0.10
+    assert np.sqrt(np.mean(err**2)) < 0.02
 
 
 def test_strut_pressure_balances_the_flows(plant, rng):
@@ -95,10 +233,17 @@ def _drive(plant, road, h, duration_s, n_cars=1):
 
 
 def test_rk4_converges_at_fourth_order(plant):
-    """Halving the step divides the error by 16 once the step resolves the spool's lag."""
-    road = Sinusoid.at_frequency(0.01, 3.0, 20.0)
-    hs = (5e-4, 2.5e-4, 1.25e-4, 3.125e-5)
+    """Halving the step divides the error by 16 once the step resolves the spool.
+
+    On this gentle road the spool stays in its overlap: no land edge (where
+    the areas are only once differentiable) is crossed, the regulating mode
+    is not excited and ``h lambda`` stays below the stiff filter's
+    threshold: plain RK4 on a smooth right-hand side.
+    """
+    road = Sinusoid.at_frequency(0.001, 1.0, 20.0)
+    hs = (2e-3, 1e-3, 5e-4, 3.125e-5)
     ys = [_drive(plant, road, h, 0.5).y[0].copy() for h in hs]
+    assert abs(ys[-1][SPOOL]) < plant.vp[VP.SP_OVERLAP]
     slots = [X.Z_BODY, X.Z_WHEEL, X.V_GAS]
     e = [np.linalg.norm((ys[k][slots] - ys[-1][slots]) / np.abs(ys[-1][slots]).max())
          for k in range(3)]  # fmt: skip

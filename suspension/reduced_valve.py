@@ -25,7 +25,7 @@ keeps exactly those (the equations are in :mod:`~suspension.reduced_plant`):
    pilot pressure sags or rises against the spool: ``P2 = p_set - R Q_sp``.
    ``R`` is identified by least squares from the full model's own pilot
    pressure and spool velocity over 2 s of an ISO C road at 20 m/s
-   (seed 101: not a road any benchmark or test scores it on). It is 50 %
+   (seed 101: not a road any benchmark or test scores it on). It is 60 %
    above the droop of the pilot's steady states (about 8e10 Pa s/m^3 at the
    static current) because the poppet's Coulomb friction (0.45 N on its
    seat area: 92 kPa) has to be overcome before it moves.

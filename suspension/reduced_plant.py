@@ -48,9 +48,10 @@ spring's (below 1 %).
 **The integrator** is the classical RK4 at 5 ms. The spool's regulating
 mode, ``lambda = -d(dx_s/dt)/dx_s`` (analytic, :func:`reduced_rhs`), reaches
 1700 1/s on an ISO C road at 20 m/s once a land is open (``h lambda = 8.5``
-at 5 ms); RK4 is stable for ``h lambda < 2.78``. Where ``h lambda`` exceeds :data:`STIFF_THRESHOLD`, the
-spool's rate is divided by ``1 + (h lambda - STIFF_THRESHOLD) / 2``, which
-bounds the effective ``h lambda`` by 2: the mode still settles within a step
+at 5 ms); RK4 is stable for ``h lambda < 2.78``. Where ``h lambda`` exceeds
+:data:`STIFF_THRESHOLD`, the spool's rate is divided by
+``1 + (h lambda - STIFF_THRESHOLD) / 2``, which bounds the effective
+``h lambda`` by 2: the mode still settles within a step
 (it is far faster than anything at the control period), and where the step
 resolves it (``h lambda`` below the threshold, always as ``h -> 0``) the
 kernel is plain RK4, fourth order. Against the full model on the throughput

@@ -3,16 +3,19 @@
 State layout: the full plant's (:class:`~suspension.plant.X`, 19 slots), so
 that every consumer reads one layout. The reduced model advances the coil
 current ``VX.I_SOL``, the spool's position ``VX.X_S`` (:data:`SPOOL`), the
-gas volume and the car; ``X.P_CYL`` holds the strut pressure that goes with
+gas volume and the car, and keeps the pilot's stiction state in the
+poppet's friction slot (:data:`PILOT_PLAY`); ``X.P_CYL`` holds the strut pressure that goes with
 them; the other valve slots are held at whatever they were.
 
 **The valve** (:mod:`~suspension.reduced_valve`) is the full valve's main
 stage with everything faster than the spool's travel taken as instantaneous:
 
-- the pilot stage holds ``P2 = p_set(I) - R Q_sp``: the set pressure of the
-  blocked port (a table identified from the full model), less the pilot's
-  droop ``R`` times the oil the moving spool draws through its end orifices,
-  ``Q_sp = A_s dx_s/dt``;
+- the pilot stage holds ``P2 = p_set(I) - R Q_sp - h``: the set pressure of
+  the blocked port (a table identified from the full model), less the
+  pilot's droop ``R`` times the oil the moving spool draws through its end
+  orifices, ``Q_sp = A_s dx_s/dt``, less the poppet's stiction ``h``, a play
+  of +-92 kPa whose centre is a state (:data:`PILOT_PLAY`, updated after
+  each step: :func:`pilot_play`);
 - the spool is massless (its spring-mass mode is at 370 Hz) and its end
   chambers incompressible: the feedback and pilot orifices, in series, pass
   ``Q_sp``, which is what lets it move;
@@ -29,7 +32,7 @@ force over the spool's end area, plus the control orifice's drop. With
 ``e = p_set(I) - P`` the error of the strut pressure, the spool moves at the
 speed its end orifices allow under the force left over,
 
-``E = e - s(x) - R A_s dx_s/dt``, ``A_s dx_s/dt = Q_orifices(E)``,
+``E = e - s(x) - R A_s dx_s/dt - h``, ``A_s dx_s/dt = Q_orifices(E)``,
 
 solved in closed form (:func:`spool_speed`: the orifice law with a laminar
 core, the spool's Coulomb friction a smooth dead band on ``E``). Crossing
@@ -94,14 +97,20 @@ class RV(ZeroBasedEnum):
     P_SUPPLY = 1  #: supply pressure at rest (the relief's), Pa
     Q_MAX = 2  #: largest inflow (pump less pilot), m^3/s
     Q_PILOT = 3  #: pilot stage's flow from the supply, m^3/s
-    DROOP = 4  #: pilot pressure drop per unit of spool displacement flow, Pa s/m^3
-    N_TABLE = 5  #: number of set-pressure table points
+    DROOP = 4  #: pilot pressure drop per unit of spool displacement flow, sliding, Pa s/m^3
+    DROOP_STUCK = 5  #: the same, poppet stuck (presliding), Pa s/m^3
+    PILOT_FRICTION = 6  #: poppet's Coulomb friction over its seat area, Pa
+    N_TABLE = 7  #: number of set-pressure table points
 
 
-N_RV_HEADER = 6
+N_RV_HEADER = 8
 
 #: Slot of the reduced valve's spool position, m (the full valve's own).
 SPOOL = VX.X_S
+
+#: Slot of the pilot's stiction state (the poppet's friction slot): the spool
+#: displacement flow at the centre of the play, m^3/s (:func:`spool_speed`).
+PILOT_PLAY = VX.Z_P
 
 
 def pack_reduced_valve(p) -> np.ndarray:
@@ -113,6 +122,8 @@ def pack_reduced_valve(p) -> np.ndarray:
     a[RV.Q_MAX] = p.max_inflow_m3_s
     a[RV.Q_PILOT] = p.pilot_flow_m3_s
     a[RV.DROOP] = p.pilot_droop_Pa_s_m3
+    a[RV.DROOP_STUCK] = p.pilot_stuck_droop_Pa_s_m3
+    a[RV.PILOT_FRICTION] = p.pilot_friction_Pa
     a[RV.N_TABLE] = n
     a[N_RV_HEADER : N_RV_HEADER + n] = p.table_currents_A
     a[N_RV_HEADER + n :] = p.table_set_pressures_Pa
@@ -231,35 +242,70 @@ def spool_stage(x_m: float, p_set_Pa: float, rv: np.ndarray, vp: np.ndarray):
 
 
 @njit(cache=True)
-def spool_speed(error_Pa: float, rv: np.ndarray, vp: np.ndarray) -> tuple[float, float]:
+def spool_speed(
+    error_Pa: float, play_m3_s: float, rv: np.ndarray, vp: np.ndarray
+) -> tuple[float, float]:
     """Spool velocity under the unbalanced pressure ``E`` (m/s) and ``dv/dE`` (m/(s Pa)).
 
-    The feedback and pilot orifices in series (one orifice of area
-    ``(1/A_f^2 + 1/A_p^2)^(-1/2)``, transition pressure the sum of theirs,
-    ``c``) and the pilot's droop ``R`` share ``E``:
-    ``(m / E') Q^2 / k^2 + R Q = E'`` with ``m = sqrt(E'^2 + c^2)`` (the
-    turbulent law, ``Q^2 / k^2 = |E'|``, with a laminar core as in
-    :func:`~suspension.fluid.orifice_flow`), whose root is
-    ``Q = 2 E' / (R + sqrt(R^2 + 4 m / k^2))``; ``v = Q / A_s``. The spool's
-    Coulomb friction ``F_c`` is a smooth dead band,
-    ``E' = E - f E / sqrt(E^2 + f^2)``, ``f = F_c / A_s``. Smooth in ``E``,
-    with a slope below ``1 / (A_s R)``: the mode has a bounded rate.
+    ``E = p_set - P - s(x)`` leaves out the pilot's droop, which depends on
+    the spool's own displacement flow ``u = A_s v``: the pilot pressure is
+    ``p_set - R u - h(u)`` with the poppet's stiction
+    ``h = clamp(K (u - z), -f, f)``, ``K = R_stuck - R`` (the play of
+    :mod:`~suspension.reduced_valve`, centred on ``z = play_m3_s``). The
+    feedback and pilot orifices in series (one orifice of area
+    ``(1/A_f^2 + 1/A_p^2)^(-1/2)``, ``k = Cd A sqrt(2 / rho)``) drop
+    ``u |u| / k^2 + r_l u`` (turbulent, in series with the laminar
+    resistance ``r_l = sqrt(c) / k`` of the transition pressure ``c`` of
+    :func:`~suspension.fluid.orifice_flow`), so
+
+    ``u |u| / k^2 + (r_l + R) u + h(u) = E'``,
+
+    ``E' = E - f_s E / sqrt(E^2 + f_s^2)`` with the spool's own Coulomb
+    friction ``f_s = F_c / A_s`` as a smooth dead band. ``h`` is linear on
+    each of its three pieces, so each piece is a quadratic solved in closed
+    form, ``u = 2 D / (R' + sqrt(R'^2 + 4 |D| / k^2))``, and the left side
+    rises with ``u``: the stuck piece's root tells which piece holds.
     """
     a_s = vp[VP.SP_AREA]
-    f = vp[VP.SP_FR_FC] / a_s
-    r = math.sqrt(error_Pa * error_Pa + f * f)
-    e = error_Pa - f * error_Pa / r
-    de = 1.0 - f * f * f / (r * r * r)
+    f_s = vp[VP.SP_FR_FC] / a_s
+    r = math.sqrt(error_Pa * error_Pa + f_s * f_s)
+    e = error_Pa - f_s * error_Pa / r
+    de = 1.0 - f_s * f_s * f_s / (r * r * r)
     a_eq = 1.0 / math.sqrt(1.0 / vp[VP.A_FEEDBACK] ** 2 + 1.0 / vp[VP.A_PILOT] ** 2)
     k2 = vp[VP.OR_CD] ** 2 * a_eq * a_eq * 2.0 / vp[VP.RHO]
-    c = vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]
-    droop = rv[RV.DROOP]
-    m = math.sqrt(e * e + c * c)
-    root = math.sqrt(droop * droop + 4.0 * m / k2)
-    d = droop + root
-    q = 2.0 * e / d
-    dq = 2.0 / d - 4.0 * e * e / (d * d * k2 * root * m)
-    return q / a_s, dq * de / a_s
+    r_l = math.sqrt((vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]) / k2)
+    droop, stuck, f = rv[RV.DROOP], rv[RV.DROOP_STUCK], rv[RV.PILOT_FRICTION]
+    k_play = stuck - droop
+    z = play_m3_s
+    # the stuck piece: h = K (u - z)
+    slope = r_l + stuck
+    d = e + k_play * z
+    root = math.sqrt(slope * slope + 4.0 * abs(d) / k2)
+    u = 2.0 * d / (slope + root)
+    w = f / k_play
+    if u > z + w or u < z - w:  # the poppet slides: h = +-f
+        h = f if u > z + w else -f
+        slope = r_l + droop
+        d = e - h
+        root = math.sqrt(slope * slope + 4.0 * abs(d) / k2)
+        u = 2.0 * d / (slope + root)
+    return u / a_s, de / (root * a_s)  # du/dD = 1 / (R' + 2 |u| / k^2) = 1 / root
+
+
+@njit(cache=True)
+def pilot_play(play_m3_s: float, draw_m3_s: float, rv: np.ndarray) -> float:
+    """The pilot's play centre after the spool drew ``draw_m3_s`` (its mean over a step).
+
+    The play operator of :func:`spool_speed`: the centre moves only when the
+    draw leaves the band ``|u - z| <= f / (R_stuck - R)`` (the poppet slides),
+    so that the draw stays on its edge. Held through a step, updated after it.
+    """
+    w = rv[RV.PILOT_FRICTION] / (rv[RV.DROOP_STUCK] - rv[RV.DROOP])
+    if draw_m3_s > play_m3_s + w:
+        return draw_m3_s - w
+    if draw_m3_s < play_m3_s - w:
+        return draw_m3_s + w
+    return play_m3_s
 
 
 @njit(cache=True)
@@ -282,7 +328,7 @@ def reduced_rhs(
     q, s, dq, ds, _ = spool_stage(x, p_set, rv, vp)
     p, dp_dq = strut_pressure_and_slope(q, y[X.V_GAS], rate, vp, pp)
     y[X.P_CYL] = p
-    v, dv = spool_speed(p_set - p - s, rv, vp)
+    v, dv = spool_speed(p_set - p - s, y[PILOT_PLAY], rv, vp)
     lam = dv * (dp_dq * dq + ds)  # -d(dx/dt)/dx: the error falls as the spool opens
     excess = h_stiff_s * lam - STIFF_THRESHOLD
     if excess > 0.0:
@@ -342,8 +388,10 @@ def _rk4_one(
         for i in ADVANCED:
             ys[i] = y[i] + h * k3[i]
         reduced_rhs(ys, current_A, z1, r1, rv, vp, pp, h, k4)
+        x_old = y[SPOOL]
         for i in ADVANCED:
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        y[PILOT_PLAY] = pilot_play(y[PILOT_PLAY], vp[VP.SP_AREA] * (y[SPOOL] - x_old) / h, rv)
         for i in ADVANCED:
             if not math.isfinite(y[i]):
                 set_status(status, STATUS_NON_FINITE, i, t0 + (k + 1) * h)

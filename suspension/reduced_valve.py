@@ -20,15 +20,21 @@ keeps exactly those (the equations are in :mod:`~suspension.reduced_plant`):
    lands meter the flow (the full model's geometry, eqs. 10-12, and orifice
    laws, eqs. 1-9, called, not copied). Its 0.4 mm of overlap is what the
    flow has to wait for when it reverses: 10-50 ms on a road.
-4. **The pilot's droop.** The oil the moving spool draws from, or pushes
-   back into, the pilot chamber makes the poppet pass less or more, and the
-   pilot pressure sags or rises against the spool: ``P2 = p_set - R Q_sp``.
-   ``R`` is identified by least squares from the full model's own pilot
-   pressure and spool velocity over 2 s of an ISO C road at 20 m/s
-   (seed 101: not a road any benchmark or test scores it on). It is 60 %
-   above the droop of the pilot's steady states (about 8e10 Pa s/m^3 at the
-   static current) because the poppet's Coulomb friction (0.45 N on its
-   seat area: 92 kPa) has to be overcome before it moves.
+4. **The pilot's droop and stiction.** The oil the moving spool draws from,
+   or pushes back into, the pilot chamber makes the poppet pass less or
+   more, and the pilot pressure sags or rises against the spool. While the
+   poppet slides, ``P2 = p_set - R Q_sp -+ f``: the droop ``R`` of the
+   pilot's steady states with a flow drawn from P2, and the poppet's
+   Coulomb friction over its seat area, ``f = F_c / A_seat`` (92 kPa). When
+   the draw reverses the poppet sticks, its friction bristle deflecting
+   (eq. 25's LuGre friction in its elastic range), and P2 follows the draw
+   with the stiffer droop ``R_stuck`` of that presliding steady state until
+   the friction is overcome on the other side: an elasto-plastic (play)
+   hysteresis of width ``2 f / (R_stuck - R)`` in the draw, whose state is
+   kept in the poppet's friction slot. This is what lets the full valve sit
+   off its set pressure after a single event, the spool a little open.
+   Both droops come from Newton solves of the full valve's pilot stage
+   (:func:`~suspension.valve_steady_state.pilot_pressure_with_draw`).
 
 The supply is at its relief pressure (its sag when the pump saturates is
 not followed) and the inflow is capped by what the pump gives less the
@@ -72,7 +78,12 @@ class ReducedValveParams:
     pilot_flow_m3_s : float
         Flow the pilot stage takes from the supply, m^3/s.
     pilot_droop_Pa_s_m3 : float
-        Pilot pressure drop per unit of the spool's displacement flow, Pa s/m^3.
+        Pilot pressure drop per unit of the spool's displacement flow while
+        the poppet slides, Pa s/m^3.
+    pilot_stuck_droop_Pa_s_m3 : float
+        The same while the poppet is stuck (presliding), Pa s/m^3; larger.
+    pilot_friction_Pa : float
+        The poppet's Coulomb friction over its seat area, Pa.
     """
 
     coil_time_constant_s: float
@@ -82,6 +93,8 @@ class ReducedValveParams:
     max_inflow_m3_s: float
     pilot_flow_m3_s: float
     pilot_droop_Pa_s_m3: float
+    pilot_stuck_droop_Pa_s_m3: float
+    pilot_friction_Pa: float
 
     def __post_init__(self) -> None:
         for name in (
@@ -92,6 +105,12 @@ class ReducedValveParams:
         ):
             v.positive(name, getattr(self, name))
         v.non_negative("pilot_flow_m3_s", self.pilot_flow_m3_s)
+        v.non_negative("pilot_friction_Pa", self.pilot_friction_Pa)
+        if not self.pilot_stuck_droop_Pa_s_m3 > self.pilot_droop_Pa_s_m3:
+            raise ValueError(
+                "pilot_stuck_droop_Pa_s_m3 must exceed pilot_droop_Pa_s_m3 "
+                f"({self.pilot_droop_Pa_s_m3}), got {self.pilot_stuck_droop_Pa_s_m3}"
+            )
         i = np.asarray(self.table_currents_A, dtype=float)
         p = np.asarray(self.table_set_pressures_Pa, dtype=float)
         if i.ndim != 1 or i.size < 2 or i.shape != p.shape:
@@ -162,8 +181,10 @@ class ReducedValveParams:
     ) -> float:
         """Time constant of the spool's regulation at rest under ``error_Pa``, s.
 
-        Linearised at its static position ``x*``: ``tau = A_s R / s'(x*)`` (the
-        spool's speed per unbalanced pascal at zero speed is ``1 / (A_s R)``,
+        Linearised at its static position ``x*`` with the poppet sliding:
+        ``tau = A_s (R + r_l) / s'(x*)``, the spool's speed per unbalanced
+        pascal at zero speed being ``1 / (A_s (R + r_l))``
+        (:func:`~suspension.reduced_plant.spool_speed`; the spool's own
         friction aside). Used by the linear design model of LQR.
         """
         from .reduced_plant import spool_stage
@@ -171,7 +192,10 @@ class ReducedValveParams:
 
         x = self.static_spool_position_m(error_Pa, current_A, vp)
         ds_dx = spool_stage(x, float(self.set_pressure_Pa(current_A)), self.pack(), vp)[3]
-        return float(vp[VP.SP_AREA] * self.pilot_droop_Pa_s_m3 / ds_dx)
+        a_eq = 1.0 / np.sqrt(1.0 / vp[VP.A_FEEDBACK] ** 2 + 1.0 / vp[VP.A_PILOT] ** 2)
+        k = vp[VP.OR_CD] * a_eq * np.sqrt(2.0 / vp[VP.RHO])
+        r_l = np.sqrt(vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]) / k
+        return float(vp[VP.SP_AREA] * (self.pilot_droop_Pa_s_m3 + r_l) / ds_dx)
 
     def pack(self) -> np.ndarray:
         """The packed array of :mod:`~suspension.reduced_plant` (slots :class:`RV`)."""
@@ -193,9 +217,9 @@ def identify_reduced_valve(params) -> ReducedValveParams:
 
     The set-pressure table from 33 steady states of the full valve on a
     blocked port (Newton's method), the supply and pilot flows at rest, and
-    the pilot's droop by least squares on a road (module docstring). A few
-    seconds, so the result is kept on disk (:func:`suspension.cache_dir`,
-    keyed by the sources and ``params``).
+    the pilot's droops from steady states of its pilot stage with a flow
+    drawn (module docstring). A few seconds, so the result is kept on disk
+    (:func:`suspension.cache_dir`, keyed by the sources and ``params``).
     """
     import hashlib
     import json
@@ -219,7 +243,7 @@ def identify_reduced_valve(params) -> ReducedValveParams:
 
 def _identify(params) -> ReducedValveParams:
     from .plant_model import Plant
-    from .valve_model import VX
+    from .valve_model import VP, VX
     from .valve_steady_state import valve_steady_state
 
     plant = Plant(params)
@@ -239,46 +263,37 @@ def _identify(params) -> ReducedValveParams:
         done[k] = xs
         set_p[k] = xs[VX.P3]
     q_pilot = _pilot_flow(vp, eq)
-    rv = ReducedValveParams(
+    nearest_static = int(np.argmin(np.abs(currents - eq.current_A)))
+    r_slide, r_stuck = _pilot_droops(vp, pp, eq.current_A, done[nearest_static])
+    return ReducedValveParams(
         coil_time_constant_s=params.valve.solenoid.time_constant_s,
         table_currents_A=tuple(currents),
         table_set_pressures_Pa=tuple(set_p),
         supply_pressure_Pa=float(eq.state[VX.P1]),
         max_inflow_m3_s=float(params.supply.pump_flow_m3_s - q_pilot),
         pilot_flow_m3_s=float(q_pilot),
-        pilot_droop_Pa_s_m3=1e11,  # replaced below
+        pilot_droop_Pa_s_m3=r_slide,
+        pilot_stuck_droop_Pa_s_m3=r_stuck,
+        pilot_friction_Pa=float(vp[VP.PO_FR_FC] / vp[VP.PO_SEAT_AREA]),
     )
-    return dataclasses.replace(rv, pilot_droop_Pa_s_m3=_fit_pilot_droop(plant, rv))
 
 
-def _fit_pilot_droop(plant, rv: ReducedValveParams, duration_s: float = 2.0) -> float:
-    """``R`` minimising ``sum (P2 - p_set(I) + R A_s v_s)^2`` over the full model on a road.
+def _pilot_droops(vp: np.ndarray, pp: np.ndarray, current_A: float, x_near: np.ndarray):
+    """``(R, R_stuck)``: ``-dP2/dQ_draw`` of the pilot stage, poppet sliding and stuck, Pa s/m^3.
 
-    The full model driven by the compiled kernel at the static current,
-    sampled every 2 ms: a linear least-squares fit of the pilot pressure's
-    departure from its set value against the spool's displacement flow.
+    Central differences of :func:`~suspension.valve_steady_state.pilot_pressure_with_draw`
+    about the blocked-port steady state at ``current_A`` (the static current).
     """
-    from .road import FadeIn, RandomRoad
-    from .simulator import BatchSimulator
-    from .valve_model import VP, VX
+    from .valve_steady_state import pilot_pressure_with_draw, valve_steady_state
 
-    road = FadeIn(RandomRoad("C", 20.0, 20.0 * duration_s + 2.0, 0.05, 101), 0.5)
-    sim = BatchSimulator(plant, 1, valve_model="full", control_period_s=2e-3)
-    cur = np.array([sim.rest_current_A])
-    dp2, q_sp = [], []
-    for _ in range(round(duration_s / sim.control_period_s)):
-        tt = sim.road_sample_times()
-        sim.advance(cur, road.elevation(tt), road.rate(tt))
-        y = sim.y[0]
-        dp2.append(y[VX.P2] - rv.set_pressure_Pa(y[VX.I_SOL]))
-        q_sp.append(plant.vp[VP.SP_AREA] * y[VX.V_S])
-    if sim.failed().any():
-        raise RuntimeError(f"identifying the reduced valve's pilot droop: {sim.failures()}")
-    dp2, q_sp = np.array(dp2), np.array(q_sp)
-    r = -float(dp2 @ q_sp) / float(q_sp @ q_sp)
-    if not r > 0.0:
-        raise RuntimeError(f"identifying the reduced valve: pilot droop {r} Pa s/m^3 <= 0")
-    return r
+    x_block = valve_steady_state(vp, pp, current_A, None, x_near)
+    dq = 2e-8  # m^3/s: a spool speed of 0.25 mm/s, inside the presliding range
+    out = []
+    for poppet in ("sliding", "presliding"):
+        p_minus = pilot_pressure_with_draw(vp, pp, current_A, -dq, x_block, poppet=poppet)
+        p_plus = pilot_pressure_with_draw(vp, pp, current_A, dq, x_block, poppet=poppet)
+        out.append(float((p_minus - p_plus) / (2 * dq)))
+    return out[0], out[1]
 
 
 def _pilot_flow(vp: np.ndarray, eq) -> float:
@@ -328,7 +343,7 @@ def rig_step_response(
         q, s, _, _, _ = spool_stage(x, p_set, packed, vp)
         q_th = orifice_flow(cd_th, a_th, p7, rho, 1e3)
         dp7 = line_bulk_modulus(p7, vp, rp) / pr.line_volume_m3 * (q - q_th)
-        vx = spool_speed(p_set - p7 - s, packed, vp)[0]
+        vx = spool_speed(p_set - p7 - s, 0.0, packed, vp)[0]  # the play centred: a monotone step
         return np.array([(i_cmd - i_sol) / rv.coil_time_constant_s, vx, dp7])
 
     t = np.arange(0.0, duration_s + 0.5 * sample_step_s, sample_step_s)

@@ -1,8 +1,9 @@
 """Steady states of the full valve with a prescribed load pressure (Newton's method).
 
 Used to identify the reduced valve (:mod:`~suspension.reduced_valve`): the
-pressure the valve holds on a blocked port, and the steady flow it passes
-into a load held at a given pressure.
+pressure the valve holds on a blocked port, the steady flow it passes into a
+load held at a given pressure, and the pilot pressure's droop when the
+moving spool draws from the pilot chamber.
 """
 
 from __future__ import annotations
@@ -12,7 +13,16 @@ import numpy as np
 from .newton import newton_solve
 from .plant import PP
 from .supply import relief_flow
-from .valve_model import N_VALVE_STATES, VP, VX, bulk_modulus, chamber_volumes, valve_rhs
+from .valve_model import (
+    N_VALVE_STATES,
+    VP,
+    VX,
+    bulk_modulus,
+    chamber_volumes,
+    flows,
+    valve_rhs,
+    volumes,
+)
 
 _FLOW_TOL_M3_S = 1e-12
 
@@ -71,3 +81,43 @@ def valve_flow_curve(
             x = valve_steady_state(vp, pp, current_A, p_load_Pa[k], x)
             q[k] = _rates(x, current_A, p_load_Pa[k], vp, pp)[1]
     return q
+
+
+def pilot_pressure_with_draw(
+    vp: np.ndarray,
+    pp: np.ndarray,
+    current_A: float,
+    q_draw_m3_s: float,
+    x_block: np.ndarray,
+    *,
+    poppet: str = "sliding",
+) -> float:
+    """Pilot pressure P2, Pa, with ``q_draw_m3_s`` drawn from the pilot chamber instead of Q_p.
+
+    The pilot stage (poppet, supply, pilot and downstream chambers) at rest
+    about the blocked-port steady state ``x_block`` while something (the
+    moving spool, through the pilot orifice) takes ``q_draw_m3_s`` from P2;
+    the spool and its chambers are held. ``poppet="sliding"``: the poppet
+    finds its new lift with its friction unchanged (the slope of P2 against
+    the draw is the pilot's droop while the poppet slides);
+    ``"presliding"``: the poppet is stuck, its friction bristle deflecting
+    with it (eq. 25's LuGre friction in its elastic range).
+    """
+    if poppet not in ("sliding", "presliding"):
+        raise ValueError(f"poppet must be 'sliding' or 'presliding', got {poppet!r}")
+    idx = [VX.X_P, VX.V_P, VX.P1, VX.P2, VX.P6]
+    w = _weights(x_block, vp)[idx]
+
+    def residual(u: np.ndarray) -> np.ndarray:
+        x = x_block.copy()
+        x[idx] = u
+        if poppet == "presliding":
+            x[VX.Z_P] = x_block[VX.Z_P] + (x[VX.X_P] - x_block[VX.X_P])
+        dx, _ = _rates(x, current_A, None, vp, pp)
+        q_p = flows(x, x[VX.P3], vp)[4]  # what the pilot orifice passed: replaced by the draw
+        dx[VX.P2] += bulk_modulus(x[VX.P2], vp) / volumes(x, vp)[1] * (q_p - q_draw_m3_s)
+        return dx[idx] * w
+
+    scale = np.array([1e-6, 1e-3, 1e4, 1e4, 1e4])
+    u = newton_solve(residual, x_block[idx].copy(), scale, what="pilot stage with a draw")
+    return float(u[3])

@@ -7,9 +7,11 @@ from suspension.integrator import STATUS_NON_FINITE
 from suspension.plant import PP, X, Y
 from suspension.plant_model import Plant
 from suspension.reduced_plant import (
+    PILOT_PLAY,
     SPOOL,
     damper_pressure_drop,
     orifice_pressure_drop,
+    pilot_play,
     reduced_rhs,
     spool_speed,
     spool_stage,
@@ -77,27 +79,75 @@ def test_spool_stage_slopes_match_finite_differences(plant, rv):
         assert ds == pytest.approx((hi[1] - lo[1]) / (2 * d), rel=1e-4)
 
 
-def test_spool_speed_solves_its_orifice_and_droop_balance(plant, rv):
-    """``(m/E') Q^2/k^2 + R Q = E'`` with ``Q = A_s v``; and ``dv/dE`` by finite differences."""
+def test_spool_speed_solves_its_orifice_droop_and_stiction_balance(plant, rv):
+    """``u|u|/k^2 + (r_l + R) u + h(u) = E'`` with ``u = A_s v``; ``dv/dE`` by differences."""
     vp = plant.vp
     packed = rv.pack()
     a_eq = 1.0 / np.sqrt(1.0 / vp[VP.A_FEEDBACK] ** 2 + 1.0 / vp[VP.A_PILOT] ** 2)
     k = vp[VP.OR_CD] * a_eq * np.sqrt(2.0 / vp[VP.RHO])
-    f = vp[VP.SP_FR_FC] / vp[VP.SP_AREA]
-    c = vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]
-    for e in (-2e6, -1e5, -3e3, 50.0, 8e3, 4e5, 3e6):
-        v, dv = spool_speed(e, packed, vp)
-        q = v * vp[VP.SP_AREA]
-        e_net = e - f * e / np.hypot(e, f)
-        m = np.hypot(e_net, c)
-        assert np.sign(v) == np.sign(e)
-        balance = m / e_net * q**2 / k**2 + rv.pilot_droop_Pa_s_m3 * q
-        assert balance == pytest.approx(e_net, rel=1e-9)
-        if abs(e) > 1e5:  # the turbulent law, far from the laminar core
-            assert q**2 / k**2 + rv.pilot_droop_Pa_s_m3 * abs(q) == pytest.approx(abs(e_net), 1e-3)
-        d = 1e-3 * max(abs(e), 1e3)
-        fd = (spool_speed(e + d, packed, vp)[0] - spool_speed(e - d, packed, vp)[0]) / (2 * d)
-        assert dv == pytest.approx(fd, rel=1e-4)
+    r_l = np.sqrt(vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]) / k
+    f_s = vp[VP.SP_FR_FC] / vp[VP.SP_AREA]
+    r, r_stuck, f = rv.pilot_droop_Pa_s_m3, rv.pilot_stuck_droop_Pa_s_m3, rv.pilot_friction_Pa
+    seen = set()
+    for z in (-3e-7, 0.0, 1e-7):
+        for e in (-2e6, -1e5, -3e3, 50.0, 8e3, 4e5, 3e6):
+            v, dv = spool_speed(e, z, packed, vp)
+            u = v * vp[VP.SP_AREA]
+            h = np.clip((r_stuck - r) * (u - z), -f, f)
+            seen.add(abs(h) < f)
+            e_net = e - f_s * e / np.hypot(e, f_s)
+            lhs = u * abs(u) / k**2 + (r_l + r) * u + h
+            assert lhs == pytest.approx(e_net, rel=1e-9, abs=1e-6), (z, e)
+            d = 1e-3 * max(abs(e), 1e3)
+            fd = (spool_speed(e + d, z, packed, vp)[0] - spool_speed(e - d, z, packed, vp)[0]) / (
+                2 * d
+            )
+            assert dv == pytest.approx(fd, rel=1e-3), (z, e)
+    assert seen == {True, False}  # both the stuck and the sliding poppet were exercised
+
+
+def test_pilot_play_moves_only_when_the_draw_leaves_its_band(rv):
+    packed = rv.pack()
+    w = rv.pilot_friction_Pa / (rv.pilot_stuck_droop_Pa_s_m3 - rv.pilot_droop_Pa_s_m3)
+    assert pilot_play(0.0, 0.5 * w, packed) == 0.0  # stuck
+    assert pilot_play(0.0, 3 * w, packed) == pytest.approx(2 * w)  # slid: the draw on the edge
+    assert pilot_play(2 * w, w, packed) == 2 * w  # reversed: stuck again
+    assert pilot_play(2 * w, -w, packed) == pytest.approx(0.0, abs=1e-20)
+
+
+def test_pilot_play_explains_the_full_valves_pilot_pressure_on_a_road(plant, rv):
+    """``P2 - p_set = -R u - h(u)`` against the full model's own P2 and spool velocity.
+
+    Nothing of it is fitted to a road (both droops are steady states of the
+    pilot stage); over 1.5 s of ISO C it takes out over 75 % of the RMS of
+    the full pilot's departure from its set pressure, twice what the best
+    single droop (a least-squares line) does.
+    """
+    from suspension.road import FadeIn, RandomRoad
+
+    road = FadeIn(RandomRoad("C", 20.0, 40.0, 0.05, 7), 0.3)
+    sim = BatchSimulator(plant, 1, valve_model="full", control_period_s=2e-3)
+    cur = np.array([sim.rest_current_A])
+    rows = []
+    for _ in range(750):
+        tt = sim.road_sample_times()
+        sim.advance(cur, road.elevation(tt), road.rate(tt))
+        rows.append(sim.y[0, [VX.P2, VX.I_SOL, VX.V_S]].copy())
+    p2, i_sol, v_s = np.array(rows).T
+    dp2 = p2 - rv.set_pressure_Pa(i_sol)
+    u = plant.vp[VP.SP_AREA] * v_s
+    packed = rv.pack()
+    k_play = rv.pilot_stuck_droop_Pa_s_m3 - rv.pilot_droop_Pa_s_m3
+    z, pred = 0.0, []
+    for uk in u:
+        z = pilot_play(z, uk, packed)
+        h = np.clip(k_play * (uk - z), -rv.pilot_friction_Pa, rv.pilot_friction_Pa)
+        pred.append(-rv.pilot_droop_Pa_s_m3 * uk - h)
+    resid = np.std(dp2 - np.array(pred))
+    r_line = -(dp2 @ u) / (u @ u)
+    assert resid < 0.25 * np.std(dp2)
+    assert resid < 0.5 * np.std(dp2 + r_line * u)
+    assert rv.pilot_friction_Pa == pytest.approx(0.45 / 4.91e-6)  # F_c over the seat area
 
 
 def test_orifice_pressure_drop_inverts_the_orifice_law():
@@ -138,18 +188,22 @@ def test_stiff_filter_bounds_the_regulating_mode_and_vanishes_for_small_steps(pl
     """At the default step the filtered rate keeps ``h lambda_eff <= 2``; at small steps it is off.
 
     The case: the spool at rest where it regulates a 0.3 MPa error (land 1
-    open, the unbalanced pressure zero), the strut's gas set to match.
+    open, the unbalanced pressure zero) with the poppet sliding, the strut's
+    gas set to match.
     """
     from suspension.fluid import P_ATM_PA
 
     pp = plant.pp
     sim = BatchSimulator(plant, 1, valve_model="reduced")
     i0 = sim.rest_current_A
-    x = rv.static_spool_position_m(0.3e6, i0, plant.vp)
+    f = rv.pilot_friction_Pa
+    w = f / (rv.pilot_stuck_droop_Pa_s_m3 - rv.pilot_droop_Pa_s_m3)
+    x = rv.static_spool_position_m(0.3e6 + f, i0, plant.vp)  # the poppet sliding open: +f
     q = spool_stage(x, rv.set_pressure_Pa(i0), sim.rv[0], plant.vp)[0]
     p_gas = rv.set_pressure_Pa(i0) - 0.3e6 - damper_pressure_drop(q, plant.vp, pp)
     y = sim.rest_state.copy()
     y[SPOOL] = x
+    y[PILOT_PLAY] = 3 * w  # the draw below the play's band: sliding
     y[X.V_GAS] = pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_gas + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
     dy_plain, dy_filtered = np.empty_like(y), np.empty_like(y)
     y[SPOOL] = x + 2e-6  # a little past its rest: closing again
@@ -200,6 +254,26 @@ def test_strut_pressure_balances_the_flows(plant, rng):
         q_d = q - plant.pp[PP.A_PISTON] * rate
         assert damper_flow(p, v_gas, plant.vp, plant.pp) == pytest.approx(q_d, rel=1e-9, abs=1e-15)
         assert (p > gas_pressure(v_gas, plant.pp)) == (q_d > 0)
+
+
+def test_after_a_bump_the_reduced_car_drifts_as_the_full_one(plant):
+    """At a constant current, the pilot's stiction holds the valve off its set pressure.
+
+    After a 5 cm bump at 10 m/s the full valve's poppet sticks, its spool
+    stays a little open and the car sinks; the reduced valve's play does the
+    same. Travel 2 s after the bump within 10 % (of the full car's).
+    """
+    road = Bump(0.05, 0.5, 10.0, 0.5)
+    travel = {}
+    for model in ("full", "reduced"):
+        sim = BatchSimulator(plant, 1, valve_model=model, control_period_s=0.01)
+        cur = np.array([sim.rest_current_A])
+        for _ in range(250):
+            tt = sim.road_sample_times()
+            sim.advance(cur, road.elevation(tt), road.rate(tt))
+        travel[model] = sim.outputs(cur, np.zeros(1), np.zeros(1))[0, Y.TRAVEL]
+    assert travel["full"] < -0.03  # the premise: the full car has sunk by centimetres
+    assert travel["reduced"] == pytest.approx(travel["full"], rel=0.10)
 
 
 def test_step_response_settles_within_10_percent_of_the_full_valve(rig, rv):

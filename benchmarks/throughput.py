@@ -13,7 +13,9 @@ from level), the static current held, the default control period of 10 ms.
 - CartPole-v1 stepped with random actions in the same process, as a yardstick.
 
 ``realtime_factor`` is simulated seconds per wall second of one kernel call
-over the whole run (the road pre-tabulated); ``realtime_factor_10ms_calls``
+over the whole run (the road pre-tabulated), the best of :data:`REPEATS`
+calls, as the batched rates are the best of as many runs (``timeit``'s
+rule: on a shared machine the fastest run is the least disturbed); ``realtime_factor_10ms_calls``
 the same driven one 10 ms control period per call from Python, as an
 environment drives it (which adds a few microseconds of call overhead per
 period); ``max_rel_error`` is the largest error of strut
@@ -206,7 +208,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"{model} kernel, one car ...", flush=True)
         try:
             wall_periods, out = run_single(plant, model, road, DURATION_S)
-            wall = run_one_call(plant, model, road, DURATION_S)
+            wall = min(run_one_call(plant, model, road, DURATION_S) for _ in range(REPEATS))
             result[model] = {
                 "realtime_factor": DURATION_S / wall,
                 "speedup_vs_scipy": ref_wall / wall,
@@ -220,11 +222,11 @@ def main(argv: list[str] | None = None) -> dict:
     batched = {}
     for key, model, n_cars, dur in (
         ("n256_car_seconds_per_s", "full", 256, 0.2),
-        ("n4096_car_seconds_per_s", "full", 4096, 0.02),
+        ("n4096_car_seconds_per_s", "full", 4096, 0.05),
         ("reduced_n256_car_seconds_per_s", "reduced", 256, 5.0),
     ):
         try:
-            batched[key] = run_batched(plant, model, n_cars, road, dur)
+            batched[key] = max(run_batched(plant, model, n_cars, road, dur) for _ in range(REPEATS))
         except RuntimeError as e:
             batched[key] = None
             batched[key.replace("car_seconds_per_s", "error")] = str(e)

@@ -271,9 +271,7 @@ def spool_speed(
     r = math.sqrt(error_Pa * error_Pa + f_s * f_s)
     e = error_Pa - f_s * error_Pa / r
     de = 1.0 - f_s * f_s * f_s / (r * r * r)
-    a_eq = 1.0 / math.sqrt(1.0 / vp[VP.A_FEEDBACK] ** 2 + 1.0 / vp[VP.A_PILOT] ** 2)
-    k2 = vp[VP.OR_CD] ** 2 * a_eq * a_eq * 2.0 / vp[VP.RHO]
-    r_l = math.sqrt((vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]) / k2)
+    k2, r_l = vp[VP.SP_END_K2], vp[VP.SP_END_RL]
     droop, stuck, f = rv[RV.DROOP], rv[RV.DROOP_STUCK], rv[RV.PILOT_FRICTION]
     k_play = stuck - droop
     z = play_m3_s

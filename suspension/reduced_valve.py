@@ -192,9 +192,7 @@ class ReducedValveParams:
 
         x = self.static_spool_position_m(error_Pa, current_A, vp)
         ds_dx = spool_stage(x, float(self.set_pressure_Pa(current_A)), self.pack(), vp)[3]
-        a_eq = 1.0 / np.sqrt(1.0 / vp[VP.A_FEEDBACK] ** 2 + 1.0 / vp[VP.A_PILOT] ** 2)
-        k = vp[VP.OR_CD] * a_eq * np.sqrt(2.0 / vp[VP.RHO])
-        r_l = np.sqrt(vp[VP.DPCR_FEEDBACK] + vp[VP.DPCR_PILOT]) / k
+        r_l = vp[VP.SP_END_RL]
         return float(vp[VP.SP_AREA] * (self.pilot_droop_Pa_s_m3 + r_l) / ds_dx)
 
     def pack(self) -> np.ndarray:

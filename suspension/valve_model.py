@@ -168,6 +168,11 @@ class VP(ZeroBasedEnum):
     C_STOP_SP = auto()
     STOP_FADE = auto()
     V_EPS = auto()
+    #: derived: the spool's end orifices (feedback and pilot) in series, as one orifice:
+    #: ``k^2 = 2 (Cd A_eq)^2 / rho`` with ``A_eq = (1/A_f^2 + 1/A_p^2)^(-1/2)``, m^6/(s^2 Pa)
+    SP_END_K2 = auto()
+    #: derived: their laminar resistance ``sqrt(dp_cr_f + dp_cr_p) / k``, Pa s/m^3
+    SP_END_RL = auto()
 
 
 N_VALVE_PARAMS = len(VP)
@@ -241,6 +246,9 @@ def pack_valve_params(params: ValveParams) -> np.ndarray:
     p[VP.C_STOP_SP] = ct.spool_damping_N_s_m
     p[VP.STOP_FADE] = ct.damping_fade_m
     p[VP.V_EPS] = params.friction_velocity_smoothing_m_s
+    a_eq = 1.0 / math.sqrt(1.0 / p[VP.A_FEEDBACK] ** 2 + 1.0 / p[VP.A_PILOT] ** 2)
+    p[VP.SP_END_K2] = 2.0 * (cd * a_eq) ** 2 / oil.density_kg_m3
+    p[VP.SP_END_RL] = math.sqrt((p[VP.DPCR_FEEDBACK] + p[VP.DPCR_PILOT]) / p[VP.SP_END_K2])
     return p
 
 

@@ -58,8 +58,8 @@ at 5 ms); RK4 is stable for ``h lambda < 2.78``. Where ``h lambda`` exceeds
 (it is far faster than anything at the control period), and where the step
 resolves it (``h lambda`` below the threshold, always as ``h -> 0``) the
 kernel is plain RK4, fourth order. Against the full model on the throughput
-benchmark's road the strut pressure is 7.9 % of its range off at its worst
-instant at 5 ms (6.7 % at 2.5 ms, 31 % at 10 ms), RMS 1.0 %.
+benchmark's road the strut pressure is 7.5 % of its range off at its worst
+instant at 5 ms (4.9 % at 2.5 ms, 26 % at 10 ms), RMS 1.1 %.
 """
 
 from __future__ import annotations

@@ -106,20 +106,10 @@ def poppet_area(lift_m: float, seat_diameter_m: float, half_angle_rad: float) ->
 
 
 @njit(cache=True)
-def land_area_slope(
-    opening_m: float, diameter_m: float, angle_rad: float, chamfer_m: float
-) -> float:
-    """``dA/ds`` of :func:`land_area`, m (one-sided at the zone edges: the upper side)."""
-    return chamfered_land_area_slope(
-        opening_m, diameter_m, math.sin(angle_rad), math.sin(2.0 * angle_rad), chamfer_m
-    )
-
-
-@njit(cache=True)
 def chamfered_land_area_slope(
     opening_m: float, diameter_m: float, sin_t: float, sin_2t: float, chamfer_m: float
 ) -> float:
-    """``dA/ds`` of :func:`chamfered_land_area`, m."""
+    """``dA/ds`` of :func:`chamfered_land_area`, m (one-sided at the zone edges: the upper side)."""
     if opening_m <= 0.0:
         return 0.0
     if opening_m <= chamfer_m:

@@ -90,9 +90,14 @@ PREVIEW_SCALE_M = 0.05
 ROAD_DX_M = 0.05
 
 
-def state_scale() -> np.ndarray:
-    """Scale of each state's excursion from rest, for the ``full_state`` observation."""
+def state_scale(valve_model: str = "full") -> np.ndarray:
+    """Scale of each state's excursion from rest, for the ``full_state`` observation.
+
+    The reduced valve keeps its pilot's stiction state, a flow (m^3/s), in the
+    poppet's friction slot (:data:`suspension.reduced_plant.PILOT_PLAY`).
+    """
     from suspension.plant import X
+    from suspension.reduced_plant import PILOT_PLAY
     from suspension.valve_model import VX
 
     s = np.empty(N_PLANT_STATES)
@@ -106,6 +111,8 @@ def state_scale() -> np.ndarray:
     s[X.V_GAS] = 1e-4
     s[[X.Z_BODY, X.Z_WHEEL]] = 0.1
     s[[X.V_BODY, X.V_WHEEL]] = 1.0
+    if valve_model == "reduced":
+        s[PILOT_PLAY] = 1e-5  # the spool's displacement flow at 0.13 m/s
     return s
 
 
@@ -288,7 +295,7 @@ class SuspensionBatch:
         self.truncated = np.zeros(n_cars, dtype=bool)
         self.road_info = ["" for _ in range(n_cars)]
         self._fixed_road = self._fixed_road_tables() if c.road != "random" else None
-        self._state_scale = state_scale()
+        self._state_scale = state_scale(c.valve_model)
         self._out = np.zeros((n_cars, len(Y)))
 
     # --- episodes ------------------------------------------------------------------

@@ -238,3 +238,22 @@ def test_ppo_trains_saves_reloads_and_runs_on_the_batched_reduced_env(tmp_path):
     actions, _ = loaded.predict(obs, deterministic=True)
     assert actions.shape == (16, 1)
     np.testing.assert_array_equal(actions, model.predict(obs, deterministic=True)[0])
+
+
+def test_full_state_of_the_reduced_env_keeps_its_valve_states_unsaturated():
+    """The spool position and the pilot's play centre are scaled to their own ranges."""
+    from envs.core import N_SENSOR_OBS, OBS_CLIP
+    from suspension.reduced_plant import PILOT_PLAY, SPOOL
+
+    env = ActiveSuspensionEnv(valve_model="reduced", full_state=True, road_classes=("D",),
+                              speed_range_m_s=(20.0, 20.0), episode_s=2.0)  # fmt: skip
+    obs, _ = env.reset(seed=3)
+    cols = {name: [] for name in ("spool", "play")}
+    rng = np.random.default_rng(0)
+    for _ in range(150):
+        obs, *_ = env.step(rng.uniform(-0.2, 0.2, size=1).astype(np.float32))
+        cols["spool"].append(obs[N_SENSOR_OBS + SPOOL])
+        cols["play"].append(obs[N_SENSOR_OBS + PILOT_PLAY])
+    for name, c in cols.items():
+        c = np.abs(np.array(c))
+        assert 0.01 < c.max() < OBS_CLIP, name  # it moves, and is not clipped

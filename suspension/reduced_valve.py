@@ -13,7 +13,9 @@ keeps exactly those (the equations are in :mod:`~suspension.reduced_plant`):
    steady states at 33 currents from 0 to the rated current (Newton's
    method on the full right-hand side, control port blocked). The table
    keeps the dead zone and the non-zero pressure at zero current; it has no
-   hysteresis (the full model's 2.3 % of friction hysteresis is dropped).
+   hysteresis in the current (the full model's 2.3 % in a slow current
+   sweep, from the poppet's friction, is dropped: that friction enters only
+   against the spool's draw, item 4).
 3. **Pressure regulation.** The spool, massless, with incompressible end
    chambers, moves as fast as its end orifices pass oil under the pressure
    its spring, flow force and the control orifice leave unbalanced; its

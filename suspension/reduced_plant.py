@@ -275,19 +275,18 @@ def spool_speed(
     droop, stuck, f = rv[RV.DROOP], rv[RV.DROOP_STUCK], rv[RV.PILOT_FRICTION]
     k_play = stuck - droop
     z = play_m3_s
-    # the stuck piece: h = K (u - z)
-    slope = r_l + stuck
-    d = e + k_play * z
-    root = math.sqrt(slope * slope + 4.0 * abs(d) / k2)
-    u = 2.0 * d / (slope + root)
+    u, root = _piece_root(e + k_play * z, r_l + stuck, k2)  # stuck: h = K (u - z)
     w = f / k_play
     if u > z + w or u < z - w:  # the poppet slides: h = +-f
-        h = f if u > z + w else -f
-        slope = r_l + droop
-        d = e - h
-        root = math.sqrt(slope * slope + 4.0 * abs(d) / k2)
-        u = 2.0 * d / (slope + root)
+        u, root = _piece_root(e - (f if u > z + w else -f), r_l + droop, k2)
     return u / a_s, de / (root * a_s)  # du/dD = 1 / (R' + 2 |u| / k^2) = 1 / root
+
+
+@njit(cache=True, inline="always")
+def _piece_root(d: float, slope: float, k2: float) -> tuple[float, float]:
+    """Root ``u`` of ``u |u| / k^2 + slope u = d``, and ``sqrt(slope^2 + 4 |d| / k^2)``."""
+    root = math.sqrt(slope * slope + 4.0 * abs(d) / k2)
+    return 2.0 * d / (slope + root), root
 
 
 @njit(cache=True)

@@ -58,10 +58,22 @@ def _flat(metrics: dict) -> dict[str, float]:
     return out
 
 
+#: The actuator of a run written before runs named theirs (results.json of schema 1).
+_LEGACY_ACTUATOR = {"full": "full_valve", "reduced": "reduced_valve"}
+
+
+def _actuator(run: dict, config: dict) -> str:
+    if "actuator" in run:
+        return run["actuator"]
+    return _LEGACY_ACTUATOR.get(config.get("valve_model", "full"), "full_valve")
+
+
 def _groups(data: dict) -> dict[tuple[str, str], list[dict[str, float]]]:
+    """Runs by (controller, "scenario [actuator]")."""
     g: dict[tuple[str, str], list[dict[str, float]]] = {}
     for run in data["runs"]:
-        g.setdefault((run["controller"], run["scenario"]), []).append(_flat(run["metrics"]))
+        key = (run["controller"], f"{run['scenario']} [{_actuator(run, data['config'])}]")
+        g.setdefault(key, []).append(_flat(run["metrics"]))
     return g
 
 

@@ -1,8 +1,8 @@
 """Ride-comfort benchmark: controllers x scenarios on the same car, with a report.
 
 Run: ``python -m benchmarks.ride_comfort [--suite quick|standard] [--controllers ...]
-[--scenarios ...] [--valve-model full|reduced] [--out DIR]``. With no arguments: the quick
-suite on the full valve model, written to ``reports/<timestamp>/``:
+[--scenarios ...] [--actuator NAME ...] [--car FILE] [--out DIR]``. With no arguments: the
+quick suite on the full valve model, written to ``reports/<timestamp>/``:
 
 - ``results.json``: every run's metrics, the configuration and the versions;
 - ``report.md`` and a self-contained ``report.html`` (images embedded): per scenario the
@@ -11,6 +11,11 @@ suite on the full valve model, written to ``reports/<timestamp>/``:
   charts, body-acceleration PSDs with the bands shaded, the bump's time traces, and each
   controller's transmissibility from the sine sweep;
 - ``report.png``: a screenshot of the HTML report taken by headless Chromium, if installed.
+
+With several actuators (``--actuator ideal_force force_lag reduced_valve full_valve``) every
+controller meets the same roads on each, and the report opens with a fidelity table: each
+controller's change against passive on each actuator, side by side, so that what a
+controller gains on an ideal force actuator can be set against what survives a real valve.
 
 Every controller meets the same roads (one batched env per scenario; car c * n + s is
 controller c on seed s). Everything is seeded: two runs give the same results.json metrics.
@@ -32,6 +37,10 @@ from datetime import datetime
 from pathlib import Path
 
 import numpy as np
+
+from suspension.actuators import ACTUATORS, make_actuator
+from suspension.car_file import car_to_dict, load_car
+from suspension.plant import PlantParams
 
 SCHEMA = "suspension-testbed/ride-comfort/1"
 METRIC_KEYS = ("accel_rms_m_s2", "accel_wk_rms_m_s2", "accel_band_rms_m_s2", "travel_rms_m",
@@ -79,12 +88,10 @@ def suites() -> dict[str, list[Scenario]]:
 
 
 def controller_factories() -> dict:
-    """Controllers by name: each a callable of (config, plant) -> Controller."""
-    from controllers.classical import Groundhook, Hybrid, Passive, Skyhook
-    from controllers.lqr import LQR
+    """Controllers by name (:data:`controllers.CONTROLLERS`): each a callable of an EnvConfig."""
+    from controllers import CONTROLLERS
 
-    return {"passive": Passive, "skyhook": Skyhook, "groundhook": Groundhook, "hybrid": Hybrid,
-            "lqr": LQR}  # fmt: skip
+    return dict(CONTROLLERS)
 
 
 class Progress:
@@ -105,21 +112,23 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def run_suite(suite: list[Scenario], names: list[str], valve_model: str,
-              progress: Progress | None = None) -> tuple[list[dict], dict]:  # fmt: skip
-    """Run every scenario; return the runs and the traces kept for the figures."""
+def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_valve",
+              car=None, progress: Progress | None = None) -> tuple[list[dict], dict]:  # fmt: skip
+    """Run every scenario on one actuator; return the runs and the traces kept for the figures.
+
+    ``car`` is a :class:`~suspension.plant.PlantParams` (the default corner if None).
+    """
     from controllers.evaluation import metrics, run
     from envs.config import EnvConfig
-    from suspension.plant_model import Plant
 
     factories = controller_factories()
-    plant = Plant()
-    load = plant.params.car.static_tyre_load_N
+    params = car if car is not None else PlantParams()
+    load = params.car.static_tyre_load_N
     runs, traces = [], {}
     for sc in suite:
-        env_kw = {"valve_model": valve_model} | sc.env
+        env_kw = {"actuator": actuator, "car": params} | sc.env
         config = EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
-        ctrls = [factories[n](config, plant) for n in names]
+        ctrls = [factories[n](config) for n in names]
         tr = run(ctrls, env_kw, list(sc.seeds), sc.duration_s)
         traces[sc.name] = tr
         for c, name in enumerate(names):
@@ -127,13 +136,14 @@ def run_suite(suite: list[Scenario], names: list[str], valve_model: str,
                 car = c * len(sc.seeds) + s
                 ended = int(tr.ended_at[car])
                 runs.append({"controller": name, "scenario": sc.name, "seed": int(seed),
+                             "actuator": actuator,
                              "diverged": bool(tr.diverged[car]),
                              "ended_early_at_s": (None if ended >= tr.time_s.size
                                                   else float(tr.time_s[ended - 1])),
                              "metrics": metrics(tr, car, load, skip_s=0.5 if sc.kind != "random"
                                                 else 1.0)})  # fmt: skip
         if progress:
-            progress.update(1, sc.name)
+            progress.update(1, f"{actuator}: {sc.name}")
     return runs, traces
 
 
@@ -179,7 +189,7 @@ def _png(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
-def figures(suite, names, runs, traces) -> dict[str, str]:
+def figures(suite, names, runs, traces, command_unit: str = "A") -> dict[str, str]:
     """Base64 PNGs: band bars, PSDs, bump traces, transmissibility."""
     import matplotlib
 
@@ -228,10 +238,10 @@ def figures(suite, names, runs, traces) -> dict[str, str]:
         for j, n in enumerate(names):
             axes[0].plot(tr.time_s, tr.body_accel_m_s2[:, j], label=n)
             axes[1].plot(tr.time_s, 1e3 * tr.travel_m[:, j])
-            axes[2].plot(tr.time_s, tr.current_A[:, j])
+            axes[2].plot(tr.time_s, tr.command[:, j])
         axes[0].set_ylabel("body accel., m/s^2")
         axes[1].set_ylabel("travel, mm")
-        axes[2].set_ylabel("current, A")
+        axes[2].set_ylabel(f"command, {command_unit}")
         axes[2].set_xlabel("time, s")
         axes[0].set_title(sc.description)
         axes[0].legend(fontsize=8)
@@ -303,45 +313,122 @@ def band_statement(runs, names, scenario) -> list[str]:
     return out
 
 
+#: The fidelity table's metrics: (key of mean_metrics, label).
+FIDELITY_METRICS = (("band_0-2Hz", "0-2 Hz accel"), ("band_2-6Hz", "2-6 Hz accel"),
+                    ("accel_wk_rms_m_s2", "Wk accel RMS"), ("travel_rms_m", "travel RMS"),
+                    ("tyre_load_rms_ratio", "tyre load RMS"))  # fmt: skip
+
+
+def fidelity_rows(runs, names, suite, actuators) -> tuple[list[str], list[list[str]]]:
+    """Each controller's change against passive on each actuator, side by side.
+
+    One row per scenario, controller and metric of :data:`FIDELITY_METRICS`; one
+    column per actuator.
+    """
+    header = ["scenario", "controller", "metric", *actuators]
+    rows = []
+    for sc in suite:
+        for n in names:
+            if n == "passive":
+                continue
+            for key, label in FIDELITY_METRICS:
+                cells = [sc.name, n, label]
+                for a in actuators:
+                    ra = [r for r in runs if r["actuator"] == a]
+                    ref = mean_metrics(ra, "passive", sc.name)[key]
+                    cells.append(_pct(mean_metrics(ra, n, sc.name)[key], ref))
+                rows.append(cells)
+    return header, rows
+
+
+def _md_table(header, rows) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+            *("| " + " | ".join(r) + " |" for r in rows)]  # fmt: skip
+
+
+def _html_table(header, rows) -> str:
+    return ("<table><tr>" + "".join(f"<th>{h}</th>" for h in header) + "</tr>"
+            + "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
+            + "</table>")  # fmt: skip
+
+
+FIGURE_TITLES = (("bands", "Body acceleration in the seed's bands"),
+                 ("psd", "Body acceleration PSD"),
+                 ("transmissibility", "Transmissibility from the sine sweep"))  # fmt: skip
+
+
 def write_reports(out: Path, suite, names, runs, figs, config) -> None:
-    md = [f"# Ride-comfort report ({config['suite']} suite, {config['valve_model']} valve)", "",
-          f"Written {config['written']}; controllers: {', '.join(names)}. Changes are against "
-          "passive, means over seeds. Bands: 0-2 Hz, where the valve follows the controller's "
-          "current; 2-6 Hz, where the spool regulates the pressure by itself.", ""]  # fmt: skip
+    """report.md and report.html: the fidelity table (several actuators), then each actuator's.
+
+    ``figs`` maps each actuator to its figures (:func:`figures`).
+    """
+    actuators = config["actuators"]
+    several = len(actuators) > 1
+    title = (f"# Ride-comfort report ({config['suite']} suite, "
+             f"{', '.join(actuators)})")  # fmt: skip
+    md = [title, "",
+          f"Written {config['written']}; controllers: {', '.join(names)}; car: {config['car']}. "
+          "Changes are against passive on the same actuator, means over seeds. Bands: 0-2 Hz, "
+          "where the valve follows the controller's current; 2-6 Hz, where the spool regulates "
+          "the pressure by itself.", ""]  # fmt: skip
     html = ["<!doctype html><html><head><meta charset='utf-8'><title>Ride-comfort report</title>",
             "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}"
             "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;"
             "padding:3px 6px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
-            "</style></head><body>", f"<h1>{md[0][2:]}</h1><p>{md[2]}</p>"]  # fmt: skip
-    for sc in suite:
-        rows = table_rows(runs, names, sc.name)
-        md += [f"## {sc.name}: {sc.description} ({len(sc.seeds)} seed(s), {sc.duration_s:g} s)", "",
-               "| " + " | ".join(f"{h} {u}".strip() for h, u in zip(HEADER, UNITS, strict=True))
-               + " |", "|" + "---|" * len(HEADER)]  # fmt: skip
-        md += ["| " + " | ".join(r) + " |" for r in rows]
-        html.append(f"<h2>{sc.name}: {sc.description}</h2><table><tr>"
-                    + "".join(f"<th>{h}<br>{u}</th>" for h, u in zip(HEADER, UNITS, strict=True))
-                    + "</tr>" + "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>"
-                                        for r in rows) + "</table>")  # fmt: skip
-        stm = band_statement(runs, names, sc.name)
-        if stm:
-            md += [""] + [f"- {s}" for s in stm]
-            html.append("<ul>" + "".join(f"<li>{s}</li>" for s in stm) + "</ul>")
-        md.append("")
-        key = f"trace_{sc.name}"
-        if key in figs:
-            html.append(f"<img src='data:image/png;base64,{figs[key]}'>")
-    for key, title in (("bands", "Body acceleration in the seed's bands"),
-                       ("psd", "Body acceleration PSD"),
-                       ("transmissibility", "Transmissibility from the sine sweep")):  # fmt: skip
-        if key in figs:
-            html.append(f"<h2>{title}</h2><img src='data:image/png;base64,{figs[key]}'>")
-            (out / f"{key}.png").write_bytes(base64.b64decode(figs[key]))
-            md += [f"## {title}", "", f"![{title}]({key}.png)", ""]
-    for key in figs:
-        if key.startswith("trace_"):
-            (out / f"{key}.png").write_bytes(base64.b64decode(figs[key]))
-            md += [f"![{key}]({key}.png)", ""]
+            "</style></head><body>", f"<h1>{title[2:]}</h1><p>{md[2]}</p>"]  # fmt: skip
+    if several:
+        header, rows = fidelity_rows(runs, names, suite, actuators)
+        intro = ("Each controller's change against passive on each actuator. ideal_force and "
+                 "force_lag: the sealed strut with a force actuator beside it (no lag; a 10 Hz "
+                 "lag); their passive is the sealed strut with the height hold at zero force. "
+                 "reduced_valve and full_valve: the pressure-control valve; their passive is the "
+                 "valve at its static current with the height hold.")  # fmt: skip
+        md += [
+            "## Fidelity: what survives a real actuator",
+            "",
+            intro,
+            "",
+            *_md_table(header, rows),
+            "",
+        ]
+        html.append(f"<h2>Fidelity: what survives a real actuator</h2><p>{intro}</p>"
+                    + _html_table(header, rows))  # fmt: skip
+    for a in actuators:
+        ra = [r for r in runs if r["actuator"] == a]
+        fa = figs[a]
+        pre = f"{a}: " if several else ""
+        if several:
+            md += [f"## {a}", ""]
+            html.append(f"<h2>{a}</h2>")
+        for sc in suite:
+            rows = table_rows(ra, names, sc.name)
+            md += [f"### {pre}{sc.name}: {sc.description} ({len(sc.seeds)} seed(s), "
+                   f"{sc.duration_s:g} s)", "",
+                   *_md_table([f"{h} {u}".strip() for h, u in zip(HEADER, UNITS, strict=True)],
+                              rows)]  # fmt: skip
+            html.append(
+                f"<h3>{pre}{sc.name}: {sc.description}</h3>"
+                + _html_table([f"{h}<br>{u}" for h, u in zip(HEADER, UNITS, strict=True)], rows)
+            )
+            stm = band_statement(ra, names, sc.name)
+            if stm:
+                md += [""] + [f"- {s}" for s in stm]
+                html.append("<ul>" + "".join(f"<li>{s}</li>" for s in stm) + "</ul>")
+            md.append("")
+            key = f"trace_{sc.name}"
+            if key in fa:
+                html.append(f"<img src='data:image/png;base64,{fa[key]}'>")
+        for key, label in FIGURE_TITLES:
+            if key in fa:
+                name = f"{a}_{key}" if several else key
+                html.append(f"<h3>{pre}{label}</h3><img src='data:image/png;base64,{fa[key]}'>")
+                (out / f"{name}.png").write_bytes(base64.b64decode(fa[key]))
+                md += [f"### {pre}{label}", "", f"![{label}]({name}.png)", ""]
+        for key in fa:
+            if key.startswith("trace_"):
+                name = f"{a}_{key}" if several else key
+                (out / f"{name}.png").write_bytes(base64.b64decode(fa[key]))
+                md += [f"![{name}]({name}.png)", ""]
     html.append("</body></html>")
     (out / "report.md").write_text("\n".join(md))
     (out / "report.html").write_text("\n".join(html))
@@ -365,9 +452,9 @@ def screenshot(html: Path, png: Path) -> bool:
     return png.exists() and png.stat().st_size > 0
 
 
-def print_table(runs, names, suite) -> None:
+def print_table(runs, names, suite, actuator: str = "") -> None:
     for sc in suite:
-        print(f"\n{sc.name}: {sc.description}")
+        print(f"\n{actuator + ': ' if actuator else ''}{sc.name}: {sc.description}")
         print("  " + " | ".join(f"{h:>14}" for h in ["controller", "0-2 Hz", "2-6 Hz", "travel RMS",
                                                      "tyre RMS"]))  # fmt: skip
         ref = mean_metrics(runs, "passive", sc.name) if "passive" in names else None
@@ -381,14 +468,14 @@ def print_table(runs, names, suite) -> None:
 
 
 def main(argv: list[str] | None = None) -> Path:
-    factories = controller_factories()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--suite", default="quick", help="quick (default) or standard")
     ap.add_argument(
         "--controllers",
         nargs="+",
         default=None,
-        help=f"controllers to compare (default: all of {sorted(factories)})",
+        help="controllers to compare (default: every one of controllers.CONTROLLERS: passive, "
+        "skyhook, groundhook, hybrid, lqr)",
     )
     ap.add_argument(
         "--scenarios",
@@ -396,12 +483,37 @@ def main(argv: list[str] | None = None) -> Path:
         default=None,
         help="a subset of the suite's scenarios (default: all)",
     )
-    ap.add_argument("--valve-model", default="full", help="full (default) or reduced")
+    ap.add_argument(
+        "--actuator",
+        nargs="+",
+        default=["full_valve"],
+        help=f"actuator model(s), one or several of {sorted(ACTUATORS)} (default: full_valve); "
+        "with several, the report adds the fidelity table",
+    )
+    ap.add_argument(
+        "--car",
+        type=Path,
+        default=None,
+        help="a car file (.json or .toml: see suspension.car_file); default: the default corner",
+    )
+    ap.add_argument("--valve-model", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, default=None, help="output folder (reports/<timestamp>)")
     args = ap.parse_args(argv)
+    if args.valve_model is not None:
+        ap.error("--valve-model is gone: use --actuator full_valve or --actuator reduced_valve")
+    actuators = [a for part in args.actuator for a in part.split(",") if a]
+    bad = [a for a in actuators if a not in ACTUATORS]
+    if bad:
+        ap.error(f"unknown actuator(s) {bad}; actuators are {sorted(ACTUATORS)}")
+    actuators = list(dict.fromkeys(actuators))
+    try:
+        car = load_car(args.car) if args.car is not None else PlantParams()
+    except ValueError as e:
+        ap.error(str(e))
     all_suites = suites()
     if args.suite not in all_suites:
         ap.error(f"unknown suite {args.suite!r}; suites are {sorted(all_suites)}")
+    factories = controller_factories()  # after parsing: --help need not import control
     names = args.controllers or list(factories)
     names = [n for part in names for n in part.split(",") if n]
     if "hinf" in names:
@@ -414,8 +526,6 @@ def main(argv: list[str] | None = None) -> Path:
         ap.error(f"unknown controller(s) {unknown}; controllers are {sorted(factories)}")
     if "passive" not in names:
         names = ["passive", *names]  # the reference every change is measured against
-    if args.valve_model not in ("full", "reduced"):
-        ap.error(f"unknown valve model {args.valve_model!r}; valve models are ['full', 'reduced']")
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     out = args.out or Path("reports") / stamp
     out.mkdir(parents=True, exist_ok=True)
@@ -428,18 +538,26 @@ def main(argv: list[str] | None = None) -> Path:
             ap.error(f"unknown scenario(s) {bad}; the {args.suite} suite has {valid}")
         suite = [sc for sc in suite if sc.name in wanted]
     t0 = time.perf_counter()
-    runs, traces = run_suite(suite, names, args.valve_model, Progress(len(suite), "starting"))
-    figs = figures(suite, names, runs, traces)
+    progress = Progress(len(suite) * len(actuators), "starting")
+    runs, figs = [], {}
+    for a in actuators:
+        ra, traces = run_suite(suite, names, a, car, progress)
+        runs += ra
+        figs[a] = figures(suite, names, ra, traces, make_actuator(a).command(car).unit)
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s} for s in suite]  # fmt: skip
-    config = {"schema": SCHEMA, "suite": args.suite, "valve_model": args.valve_model,
-              "controllers": names, "written": stamp, "scenarios": scenarios}  # fmt: skip
+    config = {"schema": SCHEMA, "suite": args.suite, "actuators": actuators,
+              "car": str(args.car) if args.car is not None else "default corner",
+              "car_params": car_to_dict(car), "controllers": names, "written": stamp,
+              "scenarios": scenarios}  # fmt: skip
     (out / "results.json").write_text(json.dumps(
         {"schema": SCHEMA, "runs": runs, "config": config, "versions": versions()}, indent=1,
         default=list))  # fmt: skip
     write_reports(out, suite, names, runs, figs, config)
     shot = screenshot(out / "report.html", out / "report.png")
-    print_table(runs, names, suite)
+    for a in actuators:
+        print_table([r for r in runs if r["actuator"] == a], names, suite,
+                    a if len(actuators) > 1 else "")  # fmt: skip
     print(f"\nwrote {out}/results.json, report.md, report.html"
           + (", report.png (Chromium screenshot)" if shot else " (no Chromium: no screenshot)")
           + f" in {time.perf_counter() - t0:.0f} s")  # fmt: skip

@@ -10,6 +10,9 @@ from level), the static current held, the default control period of 10 ms.
   of the same road, so that each case takes seconds), and the reduced one at N = 256;
 - the environments (``"env"``): the full-model scalar env, and the batched
   env with the reduced model at N = 256, at the default 10 ms control period;
+- the environments under load (``"env_under_load"``): the same two env cases with two
+  CPU-bound processes running beside them, as the library runs them and with one numba
+  thread, alternated under the same load (:func:`env_rates_under_load`);
 - CartPole-v1 stepped with random actions in the same process, as a yardstick.
 
 ``realtime_factor`` is simulated seconds per wall second of one kernel call
@@ -56,15 +59,15 @@ def _tabulate(sim: BatchSimulator, road: Road, n_periods: int) -> tuple[np.ndarr
 
 
 def run_single(
-    plant: Plant, valve_model: str, road: Road, duration_s: float
+    plant: Plant, actuator: str, road: Road, duration_s: float
 ) -> tuple[float, np.ndarray]:
     """Wall time of the kernel calls and the outputs (n_periods, N_OUTPUTS) of one car."""
-    sim = BatchSimulator(plant, 1, valve_model=valve_model, control_period_s=CONTROL_PERIOD_S)
+    sim = BatchSimulator(actuator, 1, car=plant.params, control_period_s=CONTROL_PERIOD_S)
     n = round(duration_s / CONTROL_PERIOD_S)
     z, dz = _tabulate(sim, road, n)
     t_end = (np.arange(n) + 1) * CONTROL_PERIOD_S
     z_end, dz_end = road.elevation(t_end), road.rate(t_end)
-    cur = np.array([sim.rest_current_A])
+    cur = np.array([sim.rest_command])
     sim.advance(cur, z[:1], dz[:1])  # compile / load from the cache
     sim.reset()
     out = np.empty((n, len(Y)))
@@ -75,37 +78,35 @@ def run_single(
         wall += time.perf_counter() - t0
         out[k] = sim.outputs(cur, z_end[k : k + 1], dz_end[k : k + 1])[0]
     if sim.failed().any():
-        raise RuntimeError(f"{valve_model} kernel failed: {sim.failures()}")
+        raise RuntimeError(f"{actuator} kernel failed: {sim.failures()}")
     return wall, out
 
 
-def run_one_call(plant: Plant, valve_model: str, road: Road, duration_s: float) -> float:
+def run_one_call(plant: Plant, actuator: str, road: Road, duration_s: float) -> float:
     """Wall time of one kernel call over the whole run (the current held throughout).
 
     Call after :func:`run_single`, so that the kernel is compiled.
     """
-    h = BatchSimulator(plant, 1, valve_model=valve_model).physics_step_s
-    sim = BatchSimulator(plant, 1, valve_model=valve_model, control_period_s=duration_s,
+    h = BatchSimulator(actuator, 1, car=plant.params).physics_step_s
+    sim = BatchSimulator(actuator, 1, car=plant.params, control_period_s=duration_s,
                          physics_step_s=h)  # fmt: skip
     tt = sim.road_sample_times()
     z, dz = road.elevation(tt), road.rate(tt)
-    cur = np.array([sim.rest_current_A])
+    cur = np.array([sim.rest_command])
     t0 = time.perf_counter()
     sim.advance(cur, z, dz)
     wall = time.perf_counter() - t0
     if sim.failed().any():
-        raise RuntimeError(f"{valve_model} kernel failed: {sim.failures()}")
+        raise RuntimeError(f"{actuator} kernel failed: {sim.failures()}")
     return wall
 
 
-def run_batched(
-    plant: Plant, valve_model: str, n_cars: int, road: Road, duration_s: float
-) -> float:
+def run_batched(plant: Plant, actuator: str, n_cars: int, road: Road, duration_s: float) -> float:
     """Car-seconds simulated per wall second by the batched kernel."""
-    sim = BatchSimulator(plant, n_cars, valve_model=valve_model, control_period_s=CONTROL_PERIOD_S)
+    sim = BatchSimulator(actuator, n_cars, car=plant.params, control_period_s=CONTROL_PERIOD_S)
     n = round(duration_s / CONTROL_PERIOD_S)
     z, dz = _tabulate(sim, road, n)
-    cur = np.full(n_cars, sim.rest_current_A)
+    cur = np.full(n_cars, sim.rest_command)
     zb = np.empty((n_cars, sim.n_road_samples))
     dzb = np.empty_like(zb)
     sim.advance(cur[:1].repeat(n_cars), np.tile(z[0], (n_cars, 1)), np.tile(dz[0], (n_cars, 1)))
@@ -137,9 +138,9 @@ def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
 
     import envs  # noqa: F401
 
-    env = gym.make("ActiveSuspension-v0", valve_model="full").unwrapped
+    env = gym.make("ActiveSuspension-v0", actuator="full_valve").unwrapped
     env.reset(seed=0)
-    a = np.array([2 * env.core.rest_current_A[0] / env.core.rated_A - 1.0], dtype=np.float32)
+    a = env.core.command.to_action(env.core.rest_command[:1]).astype(np.float32)
     env.step(a)
     scalar = 0.0
     for _ in range(REPEATS):
@@ -151,8 +152,10 @@ def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
         rate = n_steps_scalar * env.config.control_period_s / (time.perf_counter() - t0)
         scalar = max(scalar, rate)
     n = 256
-    venv = gym.make_vec("ActiveSuspension-v0", num_envs=n,
-                        vectorization_mode="vector_entry_point", valve_model="reduced")  # fmt: skip
+    venv = gym.make_vec(
+        "ActiveSuspension-v0", num_envs=n, vectorization_mode="vector_entry_point",
+        actuator="reduced_valve",
+    )  # fmt: skip
     venv.reset(seed=0)
     actions = np.zeros((n, 1))
     venv.step(actions)
@@ -163,6 +166,81 @@ def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
             venv.step(actions)
         batched = max(batched, n * n_steps_batched / (time.perf_counter() - t0))
     return {"full_scalar_sim_s_per_s": scalar, "reduced_n256_steps_per_s": batched}
+
+
+def _busy_processes(n: int) -> list:
+    """``n`` CPU-bound processes (a bare Python loop each), to be killed by the caller."""
+    import subprocess
+    import sys
+
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+
+
+def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
+    """The env rates of :func:`env_rates` with ``n_load`` CPU-bound processes beside them.
+
+    Each case is run as the library runs it (numba's threads, the kernel
+    chosen by :class:`~suspension.thread_policy.AdaptiveThreads`) and with one
+    numba thread (``numba.set_num_threads(1)``), the two alternated ``rounds``
+    times under the same load so that both meet the same machine; each rate is
+    the best of its rounds. ``*_ratio`` is the first over the second: at least
+    0.5 means the threaded kernels degrade gracefully on a busy machine.
+    """
+    import gymnasium as gym
+    import numba
+
+    import envs  # noqa: F401
+    from suspension.thread_policy import AdaptiveThreads
+
+    env = gym.make("ActiveSuspension-v0", actuator="full_valve").unwrapped
+    env.reset(seed=0)
+    a = env.core.command.to_action(env.core.rest_command[:1]).astype(np.float32)
+    n = 256
+    venv = gym.make_vec(
+        "ActiveSuspension-v0", num_envs=n, vectorization_mode="vector_entry_point",
+        actuator="reduced_valve",
+    )  # fmt: skip
+    venv.reset(seed=0)
+    actions = np.zeros((n, 1))
+    env.step(a)
+    venv.step(actions)
+    threads = numba.get_num_threads()
+    best = {"default": [0.0, 0.0], "one_thread": [0.0, 0.0]}
+    procs = _busy_processes(n_load)
+    try:
+        time.sleep(0.5)
+        for _ in range(rounds):
+            for mode in ("default", "one_thread"):
+                numba.set_num_threads(1 if mode == "one_thread" else threads)
+                venv.unwrapped.core.sim.threads = AdaptiveThreads()
+                t0 = time.perf_counter()
+                for _ in range(100):
+                    _, _, term, trunc, _ = env.step(a)
+                    if term or trunc:
+                        env.reset()
+                scalar = 100 * env.config.control_period_s / (time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                for _ in range(300):
+                    venv.step(actions)
+                batched = n * 300 / (time.perf_counter() - t0)
+                b = best[mode]
+                b[0], b[1] = max(b[0], scalar), max(b[1], batched)
+    finally:
+        for p in procs:
+            p.kill()
+        numba.set_num_threads(threads)
+    d, o = best["default"], best["one_thread"]
+    return {
+        "load_processes": n_load,
+        "numba_threads": threads,
+        "threading_layer": numba.threading_layer(),
+        "full_scalar_sim_s_per_s": d[0],
+        "full_scalar_one_thread_sim_s_per_s": o[0],
+        "full_scalar_ratio": d[0] / o[0],
+        "reduced_n256_steps_per_s": d[1],
+        "reduced_n256_one_thread_steps_per_s": o[1],
+        "reduced_n256_ratio": d[1] / o[1],
+    }
 
 
 def cartpole_steps_per_s(n_steps: int = 20000) -> float:
@@ -204,26 +282,27 @@ def main(argv: list[str] | None = None) -> dict:
     case = {"road": "ISO 8608 C, 20 m/s, faded in over 0.5 s", "duration_s": DURATION_S}
     result: dict = {"case": case | {"control_period_s": CONTROL_PERIOD_S}}
     result["reference"] = {"wall_s": ref_wall, "realtime_factor": DURATION_S / ref_wall}
-    for model in ("full", "reduced"):
+    for model, actuator in (("full", "full_valve"), ("reduced", "reduced_valve")):
         print(f"{model} kernel, one car ...", flush=True)
         try:
-            wall_periods, out = run_single(plant, model, road, DURATION_S)
-            wall = min(run_one_call(plant, model, road, DURATION_S) for _ in range(REPEATS))
+            wall_periods, out = run_single(plant, actuator, road, DURATION_S)
+            wall = min(run_one_call(plant, actuator, road, DURATION_S) for _ in range(REPEATS))
             result[model] = {
                 "realtime_factor": DURATION_S / wall,
                 "speedup_vs_scipy": ref_wall / wall,
                 "max_rel_error": max_rel_error(out, ref),
                 "realtime_factor_10ms_calls": DURATION_S / wall_periods,
-                "physics_step_s": BatchSimulator(plant, 1, valve_model=model).physics_step_s,
+                "physics_step_s": BatchSimulator(actuator, 1).physics_step_s,
             }
         except RuntimeError as e:
             result[model] = {"error": str(e)}
     print("batched ...", flush=True)
     batched = {}
     for key, model, n_cars, dur in (
-        ("n256_car_seconds_per_s", "full", 256, 0.2),
-        ("n4096_car_seconds_per_s", "full", 4096, 0.05),
-        ("reduced_n256_car_seconds_per_s", "reduced", 256, 5.0),
+        ("n256_car_seconds_per_s", "full_valve", 256, 0.2),
+        ("n4096_car_seconds_per_s", "full_valve", 4096, 0.05),
+        ("reduced_n256_car_seconds_per_s", "reduced_valve", 256, 5.0),
+        ("force_lag_n256_car_seconds_per_s", "force_lag", 256, 5.0),
     ):
         try:
             batched[key] = max(run_batched(plant, model, n_cars, road, dur) for _ in range(REPEATS))
@@ -233,6 +312,8 @@ def main(argv: list[str] | None = None) -> dict:
     result["batched"] = batched
     print("environments ...", flush=True)
     result["env"] = env_rates()
+    print("environments under load (two CPU-bound processes beside them) ...", flush=True)
+    result["env_under_load"] = env_rates_under_load()
     result["cartpole_steps_per_s"] = cartpole_steps_per_s()
     result["env"]["cartpole_steps_per_s"] = result["cartpole_steps_per_s"]
     _print_table(result)
@@ -269,6 +350,16 @@ def _print_table(r: dict) -> None:
     e = r["env"]
     print(f"{'env, full, 1 car (sim-s per s)':<34} {fmt(e['full_scalar_sim_s_per_s']):>11}")
     print(f"{'env, reduced, N = 256 (steps/s)':<34} {fmt(e['reduced_n256_steps_per_s']):>11}")
+    u = r["env_under_load"]
+    print(
+        f"under load, full env, 1 car: {fmt(u['full_scalar_sim_s_per_s'])} sim-s/s, one thread "
+        f"{fmt(u['full_scalar_one_thread_sim_s_per_s'])} (ratio {u['full_scalar_ratio']:.2f})"
+    )
+    print(
+        f"under load, reduced env, N = 256: {fmt(u['reduced_n256_steps_per_s'])} steps/s, one "
+        f"thread {fmt(u['reduced_n256_one_thread_steps_per_s'])} "
+        f"(ratio {u['reduced_n256_ratio']:.2f})"
+    )
     print(f"{'CartPole-v1 (steps per s)':<34} {fmt(r['cartpole_steps_per_s']):>11}")
 
 

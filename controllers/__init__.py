@@ -4,10 +4,15 @@
 and ``reset()``: :class:`~controllers.base.Controller`. Passive, skyhook, groundhook
 and hybrid in :mod:`~controllers.classical`, LQR with a Kalman estimator in
 :mod:`~controllers.lqr`, H-infinity (optional, needs slycot) in :mod:`~controllers.hinf`;
-default gains from :mod:`~controllers.tuning`.
+default gains from :mod:`~controllers.tuning`. Each asks for a strut force, which the
+actuator's own map turns into its command, so every controller runs on every actuator.
 """
 
 from .classical import Groundhook, Hybrid, Passive, Skyhook
 from .lqr import LQR
 
-__all__ = ["LQR", "Groundhook", "Hybrid", "Passive", "Skyhook"]
+#: Controllers by name: each a callable of an EnvConfig to a controller.
+CONTROLLERS = {"passive": Passive, "skyhook": Skyhook, "groundhook": Groundhook,
+               "hybrid": Hybrid, "lqr": LQR}  # fmt: skip
+
+__all__ = ["CONTROLLERS", "LQR", "Groundhook", "Hybrid", "Passive", "Skyhook"]

@@ -3,9 +3,13 @@
 A controller maps observations of an ActiveSuspension env (scalar ``(d,)`` or
 batched ``(N, d)``) to normalised actions, exactly as a trained SB3 policy
 does, so that ``stable_baselines3.common.evaluation.evaluate_policy`` runs it.
-It is built from the env's configuration (:class:`envs.config.EnvConfig`) and
-the plant model, never from an env's private attributes; :class:`Sensors`
-undoes the observation's normalisation (:mod:`envs.core`).
+It is built from the env's configuration (:class:`envs.config.EnvConfig`: its
+actuator and car), never from an env's private attributes; :class:`Sensors`
+undoes the observation's normalisation (:mod:`envs.observation`). A
+controller asks for a strut force; the actuator's own map
+(:meth:`~suspension.actuators.base.Actuator.force_map`: the valve's static
+characteristic for the valves, the identity for the force actuators) turns it
+into the actuator's command, so every controller runs on every actuator.
 """
 
 from __future__ import annotations
@@ -16,11 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from envs.config import EnvConfig
-from envs.core import OBS_NAMES, PRESSURE_SCALE_PA, SENSOR_SCALES
-from suspension.plant_model import Plant
-from suspension.reduced_valve import ReducedValveParams
-
-_SLOT = {name: k for k, name in enumerate(OBS_NAMES)}
+from envs.observation import OBS_SLOT, PRESSURE_SCALE_PA, SENSOR_SCALES
+from suspension.actuators import Command, ForceMap, make_actuator
+from suspension.plant import PlantParams
 
 
 @dataclass
@@ -31,65 +33,41 @@ class Sensors:
     travel_m: np.ndarray
     travel_rate_m_s: np.ndarray
     pressure_dev_Pa: np.ndarray  # strut pressure less the static one
-    coil_current_A: np.ndarray
+    #: the actuator's own state in its command's unit (coil current A, or force N)
+    actuator_state: np.ndarray
     body_velocity_m_s: np.ndarray
 
     @classmethod
-    def from_obs(cls, obs: np.ndarray, rated_A: float) -> Sensors:
+    def from_obs(cls, obs: np.ndarray, command: Command) -> Sensors:
         o = np.atleast_2d(np.asarray(obs, dtype=float))
 
         def get(name: str) -> np.ndarray:
-            return o[:, _SLOT[name]] * SENSOR_SCALES[name]
+            return o[:, OBS_SLOT[name]] * SENSOR_SCALES[name]
 
         return cls(
             body_accel_m_s2=get("body_accel"),
             travel_m=get("travel"),
             travel_rate_m_s=get("travel_rate"),
-            pressure_dev_Pa=o[:, _SLOT["strut_pressure"]] * PRESSURE_SCALE_PA,
-            coil_current_A=0.5 * (o[:, _SLOT["coil_current"]] + 1.0) * rated_A,
+            pressure_dev_Pa=o[:, OBS_SLOT["strut_pressure"]] * PRESSURE_SCALE_PA,
+            actuator_state=command.from_action(o[:, OBS_SLOT["actuator_state"]]),
             body_velocity_m_s=get("body_velocity_est"),
         )
-
-
-class ValveMap:
-    """Desired strut force to solenoid current through the valve's static characteristic.
-
-    The characteristic is the blocked-port set pressure against current of
-    the full valve (the table of :class:`~suspension.reduced_valve.ReducedValveParams`,
-    Newton steady states of the full model), inverted on its rising part: the
-    current whose set pressure is ``p_static + F / A_piston``.
-    """
-
-    def __init__(self, plant: Plant) -> None:
-        self._rv = ReducedValveParams.from_full(plant.params)
-        self._i, self._p = self._rv.rising_table()
-        self.p_static_Pa = plant.params.static_pressure_Pa
-        self.area_m2 = plant.params.strut.piston_area_m2
-        self.rated_A = plant.params.valve.solenoid.rated_current_A
-        self.static_current_A = float(self._rv.current_for_pressure_A(self.p_static_Pa))
-
-    def current_for_force(self, force_N: np.ndarray) -> np.ndarray:
-        """Current (A) whose set pressure makes the strut push ``force_N`` more than at rest."""
-        p = self.p_static_Pa + np.asarray(force_N, dtype=float) / self.area_m2
-        return self._rv.current_for_pressure_A(p)
-
-    def action(self, current_A: np.ndarray) -> np.ndarray:
-        """Normalised action of a current."""
-        return np.clip(2.0 * np.asarray(current_A) / self.rated_A - 1.0, -1.0, 1.0)
 
 
 class Controller(ABC):
     """A classical controller with stable-baselines3's policy interface."""
 
-    def __init__(self, config: EnvConfig | None = None, plant: Plant | None = None) -> None:
+    def __init__(self, config: EnvConfig | None = None) -> None:
         self.config = config if config is not None else EnvConfig()
-        self.plant = plant if plant is not None else Plant()
-        self.valve = ValveMap(self.plant)
+        self.car: PlantParams = self.config.car
+        self.actuator = make_actuator(self.config.actuator)
+        self.force_map: ForceMap = self.actuator.force_map(self.car)
+        self.command = self.force_map.command
         self.dt = self.config.control_period_s
 
     @abstractmethod
     def act(self, sensors: Sensors, episode_start: np.ndarray) -> np.ndarray:
-        """Currents (A, shape (N,)) for a batch of sensor readings."""
+        """Commands (the actuator's unit, shape (N,)) for a batch of sensor readings."""
 
     def reset(self) -> None:  # noqa: B027 (a controller without state needs none)
         """Forget any internal state (estimators, integrators)."""
@@ -104,9 +82,9 @@ class Controller(ABC):
             if episode_start is None
             else np.broadcast_to(np.asarray(episode_start, dtype=bool), (o.shape[0],))
         )
-        sensors = Sensors.from_obs(o, self.valve.rated_A)
-        current = self.act(sensors, starts)
-        action = self.valve.action(current).astype(np.float32).reshape(-1, 1)
+        sensors = Sensors.from_obs(o, self.command)
+        command = self.act(sensors, starts)
+        action = self.force_map.action(command).astype(np.float32).reshape(-1, 1)
         return (action[0] if single else action), state
 
 

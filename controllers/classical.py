@@ -1,10 +1,12 @@
 """Passive, skyhook, groundhook and hybrid control of the active strut.
 
-Each asks for a strut force and turns it into a current through the valve's
-static characteristic (:class:`~controllers.base.ValveMap`); a slow ride
-height hold (:class:`~controllers.base.HeightHold`) is added to every one,
-the passive car included, since a pressure-controlled strut at a constant
-current has no static stiffness of its own. Default gains come from
+Each asks for a strut force and turns it into the actuator's command through
+the actuator's own map (:attr:`~controllers.base.Controller.force_map`: the
+valve's static characteristic, or the identity for a force actuator); a slow
+ride height hold (:class:`~controllers.base.HeightHold`) is added to every
+one, the passive car included, since a pressure-controlled strut at a
+constant current has no static stiffness of its own (on the sealed strut of
+the force actuators it only trims the gas spring's sag). Default gains come from
 :func:`controllers.tuning.tune_skyhook` and friends (their docstrings say on
 which roads); rerunning them reproduces these numbers.
 
@@ -39,9 +41,9 @@ class Passive(Controller):
 
     name = "passive"
 
-    def __init__(self, config=None, plant=None, height_hold: bool = True,
+    def __init__(self, config=None, height_hold: bool = True,
                  height_stiffness_N_m: float = PASSIVE_HEIGHT_N_M) -> None:  # fmt: skip
-        super().__init__(config, plant)
+        super().__init__(config)
         if not (height_stiffness_N_m >= 0):
             raise ValueError(f"height_stiffness_N_m must be >= 0, got {height_stiffness_N_m}")
         k = height_stiffness_N_m
@@ -51,7 +53,7 @@ class Passive(Controller):
         f = np.zeros_like(s.travel_m)
         if self.height is not None:
             f = f + self.height.force(s.travel_m, episode_start, self.dt)
-        return self.valve.current_for_force(f)
+        return self.force_map.command_for_force(f)
 
     def reset(self) -> None:
         if self.height is not None:
@@ -63,11 +65,11 @@ class Hybrid(Passive):
 
     name = "hybrid"
 
-    def __init__(self, config=None, plant=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
+    def __init__(self, config=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
                  c_ground_N_s_m: float = GROUNDHOOK_C_GROUND, alpha: float = HYBRID_ALPHA,
                  height_hold: bool = True,
                  height_stiffness_N_m: float = SKYHOOK_HEIGHT_N_M) -> None:  # fmt: skip
-        super().__init__(config, plant, height_hold, height_stiffness_N_m)
+        super().__init__(config, height_hold, height_stiffness_N_m)
         for name, val in (("c_sky_N_s_m", c_sky_N_s_m), ("c_ground_N_s_m", c_ground_N_s_m)):
             if not (np.isfinite(val) and val >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {val}")
@@ -81,7 +83,7 @@ class Hybrid(Passive):
         f = self.alpha * (-self.c_sky * v_body) + (1 - self.alpha) * self.c_ground * v_wheel
         if self.height is not None:
             f = f + self.height.force(s.travel_m, episode_start, self.dt)
-        return self.valve.current_for_force(f)
+        return self.force_map.command_for_force(f)
 
 
 class Skyhook(Hybrid):
@@ -89,10 +91,10 @@ class Skyhook(Hybrid):
 
     name = "skyhook"
 
-    def __init__(self, config=None, plant=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
+    def __init__(self, config=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
                  height_hold: bool = True,
                  height_stiffness_N_m: float = SKYHOOK_HEIGHT_N_M) -> None:  # fmt: skip
-        super().__init__(config, plant, c_sky_N_s_m, 0.0, 1.0, height_hold, height_stiffness_N_m)
+        super().__init__(config, c_sky_N_s_m, 0.0, 1.0, height_hold, height_stiffness_N_m)
 
 
 class Groundhook(Hybrid):
@@ -100,10 +102,10 @@ class Groundhook(Hybrid):
 
     name = "groundhook"
 
-    def __init__(self, config=None, plant=None, c_ground_N_s_m: float = GROUNDHOOK_C_GROUND,
+    def __init__(self, config=None, c_ground_N_s_m: float = GROUNDHOOK_C_GROUND,
                  height_hold: bool = True,
                  height_stiffness_N_m: float = PASSIVE_HEIGHT_N_M) -> None:  # fmt: skip
-        super().__init__(config, plant, 0.0, c_ground_N_s_m, 0.0, height_hold, height_stiffness_N_m)
+        super().__init__(config, 0.0, c_ground_N_s_m, 0.0, height_hold, height_stiffness_N_m)
 
 
 # --- tuning (the criterion and roads: controllers.tuning) ---------------------------

@@ -1,4 +1,6 @@
-"""The linear design model of LQR and H-infinity: the plant with the valve regulating.
+"""The linear design models of LQR: the plant with the valve regulating, or with a force actuator.
+
+**Valve actuators** (commanded in current).
 
 Linearising the full plant at rest puts the spool in its overlap: the lands
 are closed and the current has no small-signal path to the strut (README).
@@ -24,6 +26,14 @@ the pressure error the spool's position balances (Pa), gas volume less static (m
 resistance, valve flow), ``de/dt = (G dI - dP - e) / tau_s``,
 ``dV_gas/dt = -(K_q e - A v_rel)``, ``m_s dv_b/dt = A dP``,
 ``m_u dv_w/dt = -k_t d - c_t (v_w - w) - A dP``, ``dd/dt = v_w - w``.
+
+**Force actuators** (commanded in force, :func:`force_design_model`): the
+sealed strut (gas spring, laminar damper) with the actuator force ``F`` in
+parallel, a first-order lag of the command; states ``[dF, s, v_b, d, v_w]``
+(sealed, the gas volume follows the travel: ``dV_gas = A s``). An actuator
+without a lag is designed for as a lag of half the control period (the
+zero-order hold's delay), so that the measured actuator force stays a state.
+:func:`design_model_for` picks the model by the actuator's command.
 """
 
 from __future__ import annotations
@@ -33,18 +43,23 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from suspension.actuators import Actuator
 from suspension.fluid import P_ATM_PA
-from suspension.plant_model import Plant
+from suspension.plant import PlantParams, pack_plant_params
 from suspension.reduced_valve import ReducedValveParams
 
 STATES = ("dI", "e", "dV_gas", "travel", "v_body", "tyre_defl", "v_wheel")
+FORCE_STATES = ("dF", "travel", "v_body", "tyre_defl", "v_wheel")
 #: Measured outputs, in the order of :attr:`DesignModel.C`.
-MEASURED = ("body_accel", "travel", "travel_rate", "pressure_dev", "coil_current_dev")
+MEASURED = ("body_accel", "travel", "travel_rate", "pressure_dev", "actuator_dev")
 
 
 @dataclass(frozen=True)
 class DesignModel:
-    """``dx/dt = A x + B dI_cmd + G w``, ``y = C x`` (:data:`MEASURED`)."""
+    """``dx/dt = A x + B du_cmd + G w``, ``y = C x`` (:data:`MEASURED`).
+
+    ``du_cmd`` is the actuator's command less its rest value (A or N).
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -52,42 +67,84 @@ class DesignModel:
     C: np.ndarray
     #: row of ``dP`` (strut pressure less static) as a function of the state
     dp_row: np.ndarray
-    static_current_A: float
+    rest_command: float
     area_m2: float
     sprung_mass_kg: float
     tyre_stiffness_N_m: float
+    states: tuple[str, ...] = STATES
+
+    def index(self, state: str) -> int:
+        """Index of a named state."""
+        return self.states.index(state)
 
     def state_space(self) -> control.StateSpace:
-        """The model as a named ``control.StateSpace`` (inputs: current, road velocity)."""
+        """The model as a named ``control.StateSpace`` (inputs: command, road velocity)."""
         return control.ss(
             self.A, np.hstack([self.B, self.G]), self.C, np.zeros((len(MEASURED), 2)),
-            states=list(STATES), inputs=["current", "road_velocity"], outputs=list(MEASURED),
+            states=list(self.states), inputs=["command", "road_velocity"],
+            outputs=list(MEASURED),
         )  # fmt: skip
 
 
-def design_model(plant: Plant | None = None, e_typ_Pa: float = 0.3e6) -> DesignModel:
-    """Linearise the reduced plant in the valve's regulating regime (module docstring)."""
-    plant = plant if plant is not None else Plant()
-    prm = plant.params
-    rv = ReducedValveParams.from_full(prm)
-    a = prm.strut.piston_area_m2
-    m_s, m_u = prm.car.sprung_mass_kg, prm.car.unsprung_mass_kg
-    k_t, c_t = prm.car.tyre_stiffness_N_m, prm.car.tyre_damping_N_s_m
+def strut_small_signal(prm: PlantParams) -> tuple[float, float]:
+    """``(K_g, R_d)``: the gas's ``-dp/dV`` (Pa/m^3) and the damper's laminar resistance (Pa s/m^3).
+
+    The gas law linearised at the static pressure, and the orifice law's slope
+    at zero flow, ``dQ/d(dp) = k / sqrt(dp_cr)``.
+    """
     p0 = prm.static_pressure_Pa
-    v_g0 = prm.strut.gas_volume_at(p0)
-    k_g = prm.strut.gas_polytropic_index * (p0 + P_ATM_PA) / v_g0  # -dp/dV
-    # damper: laminar slope of the orifice law at zero flow, dQ/d(dp) = k / sqrt(dp_cr)
+    k_g = prm.strut.gas_polytropic_index * (p0 + P_ATM_PA) / prm.strut.gas_volume_at(p0)
     k_d = (
         prm.strut.damper_discharge_coefficient
         * prm.strut.damper_area_m2
         * np.sqrt(2.0 / prm.valve.oil.density_kg_m3)
     )
-    r_d = np.sqrt(prm.strut.damper_transition_pressure_Pa) / k_d
+    return k_g, np.sqrt(prm.strut.damper_transition_pressure_Pa) / k_d
+
+
+def _with_quarter_car(
+    prm: PlantParams, A: np.ndarray, B: np.ndarray, f_up: np.ndarray, dp: np.ndarray,
+    rest_command: float, states: tuple[str, ...],
+) -> DesignModel:  # fmt: skip
+    """Complete a design model with the quarter car's rows and the measured outputs.
+
+    ``A`` holds the actuator's and the strut's rows already; ``f_up`` is the
+    force of strut and actuator on the body as a row over the states, ``dp``
+    the strut pressure's. Fills the rows of travel ``s``, body velocity,
+    tyre deflection ``d`` and wheel velocity (found by name in ``states``):
+    ``m_s dv_b/dt = f_up``, ``m_u dv_w/dt = -k_t d - c_t (v_w - w) - f_up``.
+    """
+    m_s, m_u = prm.car.sprung_mass_kg, prm.car.unsprung_mass_kg
+    k_t, c_t = prm.car.tyre_stiffness_N_m, prm.car.tyre_damping_N_s_m
+    n = len(states)
+    s, vb, d, vw = (states.index(k) for k in ("travel", "v_body", "tyre_defl", "v_wheel"))
+    A[s, vb], A[s, vw] = 1.0, -1.0
+    A[vb] = f_up / m_s
+    A[d, vw] = 1.0
+    A[vw] = -f_up / m_u
+    A[vw, d] -= k_t / m_u
+    A[vw, vw] -= c_t / m_u
+    G = np.zeros((n, 1))
+    G[d, 0] = -1.0
+    G[vw, 0] = c_t / m_u
+    eye = np.eye(n)
+    C = np.vstack([f_up / m_s, eye[s], eye[vb] - eye[vw], dp, eye[0]])  # MEASURED, in order
+    return DesignModel(A, B, G, C, dp, rest_command, prm.strut.piston_area_m2, m_s, k_t, states)
+
+
+def design_model(car: PlantParams | None = None, e_typ_Pa: float = 0.3e6) -> DesignModel:
+    """Linearise the reduced plant in the valve's regulating regime (module docstring)."""
+    prm = car if car is not None else PlantParams()
+    vp = pack_plant_params(prm)[0]
+    rv = ReducedValveParams.from_full(prm)
+    a = prm.strut.piston_area_m2
+    p0 = prm.static_pressure_Pa
+    k_g, r_d = strut_small_signal(prm)
     i0 = float(rv.current_for_pressure_A(p0))
-    k_q = rv.flow_m3_s(e_typ_Pa, i0, plant.vp) / e_typ_Pa
+    k_q = rv.flow_m3_s(e_typ_Pa, i0, vp) / e_typ_Pa
     g = rv.set_pressure_slope_Pa_A(i0)
     tau_c = rv.coil_time_constant_s
-    tau_s = rv.regulation_time_constant_s(e_typ_Pa, i0, plant.vp)
+    tau_s = rv.regulation_time_constant_s(e_typ_Pa, i0, vp)
     # dP as a row over the states [dI, e, dVg, s, vb, d, vw]; v_rel = vb - vw
     dp = np.array([0.0, r_d * k_q, -k_g, 0.0, -r_d * a, 0.0, r_d * a])
     A = np.zeros((7, 7))
@@ -96,22 +153,31 @@ def design_model(plant: Plant | None = None, e_typ_Pa: float = 0.3e6) -> DesignM
     A[1, 0] += g / tau_s
     A[1, 1] -= 1.0 / tau_s
     A[2] = [0.0, -k_q, 0.0, 0.0, a, 0.0, -a]
-    A[3, 4], A[3, 6] = 1.0, -1.0
-    A[4] = a * dp / m_s
-    A[5, 6] = 1.0
-    A[6] = -a * dp / m_u
-    A[6, 5] -= k_t / m_u
-    A[6, 6] -= c_t / m_u
     B = np.zeros((7, 1))
     B[0, 0] = 1.0 / tau_c
-    G = np.zeros((7, 1))
-    G[5, 0] = -1.0
-    G[6, 0] = c_t / m_u
-    C = np.vstack([
-        a * dp / m_s,  # body acceleration
-        [0, 0, 0, 1, 0, 0, 0],  # travel
-        [0, 0, 0, 0, 1, 0, -1],  # travel rate
-        dp,  # pressure deviation
-        [1, 0, 0, 0, 0, 0, 0],  # coil current deviation
-    ])  # fmt: skip
-    return DesignModel(A, B, G, C, dp, i0, a, m_s, k_t)
+    return _with_quarter_car(prm, A, B, a * dp, dp, i0, STATES)
+
+
+def force_design_model(car: PlantParams | None, lag_s: float) -> DesignModel:
+    """The sealed strut with a force actuator lagging its command by ``lag_s``, s (module doc)."""
+    prm = car if car is not None else PlantParams()
+    if not lag_s > 0:
+        raise ValueError(f"lag_s must be > 0, got {lag_s}")
+    a = prm.strut.piston_area_m2
+    k_g, r_d = strut_small_signal(prm)
+    # sealed: the gas volume follows the travel, dV_gas = A s. dP over [dF, s, vb, d, vw]:
+    dp = np.array([0.0, -k_g * a, -r_d * a, 0.0, r_d * a])
+    A = np.zeros((5, 5))
+    A[0, 0] = -1.0 / lag_s
+    B = np.zeros((5, 1))
+    B[0, 0] = 1.0 / lag_s
+    f_up = a * dp + np.eye(5)[0]  # strut plus actuator, on the body
+    return _with_quarter_car(prm, A, B, f_up, dp, 0.0, FORCE_STATES)
+
+
+def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: float) -> DesignModel:
+    """The design model of ``actuator`` in ``car``: by its command (current or force)."""
+    if actuator.command(car).name == "current":
+        return design_model(car)
+    lag = getattr(actuator, "time_constant_s", 0.0)
+    return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)

@@ -30,7 +30,7 @@ class Traces:
     power_W: np.ndarray
     road_m: np.ndarray
     body_m: np.ndarray
-    current_A: np.ndarray
+    command: np.ndarray  # the actuator's command (A or N)
     diverged: np.ndarray  # (n_cars,)
     #: control step at which each car's episode ended early (terminated), else n_steps
     ended_at: np.ndarray
@@ -39,8 +39,6 @@ class Traces:
 def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
         duration_s: float) -> Traces:  # fmt: skip
     """Drive ``len(controllers) * len(seeds)`` cars for ``duration_s`` (see module docstring)."""
-    from suspension.plant import X
-
     n_c, n_s = len(controllers), len(seeds)
     kw = dict(env_kwargs) | {"episode_s": duration_s}
     env = ActiveSuspensionVectorEnv(n_c * n_s, **kw)
@@ -66,8 +64,8 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
         rec["f"][k] = info["tyre_load_N"]
         rec["p"][k] = info["hydraulic_power_W"]
         rec["zr"][k] = env.core.road_ctrl[np.arange(env.num_envs), k + 1, 0]
-        rec["zb"][k] = info["state"][:, X.Z_BODY]
-        rec["i"][k] = info["current_A"]
+        rec["zb"][k] = info["body_position_m"]
+        rec["i"][k] = info["command"]
     return Traces(
         (np.arange(n) + 1) * env.core.dt, rec["a"], rec["wk"], rec["s"], rec["f"], rec["p"],
         rec["zr"], rec["zb"], rec["i"], env.core.sim.failed().copy(), ended_at,
@@ -102,10 +100,8 @@ def metrics(tr: Traces, car: int, static_load_N: float, skip_s: float = 1.0) -> 
 def score(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
           duration_s: float) -> list[dict]:  # fmt: skip
     """Mean metrics of each controller over the seeds (the keys of :func:`metrics`)."""
-    from suspension.plant_model import Plant
-
     tr = run(controllers, env_kwargs, seeds, duration_s)
-    load = Plant().params.car.static_tyre_load_N
+    load = controllers[0].car.car.static_tyre_load_N
     out = []
     for j in range(len(controllers)):
         ms = [metrics(tr, j * len(seeds) + s, load) for s in range(len(seeds))]

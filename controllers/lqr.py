@@ -30,7 +30,7 @@ import numpy as np
 from suspension.road import iso8608_gd0
 
 from .base import Controller, Sensors
-from .design_model import design_model
+from .design_model import design_model_for
 
 #: Defaults produced by tune_lqr (at the end of this module).
 LQR_TRAVEL_REF_M = 0.1
@@ -55,46 +55,52 @@ class LQR(Controller):
 
     name = "lqr"
 
-    def __init__(self, config=None, plant=None, travel_ref_m: float = LQR_TRAVEL_REF_M,
+    def __init__(self, config=None, travel_ref_m: float = LQR_TRAVEL_REF_M,
                  tyre_ref_N: float = LQR_TYRE_REF_N, current_ref_A: float = LQR_CURRENT_REF_A,
                  comfort_cutoff_Hz: float = LQR_COMFORT_CUTOFF_HZ,
                  height_ref_m_s: float = LQR_HEIGHT_REF_M_S,
                  design_road: tuple = ("C", 20.0),
                  sensor_sigma: tuple = (0.05, 1e-3, 0.01, 2e4, 1e-3)) -> None:  # fmt: skip
-        super().__init__(config, plant)
+        super().__init__(config)
         for name, val in (("travel_ref_m", travel_ref_m), ("tyre_ref_N", tyre_ref_N),
                           ("current_ref_A", current_ref_A),
                           ("comfort_cutoff_Hz", comfort_cutoff_Hz),
                           ("height_ref_m_s", height_ref_m_s)):  # fmt: skip
             if not (np.isfinite(val) and val > 0):
                 raise ValueError(f"{name} must be finite and > 0, got {val}")
-        m = design_model(self.plant)
+        m = design_model_for(self.actuator, self.car, self.dt)
         self.model = m
+        n = m.A.shape[0]
+        self._n = n
         wf = 2.0 * np.pi * comfort_cutoff_Hz
         # augmented with the comfort filter a_lp' = wf (a - a_lp) and the travel's
         # integral q' = travel (ride height: the pressure valve holds none itself)
-        a_aug = np.zeros((9, 9))
-        a_aug[:7, :7] = m.A
-        a_aug[7, :7] = wf * m.C[0]
-        a_aug[7, 7] = -wf
-        a_aug[8, :7] = m.C[1]
+        a_aug = np.zeros((n + 2, n + 2))
+        a_aug[:n, :n] = m.A
+        a_aug[n, :n] = wf * m.C[0]
+        a_aug[n, n] = -wf
+        a_aug[n + 1, :n] = m.C[1]
         b_aug = np.vstack([m.B, [[0.0], [0.0]]])
-        tyre = np.zeros(9)
-        tyre[5] = m.tyre_stiffness_N_m
-        cz = np.vstack([np.eye(9)[7], np.append(m.C[1], [0.0, 0.0]), tyre, np.eye(9)[8]])
+        tyre = np.zeros(n + 2)
+        tyre[m.index("tyre_defl")] = m.tyre_stiffness_N_m
+        eye = np.eye(n + 2)
+        cz = np.vstack([eye[n], np.append(m.C[1], [0.0, 0.0]), tyre, eye[n + 1]])
         w = np.diag([1.0, 1.0 / travel_ref_m**2, 1.0 / tyre_ref_N**2, 1.0 / height_ref_m_s**2])
-        r = np.array([[1.0 / current_ref_A**2]])
+        # the command's weight: current_ref_A as a share of the valve's range, on any actuator
+        rated = self.car.valve.solenoid.rated_current_A
+        command_ref = current_ref_A / rated * (self.command.high - self.command.low)
+        r = np.array([[1.0 / command_ref**2]])
         k, _, self.closed_loop_poles = control.lqr(a_aug, b_aug, cz.T @ w @ cz, r)
-        self.K, self.K_filter, self.K_height = k[:, :7], float(k[0, 7]), float(k[0, 8])
+        self.K, self.K_filter, self.K_height = k[:, :n], float(k[0, n]), float(k[0, n + 1])
         self._alpha = float(np.exp(-wf * self.dt))
         qn = np.array([[road_velocity_intensity(*design_road)]])
         rn = np.diag(np.square(sensor_sigma)) * self.dt  # discrete noise as continuous intensity
         self.L, _, _ = control.lqe(m.A, m.G, m.C, qn, rn)
         # estimator: dx/dt = (A - L C) x + B u + L y, discretised at the control period
-        est = control.ss(m.A - self.L @ m.C, np.hstack([m.B, self.L]), np.eye(7), 0)
+        est = control.ss(m.A - self.L @ m.C, np.hstack([m.B, self.L]), np.eye(n), 0)
         d = control.c2d(est, self.dt, method="zoh")
         self._Ad, self._Bd = np.asarray(d.A), np.asarray(d.B)
-        self._x = np.zeros((0, 7))
+        self._x = np.zeros((0, self._n))
         self._u = np.zeros(0)
         self._a_lp = np.zeros(0)
         self._q = np.zeros(0)
@@ -102,7 +108,7 @@ class LQR(Controller):
     def act(self, s: Sensors, episode_start: np.ndarray) -> np.ndarray:
         n = s.travel_m.size
         if self._x.shape[0] != n:
-            self._x = np.zeros((n, 7))
+            self._x = np.zeros((n, self._n))
             self._u = np.zeros(n)
             self._a_lp = np.zeros(n)
             self._q = np.zeros(n)
@@ -110,20 +116,20 @@ class LQR(Controller):
         self._q[episode_start] = 0.0
         self._u[episode_start] = 0.0
         self._a_lp[episode_start] = 0.0
-        i0 = self.model.static_current_A
+        i0 = self.model.rest_command
         y = np.stack([s.body_accel_m_s2, s.travel_m, s.travel_rate_m_s, s.pressure_dev_Pa,
-                      s.coil_current_A - i0], axis=1)  # fmt: skip
+                      s.actuator_state - i0], axis=1)  # fmt: skip
         inputs = np.hstack([self._u[:, None], y])
         self._x = self._x @ self._Ad.T + inputs @ self._Bd.T
         self._a_lp = self._alpha * self._a_lp + (1.0 - self._alpha) * s.body_accel_m_s2
         self._q += s.travel_m * self.dt
         du = -(self._x @ self.K.T)[:, 0] - self.K_filter * self._a_lp - self.K_height * self._q
-        current = np.clip(i0 + du, 0.0, self.valve.rated_A)
-        self._u = current - i0
-        return current
+        command = np.clip(i0 + du, self.command.low, self.command.high)
+        self._u = command - i0
+        return command
 
     def reset(self) -> None:
-        self._x = np.zeros((0, 7))
+        self._x = np.zeros((0, self._n))
         self._u = np.zeros(0)
         self._a_lp = np.zeros(0)
         self._q = np.zeros(0)

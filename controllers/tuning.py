@@ -1,7 +1,7 @@
 """Reproducible tuning of every controller's default gains.
 
 The tuning roads: ISO 8608 class C at 20 m/s, seeds 1000-1003 (not the
-benchmark's), 10 s each, the full valve model, the first second left out.
+benchmark's), 10 s each, the full valve, the first second left out.
 The criterion is the benchmark's: the lowest 0-2 Hz band RMS of body
 acceleration such that RMS travel and RMS dynamic tyre load stay within
 +15 % of the passive car's (a margin inside the report's +20 %).
@@ -17,7 +17,7 @@ from .classical import Passive, tune_groundhook, tune_hybrid, tune_skyhook
 from .evaluation import score
 from .lqr import tune_lqr
 
-TUNING_ENV = {"valve_model": "full", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
+TUNING_ENV = {"actuator": "full_valve", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
 TUNING_SEEDS = [1000, 1001, 1002, 1003]
 TUNING_DURATION_S = 10.0
 MARGIN = 1.15

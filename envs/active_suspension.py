@@ -1,7 +1,8 @@
 """``ActiveSuspension-v0``: one quarter car with an active hydro-pneumatic strut.
 
-The action is the solenoid current, normalised to [-1, 1] (-1: 0 A, +1: the
-rated 0.8 A); out-of-range actions are clipped, a NaN or infinite one raises
+The action is the actuator's command normalised to [-1, 1] (-1: the low end
+of its range, +1: the high end: for the valves 0 A to the rated 0.8 A, for the
+force actuators -F_max to +F_max); out-of-range actions are clipped, a NaN or infinite one raises
 ValueError. Observation, reward and termination: :mod:`envs.core`. Keywords
 of :func:`gymnasium.make`: :class:`envs.config.EnvConfig`.
 """
@@ -13,7 +14,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from suspension.plant import X
+from suspension.plant import Y
 
 from .config import EnvConfig
 from .core import OBS_CLIP, SuspensionBatch
@@ -110,8 +111,10 @@ class ActiveSuspensionEnv(gym.Env):
             ahead = np.full(2, c.road_ctrl[car, k, 0])
         ahead = np.concatenate([np.full(ahead.size // 2 + 1, ahead[0]), ahead])
         y = c.sim.y[car]
-        p_rel = (y[X.P_CYL] - c.p_static[car]) / 3e6
-        return draw_quarter_car(ahead, y[X.Z_BODY], y[X.Z_WHEEL], p_rel)
+        z_body = y[c.model.slot("Z_BODY")]
+        z_wheel = y[c.model.slot("Z_WHEEL")]
+        p_rel = (c._out[car, Y.STRUT_PRESSURE] - c.p_static[car]) / 3e6
+        return draw_quarter_car(ahead, z_body, z_wheel, p_rel)
 
     def close(self):
         if self._window is not None:

@@ -10,11 +10,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from suspension import _validate as v
+from suspension.actuators import ACTUATORS, Actuator, make_actuator
+from suspension.car_file import load_car
+from suspension.plant import PlantParams
 from suspension.road import ISO8608_CLASSES, ROADS, Road
-from suspension.simulator import check_valve_model
 
 #: Default reward weights: each term is dimensionless (see envs/core.py).
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
@@ -31,8 +34,14 @@ class EnvConfig:
 
     Attributes
     ----------
-    valve_model : {"full", "reduced"}
-        Valve model the kernel integrates.
+    actuator : str or Actuator
+        The plant variant (:mod:`suspension.actuators`): ``"full_valve"``,
+        ``"reduced_valve"``, ``"force_lag"``, ``"ideal_force"``, or a model
+        object (for its parameters, e.g. ``ForceLag(bandwidth_Hz=5.0)``).
+    car : PlantParams, str or Path
+        The car (strut, quarter car, supply), or a JSON/TOML file of one
+        (:mod:`suspension.car_file`); the default corner by default. The
+        randomised fleet is drawn around it.
     road : str, Road or dict
         ``"random"``: an ISO 8608 road of a class drawn from ``road_classes``
         at a speed drawn uniformly from ``speed_range_m_s``, a fresh profile
@@ -48,14 +57,14 @@ class EnvConfig:
     control_period_s : float
         Time between actions, s; a whole multiple of the physics step.
     physics_step_s : float or None
-        Kernel step, s; None for the valve model's default.
+        Kernel step, s; None for the actuator model's default.
     episode_s : float
         Episode length, s (truncation).
     fade_in_s : float
         The road rises from level over the first this many seconds, s.
     vehicle_randomisation : float
         Relative spread (uniform, +-) of sprung mass, tyre stiffness and the
-        sphere's precharge, drawn per episode; 0 for the nominal car.
+        sphere's precharge about ``car``'s, drawn per episode; 0 for ``car`` itself.
     sensor_noise : float
         Standard deviation of each sensor's noise as a fraction of its scale.
     preview_s : float
@@ -76,7 +85,8 @@ class EnvConfig:
         Terminate when the tyre has been off the road longer than this, s.
     """
 
-    valve_model: str = "full"
+    actuator: Any = "full_valve"
+    car: Any = field(default_factory=PlantParams)
     road: Any = "random"
     road_classes: tuple[str, ...] = ("A", "B", "C", "D")
     speed_range_m_s: tuple[float, float] = (10.0, 30.0)
@@ -96,7 +106,15 @@ class EnvConfig:
     max_lift_off_s: float = 0.2
 
     def __post_init__(self) -> None:
-        check_valve_model(self.valve_model)
+        if not (isinstance(self.actuator, Actuator) or self.actuator in ACTUATORS):
+            make_actuator(self.actuator)  # the error names the valid ones
+        if isinstance(self.car, (str, Path)):
+            object.__setattr__(self, "car", load_car(self.car))
+        elif not isinstance(self.car, PlantParams):
+            raise ValueError(
+                "car must be a PlantParams or the path of a .json/.toml car file, "
+                f"got {type(self.car).__name__}"
+            )
         if isinstance(self.road, str):
             if self.road != "random" and self.road not in ROADS:
                 raise ValueError(
@@ -158,6 +176,11 @@ class EnvConfig:
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
         """Build from ``make``'s keywords; TypeError naming any unknown one."""
         allowed = {f.name for f in dataclasses.fields(cls)}
+        if "valve_model" in kwargs:
+            raise TypeError(
+                "valve_model is gone: pass actuator='full_valve' or actuator='reduced_valve' "
+                f"(or one of {sorted(ACTUATORS)})"
+            )
         unknown = sorted(set(kwargs) - allowed)
         if unknown:
             raise TypeError(

@@ -7,25 +7,11 @@ current episode tabulated at the kernel's sample times, a random generator,
 pre-drawn sensor noise, the ISO 2631 Wk filter of the reward, the body
 velocity estimate and the episode clocks.
 
-Observation (normalised, clipped to +-:data:`OBS_CLIP`), in order:
-
-========================  ======================================  =========
-slot                      signal                                  scale
-========================  ======================================  =========
-``body_accel``            body acceleration (accelerometer)       5 m/s^2
-``travel``                suspension travel (+ rebound)           0.08 m
-``travel_rate``           its rate                                1 m/s
-``strut_pressure``        strut pressure less the static one      3 MPa
-``coil_current``          solenoid coil current (driver sense)    as action
-``last_action``           the action held over the last period    1
-``body_velocity_est``     leaky integral of the measured accel    0.5 m/s
-========================  ======================================  =========
-
-then ``preview_points`` road elevations ahead (less the one under the
-tyre, over 0.05 m) if ``preview_s > 0``, then the full state less its rest
-value over :func:`state_scale` if ``full_state``. The coil current and last
-action carry the valve's slow state (its 78 ms coil lag), which keeps the
-sensor observation close to Markov; ``full_state`` makes it exactly so.
+Observation: :mod:`envs.observation` (the contract controllers read). The
+actuator's own state (the coil current, or the actuator force) and the last
+action carry its slow state (the valve's 78 ms coil lag, the force lag),
+which keeps the sensor observation close to Markov; ``full_state`` makes it
+exactly so.
 
 Reward: ``-sum_k w_k c_k`` over the terms (each dimensionless):
 ``comfort = (a_wk / 1 m/s^2)^2`` with the Wk-weighted body acceleration
@@ -38,82 +24,39 @@ limit lies above the Nyquist frequency and is left out);
 
 from __future__ import annotations
 
-import functools
+import dataclasses
 import math
 
 import numpy as np
 import scipy.signal as sps
 from numba import njit
 
+from suspension.actuators import make_actuator
 from suspension.metrics import WK_PARAMS, _wk_analog
-from suspension.plant import N_PLANT_STATES, PP, PlantParams, Y, pack_plant_params
-from suspension.plant_model import Plant
-from suspension.quarter_car import QuarterCarParams
-from suspension.road import FadeIn, Road, iso8608, make_road
-from suspension.simulator import BatchSimulator, reduced_equilibrium
-from suspension.strut import StrutParams
+from suspension.plant import PlantParams, Y
+from suspension.road import FadeIn, RandomRoad, Road, make_road
+from suspension.simulator import BatchSimulator
 
 from .config import EnvConfig
-
-OBS_NAMES = (
-    "body_accel",
-    "travel",
-    "travel_rate",
-    "strut_pressure",
-    "coil_current",
-    "last_action",
-    "body_velocity_est",
+from .observation import (  # noqa: F401 (re-exported: the engine's observation contract)
+    ACCEL_SCALE_M_S2,
+    N_SENSOR_OBS,
+    NOISY_SCALES,
+    OBS_CLIP,
+    OBS_NAMES,
+    PRESSURE_SCALE_PA,
+    PREVIEW_SCALE_M,
+    SENSOR_SCALES,
+    TRAVEL_RATE_SCALE_M_S,
+    TRAVEL_SCALE_M,
+    VELOCITY_ESTIMATE_TAU_S,
+    VELOCITY_SCALE_M_S,
 )
-N_SENSOR_OBS = len(OBS_NAMES)
-OBS_CLIP = 10.0
-ACCEL_SCALE_M_S2 = 5.0
-TRAVEL_SCALE_M = 0.08
-TRAVEL_RATE_SCALE_M_S = 1.0
-PRESSURE_SCALE_PA = 3e6
-VELOCITY_SCALE_M_S = 0.5
-#: Physical value of one unit of each normalised sensor observation.
-SENSOR_SCALES = {
-    "body_accel": ACCEL_SCALE_M_S2,
-    "travel": TRAVEL_SCALE_M,
-    "travel_rate": TRAVEL_RATE_SCALE_M_S,
-    "strut_pressure": PRESSURE_SCALE_PA,
-    "body_velocity_est": VELOCITY_SCALE_M_S,
-}
+
 REWARD_TERMS = ("comfort", "travel", "tyre_load", "power")
-#: Sensors that carry noise: accelerometer, travel, travel rate, pressure (their scales).
-NOISY_SCALES = np.array(
-    [ACCEL_SCALE_M_S2, TRAVEL_SCALE_M, TRAVEL_RATE_SCALE_M_S, PRESSURE_SCALE_PA]
-)
-#: Time constant of the ECU's leaky integrator for the body velocity, s.
-VELOCITY_ESTIMATE_TAU_S = 1.0
-PREVIEW_SCALE_M = 0.05
 ROAD_DX_M = 0.05
-
-
-def state_scale(valve_model: str = "full") -> np.ndarray:
-    """Scale of each state's excursion from rest, for the ``full_state`` observation.
-
-    The reduced valve keeps its pilot's stiction state, a flow (m^3/s), in the
-    poppet's friction slot (:data:`suspension.reduced_plant.PILOT_PLAY`).
-    """
-    from suspension.plant import X
-    from suspension.reduced_plant import PILOT_PLAY
-    from suspension.valve_model import VX
-
-    s = np.empty(N_PLANT_STATES)
-    s[VX.I_SOL] = 0.8
-    s[[VX.X_P]] = 1e-4
-    s[[VX.V_P, VX.V_S]] = 0.1
-    s[[VX.Z_P, VX.Z_S]] = 1e-7
-    s[VX.X_S] = 1e-3
-    s[VX.P1 : VX.P6 + 1] = 5e6
-    s[X.P_CYL] = 3e6
-    s[X.V_GAS] = 1e-4
-    s[[X.Z_BODY, X.Z_WHEEL]] = 0.1
-    s[[X.V_BODY, X.V_WHEEL]] = 1.0
-    if valve_model == "reduced":
-        s[PILOT_PLAY] = 1e-5  # the spool's displacement flow at 0.13 m/s
-    return s
+#: A random road's profile covers the episode plus this much, s, whatever the preview.
+ROAD_MARGIN_S = 0.1
 
 
 def wk_sos(fs_Hz: float) -> np.ndarray:
@@ -147,8 +90,6 @@ def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
 def _post_step(
     mask,
     out,
-    y,
-    rest,
     action,
     noise,
     step,
@@ -159,7 +100,8 @@ def _post_step(
     failed,
     p_static,
     f_static,
-    rated_A,
+    cmd_low,
+    cmd_high,
     dt,
     band_m,
     stop_speed,
@@ -192,7 +134,7 @@ def _post_step(
         obs[b, 1] = (travel + noise[b, k, 1]) / TRAVEL_SCALE_M
         obs[b, 2] = (rate + noise[b, k, 2]) / TRAVEL_RATE_SCALE_M_S
         obs[b, 3] = (out[b, Y.STRUT_PRESSURE] - p_static[b] + noise[b, k, 3]) / PRESSURE_SCALE_PA
-        obs[b, 4] = 2.0 * y[b, 0] / rated_A - 1.0
+        obs[b, 4] = 2.0 * (out[b, Y.ACTUATOR_STATE] - cmd_low) / (cmd_high - cmd_low) - 1.0
         obs[b, 5] = action[b]
         obs[b, 6] = v_est[b] / VELOCITY_SCALE_M_S
         a_wk = _sos_step(sos, wk_zi[b], a)
@@ -233,34 +175,28 @@ def _gather_windows(z, dz, start, z_out, dz_out):
             dz_out[b, j] = dz[b, s + j]
 
 
-@functools.lru_cache(maxsize=256)
-def _full_rest(params: PlantParams) -> tuple[np.ndarray, float]:
-    """Rest state and current of the full plant for a randomised car (cached)."""
-    eq = Plant(params).equilibrium()
-    return eq.state.copy(), eq.current_A
-
-
 class SuspensionBatch:
     """``n_cars`` ActiveSuspension episodes advanced together."""
 
     def __init__(self, config: EnvConfig, n_cars: int) -> None:
         self.config = c = config
         self.n_cars = n_cars
-        self.plant = Plant()
+        self.model = make_actuator(c.actuator)
+        self.car: PlantParams = c.car
         self.sim = BatchSimulator(
-            self.plant, n_cars, valve_model=c.valve_model,
+            self.model, n_cars, car=self.car,
             control_period_s=c.control_period_s, physics_step_s=c.physics_step_s,
         )  # fmt: skip
-        self.rated_A = self.plant.params.valve.solenoid.rated_current_A
+        self.command = self.sim.command
         self.n_steps = c.episode_steps
         self.dt = c.control_period_s
         n_preview = c.preview_points if c.preview_s > 0 else 0
         self.n_preview = n_preview
-        self.obs_dim = N_SENSOR_OBS + n_preview + (N_PLANT_STATES if c.full_state else 0)
+        self.obs_dim = N_SENSOR_OBS + n_preview + (self.model.n_states if c.full_state else 0)
         ns = self.sim.n_road_samples
         self.n_road_samples = ns
         # road samples of the whole episode, per car, at the kernel's sample times
-        stride = self.sim.n_substeps if c.valve_model == "full" else 2 * self.sim.n_substeps
+        stride = self.sim.road_stride
         self._stride = stride
         n_tab = stride * (self.n_steps - 1) + ns
         self._offs = self.sim.road_sample_times()[0]  # at t = 0
@@ -277,7 +213,7 @@ class SuspensionBatch:
         self.rngs = [np.random.default_rng() for _ in range(n_cars)]
         self.noise = np.zeros((n_cars, self.n_steps + 1, 4))
         self.step_count = np.zeros(n_cars, dtype=np.int64)
-        self.current_A = np.zeros(n_cars)
+        self.command_now = np.zeros(n_cars)
         self.action = np.zeros(n_cars)
         self.v_est = np.zeros(n_cars)
         self.lift_off_s = np.zeros(n_cars)
@@ -286,7 +222,8 @@ class SuspensionBatch:
         self.p_static = np.zeros(n_cars)
         self.f_static = np.zeros(n_cars)
         self.rest = np.tile(self.sim.rest_state, (n_cars, 1))
-        self.rest_current_A = np.full(n_cars, self.sim.rest_current_A)
+        self.rest_command = np.full(n_cars, self.sim.rest_command)
+        self.bump_m = np.full(n_cars, self.car.strut.bump_travel_m)
         self.weights = np.array([c.reward_weights[k] for k in REWARD_TERMS])
         self.obs = np.zeros((n_cars, self.obs_dim))
         self.terms = np.zeros((n_cars, 4))
@@ -295,8 +232,9 @@ class SuspensionBatch:
         self.truncated = np.zeros(n_cars, dtype=bool)
         self.road_info = ["" for _ in range(n_cars)]
         self._fixed_road = self._fixed_road_tables() if c.road != "random" else None
-        self._state_scale = state_scale(c.valve_model)
+        self._state_scale = self.model.state_scale()
         self._out = np.zeros((n_cars, len(Y)))
+        self._z_body = self.model.slot("Z_BODY")
 
     # --- episodes ------------------------------------------------------------------
 
@@ -327,38 +265,23 @@ class SuspensionBatch:
         return c.preview_s * np.arange(1, self.n_preview + 1) / self.n_preview
 
     def _random_road_tables(self, rng: np.random.Generator):
-        """An ISO 8608 road of a random class and speed, linear between its 5 cm samples."""
+        """An ISO 8608 road of a random class and speed (:class:`~suspension.road.RandomRoad`).
+
+        Linear between its 5 cm samples; its profile covers the episode and
+        :data:`ROAD_MARGIN_S` more, whatever the preview (the preview reads on
+        into the profile's periodic continuation), so that a seed meets the same
+        road with and without preview.
+        """
         c = self.config
         cls = c.road_classes[int(rng.integers(len(c.road_classes)))]
         speed = float(rng.uniform(*c.speed_range_m_s))
         seed = int(rng.integers(2**31))
-        horizon = self.n_steps * self.dt + c.preview_s + 0.1
-        length = speed * horizon + 2 * ROAD_DX_M
-        prof = iso8608(cls, length, ROAD_DX_M, seed)
-        xs = np.arange(prof.size) * ROAD_DX_M
-        slope = np.diff(prof) / ROAD_DX_M
-
-        def fade(t):
-            if c.fade_in_s <= 0:
-                return np.ones_like(t), np.zeros_like(t)
-            tau = np.clip(t / c.fade_in_s, 0.0, 1.0)
-            return tau * tau * (3 - 2 * tau), 6 * tau * (1 - tau) / c.fade_in_s
-
-        def elev(t):
-            s, _ = fade(t)
-            return s * np.interp(speed * t, xs, prof)
-
-        def rate(t):
-            s, ds = fade(t)
-            k = np.clip((speed * t / ROAD_DX_M).astype(np.int64), 0, slope.size - 1)
-            return ds * np.interp(speed * t, xs, prof) + s * speed * slope[k]
-
-        t_prev = self._t_ctrl[:, None] + self._preview_offsets()[None, :]
-        tables = (
-            elev(self._t_tab), rate(self._t_tab),
-            np.stack([elev(self._t_ctrl), rate(self._t_ctrl)], axis=1), elev(t_prev),
-        )  # fmt: skip
-        return tables, f"ISO 8608 class {cls} at {speed:.1f} m/s (profile seed {seed})"
+        length = speed * (self.n_steps * self.dt + ROAD_MARGIN_S) + 2 * ROAD_DX_M
+        road: Road = RandomRoad(cls, speed, length, ROAD_DX_M, seed, "linear", periodic=True)
+        if c.fade_in_s > 0:
+            road = FadeIn(road, c.fade_in_s)
+        info = f"ISO 8608 class {cls} at {speed:.1f} m/s (profile seed {seed})"
+        return self._tabulate(road), info
 
     def reset_cars(self, cars: np.ndarray) -> None:
         """Start a new episode for each of ``cars`` (indices), drawing from its generator."""
@@ -382,49 +305,46 @@ class SuspensionBatch:
             self.v_est[b] = 0.0
             self.lift_off_s[b] = 0.0
             self.wk_zi[b] = 0.0
-            self.action[b] = 2.0 * self.rest_current_A[b] / self.rated_A - 1.0
-            self.current_A[b] = self.rest_current_A[b]
+            self.action[b] = float(self.command.to_action(self.rest_command[b]))
+            self.command_now[b] = self.rest_command[b]
             self.terminated[b] = self.truncated[b] = False
         self.sim.reset(np.atleast_1d(cars), self.rest[np.atleast_1d(cars)])
         self._observe(np.atleast_1d(cars))
 
     def _reset_vehicle(self, b: int, rng: np.random.Generator) -> None:
-        c = self.config
-        nominal = self.plant.params
-        spread = c.vehicle_randomisation
+        """Car ``b``: the configured car, or one drawn around it (``vehicle_randomisation``)."""
+        spread = self.config.vehicle_randomisation
+        nominal = self.car
+        params = nominal
         for _attempt in range(10):
-            f = rng.uniform(1 - spread, 1 + spread, 3) if spread > 0 else np.ones(3)
-            f = np.round(f, 3)  # a thousandth: keeps the full valve's rest states cacheable
             if spread == 0:
                 break
-            params = PlantParams(
-                strut=StrutParams(precharge_Pa=nominal.strut.precharge_Pa * f[2]),
-                car=QuarterCarParams(
-                    sprung_mass_kg=nominal.car.sprung_mass_kg * f[0],
-                    tyre_stiffness_N_m=nominal.car.tyre_stiffness_N_m * f[1],
-                ),
+            f = np.round(rng.uniform(1 - spread, 1 + spread, 3), 3)  # keeps rest states cacheable
+            car = dataclasses.replace(
+                nominal.car,
+                sprung_mass_kg=nominal.car.sprung_mass_kg * f[0],
+                tyre_stiffness_N_m=nominal.car.tyre_stiffness_N_m * f[1],
+            )
+            strut = dataclasses.replace(
+                nominal.strut, precharge_Pa=nominal.strut.precharge_Pa * f[2]
             )
             try:
-                if c.valve_model == "full":
-                    rest, i_rest = _full_rest(params)
-                else:
-                    rest, i_rest = reduced_equilibrium(Plant(params), self.sim.reduced_valve)
+                params = PlantParams(
+                    valve=nominal.valve, supply=nominal.supply, strut=strut, car=car
+                )
+                rest, c_rest = self.sim.set_car(b, params)
                 break
-            except RuntimeError:  # no static equilibrium found for this draw: draw again
+            except (RuntimeError, ValueError):  # no static equilibrium for this draw: again
                 continue
         else:
             raise RuntimeError("vehicle_randomisation: 10 draws without a static equilibrium")
-        if spread > 0:
-            self.sim.pp[b] = pack_plant_params(params)[1]
-            self.rest[b] = rest
-            self.rest_current_A[b] = i_rest
-        else:
-            self.sim.pp[b] = self.plant.pp
-            self.rest[b] = self.sim.rest_state
-            self.rest_current_A[b] = self.sim.rest_current_A
-        pp = self.sim.pp[b]
-        self.p_static[b] = pp[PP.M_S] * pp[PP.G] / pp[PP.A_PISTON]
-        self.f_static[b] = (pp[PP.M_S] + pp[PP.M_U]) * pp[PP.G]
+        if spread == 0:  # the car the simulator was built with, packed already
+            rest, c_rest = self.sim.rest_state, self.sim.rest_command
+        self.rest[b] = rest
+        self.rest_command[b] = c_rest
+        self.p_static[b] = params.static_pressure_Pa
+        self.f_static[b] = params.car.static_tyre_load_N
+        self.bump_m[b] = params.strut.bump_travel_m
 
     # --- stepping --------------------------------------------------------------------
 
@@ -435,10 +355,10 @@ class SuspensionBatch:
             raise ValueError(f"action must be finite, got {a}")
         a = np.clip(a, -1.0, 1.0)
         self.action[:] = a
-        self.current_A[:] = 0.5 * (a + 1.0) * self.rated_A
+        self.command_now[:] = self.command.from_action(a)
         k = np.minimum(self.step_count, self.n_steps - 1)
         _gather_windows(self.road_z, self.road_dz, k * self._stride, self._z_win, self._dz_win)
-        self.sim.advance(self.current_A, self._z_win, self._dz_win)
+        self.sim.advance(self.command_now, self._z_win, self._dz_win)
         self.step_count += 1
         self._observe(None)
         self.truncated[:] = self.step_count >= self.n_steps
@@ -447,16 +367,17 @@ class SuspensionBatch:
         k = np.minimum(self.step_count, self.n_steps)
         rows = np.arange(self.n_cars)
         road = self.road_ctrl[rows, k]
-        out = self.sim.outputs(self.current_A, road[:, 0], road[:, 1])
+        out = self.sim.outputs(self.command_now, road[:, 0], road[:, 1])
         self._out = out
         failed = self.sim.failed()
         mask = np.ones(self.n_cars, dtype=bool) if cars is None else np.isin(rows, cars)
         obs = np.zeros((self.n_cars, N_SENSOR_OBS))
         _post_step(
-            mask, out, self.sim.y, self.rest, self.action, self.noise, k, self.sos, self.wk_zi,
-            self.v_est, self.lift_off_s, failed, self.p_static, self.f_static, self.rated_A,
+            mask, out, self.action, self.noise, k, self.sos, self.wk_zi,
+            self.v_est, self.lift_off_s, failed, self.p_static, self.f_static,
+            self.command.low, self.command.high,
             self.dt, self.config.comfort_band_m, self.config.stop_impact_speed_m_s,
-            self.config.max_lift_off_s, self.sim.pp[:, PP.BUMP], self.weights,
+            self.config.max_lift_off_s, self.bump_m, self.weights,
             obs, self.terms, self.reward, self.terminated,
         )  # fmt: skip
         sel = rows if cars is None else np.asarray(cars)
@@ -481,10 +402,11 @@ class SuspensionBatch:
 
     _STATE = (
         "road_z", "road_dz", "road_ctrl", "road_preview", "rngs", "noise", "step_count",
-        "current_A", "action", "v_est", "lift_off_s", "wk_zi", "p_static", "f_static", "rest",
-        "rest_current_A", "obs", "terms", "reward", "terminated", "truncated", "road_info", "_out",
+        "command_now", "action", "v_est", "lift_off_s", "wk_zi", "p_static", "f_static", "rest",
+        "rest_command", "bump_m", "obs", "terms", "reward", "terminated", "truncated", "road_info",
+        "_out",
     )  # fmt: skip
-    _SIM_STATE = ("y", "t", "status", "pp")
+    _SIM_STATE = ("y", "t", "status")
 
     def state_dict(self) -> dict:
         """Everything that changes while stepping, for pickling (deep copies)."""
@@ -492,6 +414,7 @@ class SuspensionBatch:
 
         d = {k: copy.deepcopy(getattr(self, k)) for k in self._STATE}
         d["sim"] = {k: getattr(self.sim, k).copy() for k in self._SIM_STATE}
+        d["sim"]["packed"] = [a.copy() for a in self.sim.packed]
         return d
 
     def load_state_dict(self, d: dict) -> None:
@@ -502,6 +425,8 @@ class SuspensionBatch:
             setattr(self, k, copy.deepcopy(d[k]))
         for k in self._SIM_STATE:
             getattr(self.sim, k)[:] = d["sim"][k]
+        for arr, saved in zip(self.sim.packed, d["sim"]["packed"], strict=True):
+            arr[:] = saved
 
     # --- views -----------------------------------------------------------------------
 
@@ -516,7 +441,9 @@ class SuspensionBatch:
         return {
             "state": self.sim.y.copy(),
             "time_s": self.step_count * self.dt,
-            "current_A": self.current_A.copy(),
+            "command": self.command_now.copy(),
+            "actuator_state": out[:, Y.ACTUATOR_STATE],
+            "body_position_m": self.sim.y[:, self._z_body].copy(),
             "body_accel_m_s2": out[:, Y.BODY_ACCEL],
             "travel_m": out[:, Y.TRAVEL],
             "travel_rate_m_s": out[:, Y.TRAVEL_RATE],

@@ -16,7 +16,7 @@ from pathlib import Path
 
 def source_digest() -> str:
     """A hash of this package's sources: what every on-disk cache is keyed by."""
-    sources = sorted(Path(__file__).parent.glob("*.py"))
+    sources = sorted(Path(__file__).parent.rglob("*.py"))
     return hashlib.sha1(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import _validate as v
-from .integrator import describe_status, empty_status, rollout_batch
-from .plant import N_PLANT_STATES
+from .integrator import describe_status, empty_status, rollout_batch, step_matrix_plan
+from .plant import N_PLANT_STATES, state_names
 from .plant_model import Plant
 from .road import Flat, Road
 
@@ -77,11 +77,12 @@ def rollout(
     out = np.empty((n_periods, N_PLANT_STATES))
     vp, pp = plant.vp[None, :], plant.pp[None, :]
     cur = np.array([i])
+    plan = tuple(step_matrix_plan())
     for k in range(n_periods):
         t0 = k * control_period_s
         z, dz = road_samples(road, t0, h, n_sub)
-        rollout_batch(y, cur, z[None, :], dz[None, :], vp, pp, h, np.array([t0]), status)
+        rollout_batch(y, cur, z[None, :], dz[None, :], vp, pp, h, np.array([t0]), status, plan)
         if status[0, 0] != 0:
-            raise SimulationDivergedError(describe_status(status[0]))
+            raise SimulationDivergedError(describe_status(status[0], state_names()))
         out[k] = y[0]
     return (np.arange(1, n_periods + 1) * control_period_s, out)

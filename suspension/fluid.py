@@ -183,3 +183,22 @@ def effective_bulk_modulus_slope(
     den = 1.0 + theta * beta_oil_Pa / (n * p_abs)
     dden = beta_oil_Pa / n * (dtheta / p_abs - theta / (p_abs * p_abs))
     return beta_oil_Pa * (dtheta * den - num * dden) / (den * den) * dpabs
+
+
+@njit(cache=True)
+def orifice_pressure_drop(q_m3_s: float, k: float, dp_cr_Pa: float) -> tuple[float, float]:
+    """Pressure drop that drives ``q_m3_s`` through an orifice, and its slope ``d dp / dQ``.
+
+    The exact inverse of :func:`~suspension.fluid.orifice_flow` with
+    ``k = Cd A sqrt(2 / rho)``: with ``D = dp^2``,
+    ``Q = k dp / (D + c^2)^(1/4)`` gives ``k^4 D^2 - Q^4 D - Q^4 c^2 = 0``,
+    whose positive root is taken. Returns ``(dp_Pa, ddp_dQ_Pa_s_m3)``.
+    """
+    c = dp_cr_Pa
+    q2 = (q_m3_s / k) ** 2
+    q4 = q2 * q2
+    d = 0.5 * (q4 + math.sqrt(q4 * q4 + 4.0 * q4 * c * c))
+    dp = math.copysign(math.sqrt(d), q_m3_s)
+    s = d + c * c
+    sq = math.sqrt(math.sqrt(s))
+    return dp, (s * sq) / (k * (0.5 * d + c * c))

@@ -29,32 +29,37 @@ on.
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 
 import numpy as np
 from numba import njit, prange
 
 from .fluid import effective_bulk_modulus
+from .kernel_status import (  # noqa: F401 (re-exported: the kernel's status API)
+    MAX_PRESSURE_PA,
+    MIN_PRESSURE_PA,
+    STATUS_CODE,
+    STATUS_MECHANICAL_RANGE,
+    STATUS_NON_FINITE,
+    STATUS_OK,
+    STATUS_PRESSURE_RANGE,
+    STATUS_SIGNAL,
+    STATUS_STEP_ERROR,
+    STATUS_TIME,
+    describe_status,
+    empty_status,
+    set_status,
+)
 from .plant import N_INPUTS, U, X, plant_rhs
 from .plant_jacobian import jacobian_pattern, plant_jacobian
 from .sparse_lu import EliminationPlan, plan_elimination, sparse_lu_factor, sparse_lu_solve
 from .valve_model import VP, VX
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
-#: Above this pressure anywhere the state has left physics: the relief is 10.5 MPa.
-MAX_PRESSURE_PA = 50e6
-#: Below this gauge pressure (vacuum is -0.101 MPa) the state has left physics.
-MIN_PRESSURE_PA = -0.2e6
-
 #: A step that fails is covered by adaptive sub-steps no shorter than 1 / MAX_SPLIT of it.
 MAX_SPLIT = 4096
-
-#: Status codes of a car.
-STATUS_OK = 0
-STATUS_NON_FINITE = 1
-STATUS_PRESSURE_RANGE = 2
-STATUS_MECHANICAL_RANGE = 3
-STATUS_STEP_ERROR = 4
 
 
 def _step_error_scale() -> np.ndarray:
@@ -86,26 +91,37 @@ MAX_STOP_PENETRATION_M = 20e-6
 #: A poppet or spool faster than this has left physics (their flow-driven speeds: ~0.1 m/s).
 MAX_VALVE_SPEED_M_S = 10.0
 
-#: Columns of the status array.
-STATUS_CODE, STATUS_SIGNAL, STATUS_TIME = 0, 1, 2
-
 _PRESSURE_SLOTS = np.array([VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6, X.P_CYL], dtype=np.int64)
 
 #: How the step matrix was factored (0: singular).
 FACTOR_FAILED, FACTOR_SPARSE, FACTOR_DENSE = 0, 1, 2
 
 
+@functools.lru_cache(maxsize=1)
 def step_matrix_plan() -> EliminationPlan:
-    """The elimination plan of ``I - gamma h J`` on the plant's Jacobian pattern."""
+    """The elimination plan of ``I - gamma h J`` on the plant's Jacobian pattern.
+
+    The pattern is found at the plant's static equilibrium (a Newton solve and
+    a second of work), so it is computed on first use, not at import, and kept
+    on disk beside numba's cache (:func:`suspension.cache_dir`, keyed by the
+    sources). The kernels take it as an argument (:data:`Plan`).
+    """
+    from . import cache_dir
+
+    path = cache_dir("plans") / "full_valve_step_matrix.npz"
+    if path.exists():
+        with np.load(path) as d:
+            return EliminationPlan(*(d[k].astype(np.int64) for k in EliminationPlan._fields))
     from .plant_model import Plant
 
     plant = Plant()
     eq = plant.equilibrium()
-    return plan_elimination(jacobian_pattern(eq.state, eq.inputs, plant.vp, plant.pp))
-
-
-# Module constants, so that numba compiles them into the kernel.
-_L_PTR, _L_ROWS, _U_PTR, _U_COLS = step_matrix_plan()
+    plan = plan_elimination(jacobian_pattern(eq.state, eq.inputs, plant.vp, plant.pp))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+    np.savez(tmp, **plan._asdict())
+    tmp.replace(path)  # atomic: parallel processes never read half a file
+    return plan
 
 
 @njit(cache=True)
@@ -181,6 +197,7 @@ def factor_step_matrix(
     pp: np.ndarray,
     w: np.ndarray,
     piv: np.ndarray,
+    plan: tuple,
 ) -> int:
     """``w <- LU(I - gamma h J(y, u))``; return how (:data:`FACTOR_SPARSE`, ...).
 
@@ -198,17 +215,17 @@ def factor_step_matrix(
         if w[i, i] < 0.0:
             sign = -1
             break
-    if sparse_lu_factor(w, _L_PTR, _L_ROWS, _U_PTR, _U_COLS):
+    if sparse_lu_factor(w, plan[0], plan[1], plan[2], plan[3]):
         return sign * FACTOR_SPARSE
     _assemble_step_matrix(y, u, h, vp, pp, w)
     return sign * FACTOR_DENSE if lu_factor(w, piv) else FACTOR_FAILED
 
 
 @njit(cache=True)
-def step_matrix_solve(w: np.ndarray, piv: np.ndarray, how: int, b: np.ndarray) -> None:
+def step_matrix_solve(w: np.ndarray, piv: np.ndarray, how: int, b: np.ndarray, plan: tuple) -> None:
     """Solve with the step matrix factored by :func:`factor_step_matrix`, in place."""
     if abs(how) == FACTOR_SPARSE:
-        sparse_lu_solve(w, _L_PTR, _L_ROWS, _U_PTR, _U_COLS, b)
+        sparse_lu_solve(w, plan[0], plan[1], plan[2], plan[3], b)
     else:
         lu_solve(w, piv, b)
 
@@ -226,6 +243,7 @@ def ros2_advance(
     k1: np.ndarray,
     k2: np.ndarray,
     tmp: np.ndarray,
+    plan: tuple,
 ) -> None:
     """Advance ``y`` in place by one ROS2 step with the factored matrix ``w``.
 
@@ -233,13 +251,13 @@ def ros2_advance(
     """
     n = y.size
     plant_rhs(y, u, vp, pp, k1)
-    step_matrix_solve(w, piv, how, k1)
+    step_matrix_solve(w, piv, how, k1, plan)
     for i in range(n):
         tmp[i] = y[i] + h * k1[i]
     plant_rhs(tmp, u, vp, pp, k2)
     for i in range(n):
         k2[i] -= 2.0 * k1[i]
-    step_matrix_solve(w, piv, how, k2)
+    step_matrix_solve(w, piv, how, k2, plan)
     for i in range(n):
         y[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
 
@@ -259,14 +277,6 @@ def bound_bristles(y: np.ndarray, vp: np.ndarray) -> None:
     zs = vp[VP.SP_FR_ZSS]
     y[VX.Z_P] = min(max(y[VX.Z_P], -zp), zp)
     y[VX.Z_S] = min(max(y[VX.Z_S], -zs), zs)
-
-
-@njit(cache=True)
-def set_status(status: np.ndarray, code: int, signal: int, time_s: float) -> None:
-    """Record a car's failure in its status row ``[code, signal, time]``."""
-    status[STATUS_CODE] = code
-    status[STATUS_SIGNAL] = signal
-    status[STATUS_TIME] = time_s
 
 
 @njit(cache=True)
@@ -292,7 +302,7 @@ def _check_state(y: np.ndarray, vp: np.ndarray) -> tuple[int, int]:
 
 
 @njit(cache=True)
-def _ros2_step(y, y_old, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
+def _ros2_step(y, y_old, u, h, vp, pp, w, piv, how, k1, k2, tmp, plan) -> tuple[int, int]:
     """One ROS2 step with the bristle bound; return :func:`_check_state`'s verdict.
 
     A step whose embedded error estimate (the second-order result against the
@@ -302,7 +312,7 @@ def _ros2_step(y, y_old, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, i
     """
     if how == FACTOR_FAILED:
         return STATUS_NON_FINITE, -1
-    ros2_advance(y, u, h, vp, pp, w, piv, how, k1, k2, tmp)
+    ros2_advance(y, u, h, vp, pp, w, piv, how, k1, k2, tmp, plan)
     bound_bristles(y, vp)
     code, sig = _check_state(y, vp)
     if code != STATUS_OK:
@@ -328,7 +338,7 @@ def _ros2_step(y, y_old, u, h, vp, pp, w, piv, how, k1, k2, tmp) -> tuple[int, i
 
 
 @njit(cache=True)
-def _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
+def _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_try, plan) -> tuple[int, int]:
     """Cover one step of ``h`` with adaptive shorter ROS2 steps; the verdict of the last.
 
     A sub-step that fails is halved, down to ``h / MAX_SPLIT``, where only a
@@ -343,8 +353,8 @@ def _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
         dt = min(dt, left)
         for i in range(n):
             y_try[i] = y[i]
-        how = factor_step_matrix(y, u, dt, vp, pp, w, piv)
-        code, sig = _ros2_step(y, y_try, u, dt, vp, pp, w, piv, how, k1, k2, tmp)
+        how = factor_step_matrix(y, u, dt, vp, pp, w, piv, plan)
+        code, sig = _ros2_step(y, y_try, u, dt, vp, pp, w, piv, how, k1, k2, tmp, plan)
         if code == STATUS_STEP_ERROR and dt <= h_min * (1.0 + 1e-9):
             code = STATUS_OK
         if code == STATUS_OK:
@@ -370,6 +380,7 @@ def _rollout_one(
     h: float,
     t0: float,
     status: np.ndarray,
+    plan: tuple,
 ) -> None:
     n = y.size
     w = np.empty((n, n))
@@ -389,10 +400,10 @@ def _rollout_one(
         u[U.ROAD_RATE] = road_rate_m_s[k]
         # A fresh Jacobian every step: reusing it (a W-method) is unstable here,
         # the friction bristles' stiffness changing with velocity.
-        how = factor_step_matrix(y, u, h, vp, pp, w, piv)
+        how = factor_step_matrix(y, u, h, vp, pp, w, piv, plan)
         for i in range(n):
             y_start[i] = y[i]
-        code, sig = _ros2_step(y, y_start, u, h, vp, pp, w, piv, how, k1, k2, tmp)
+        code, sig = _ros2_step(y, y_start, u, h, vp, pp, w, piv, how, k1, k2, tmp, plan)
         if code != STATUS_OK:
             # The step left physics or its error estimate is too large (a poppet
             # striking its seat inside the step, say): cover it with shorter
@@ -400,7 +411,7 @@ def _rollout_one(
             # own Jacobian, down to h / MAX_SPLIT.
             for i in range(n):
                 y[i] = y_start[i]
-            code, sig = _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_start)
+            code, sig = _substep(y, u, h, vp, pp, w, piv, k1, k2, tmp, y_start, plan)
         if code != STATUS_OK:
             set_status(status, code, sig, t0 + (k + 1) * h)
             return
@@ -417,6 +428,7 @@ def rollout_batch(
     h: float,
     t0: np.ndarray,
     status: np.ndarray,
+    plan: tuple,
 ) -> None:
     """Advance ``B`` cars in place by ``road_m.shape[1]`` steps of ``h`` seconds each.
 
@@ -437,12 +449,14 @@ def rollout_batch(
     status : ndarray, shape (B, 3)
         Per car ``[code, signal index, time]``; cars with a nonzero code are
         skipped, and a car that leaves the physical range gets one.
+    plan : tuple of four int64 arrays
+        The step matrix's elimination plan, :func:`step_matrix_plan`.
     """
     for b in prange(y.shape[0]):
         if status[b, STATUS_CODE] != STATUS_OK:
             continue
         _rollout_one(
-            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h, t0[b], status[b]
+            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h, t0[b], status[b], plan
         )
 
 
@@ -457,6 +471,7 @@ def rollout_serial(
     h: float,
     t0: np.ndarray,
     status: np.ndarray,
+    plan: tuple,
 ) -> None:
     """:func:`rollout_batch` on the calling thread: the same per-car code, no thread start-up.
 
@@ -467,30 +482,5 @@ def rollout_serial(
         if status[b, STATUS_CODE] != STATUS_OK:
             continue
         _rollout_one(
-            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h, t0[b], status[b]
+            y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], h, t0[b], status[b], plan
         )
-
-
-def empty_status(n_cars: int) -> np.ndarray:
-    """A status array with every car OK."""
-    s = np.zeros((n_cars, 3))
-    s[:, STATUS_SIGNAL] = -1
-    return s
-
-
-def describe_status(row: np.ndarray, names: list[str] | None = None) -> str:
-    """Human-readable text of one car's status row."""
-    from .plant import state_names
-
-    names = names or state_names()
-    code, sig, t = int(row[STATUS_CODE]), int(row[STATUS_SIGNAL]), float(row[STATUS_TIME])
-    if code == STATUS_OK:
-        return "ok"
-    what = names[sig] if 0 <= sig < len(names) else "the step matrix (singular)"
-    kind = {
-        STATUS_NON_FINITE: "is not finite",
-        STATUS_PRESSURE_RANGE: "left the physical pressure range",
-        STATUS_MECHANICAL_RANGE: "left its travel or speed range",
-        STATUS_STEP_ERROR: "could not be integrated to the step tolerance",
-    }.get(code, f"failed (code {code})")
-    return f"{what} {kind} at t = {t:.6g} s"

@@ -16,6 +16,7 @@ static equilibrium on a level road, so the suspension travel
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import IntEnum, auto
 
@@ -24,7 +25,7 @@ from numba import njit
 
 from . import _validate as v
 from ._layout import ZeroBasedEnum
-from .fluid import P_ATM_PA, effective_bulk_modulus, orifice_flow
+from .fluid import P_ATM_PA, effective_bulk_modulus, orifice_flow, orifice_pressure_drop
 from .quarter_car import QuarterCarParams
 from .strut import StrutParams
 from .supply import SupplyParams, relief_flow
@@ -93,6 +94,9 @@ class X(IntEnum):
 
 N_PLANT_STATES = N_VALVE_STATES + len(X)
 
+#: Floor of a strut pressure solved from its flow balance, Pa (gauge): a vacuum.
+P_ROOT_LOW_PA = -0.1e6
+
 #: Slices of the plant state.
 VALVE_SLICE = slice(0, N_VALVE_STATES)
 STRUT_SLICE = slice(X.P_CYL, X.V_GAS + 1)
@@ -131,6 +135,8 @@ class Y(ZeroBasedEnum):
     VALVE_FLOW = auto()  #: flow into the strut through the control orifice, m^3/s
     SUPPLY_PRESSURE = auto()  #: P1, Pa
     BODY_VELOCITY = auto()  #: body vertical velocity, m/s
+    #: the actuator's own state in its command's unit: coil current (A) or force (N)
+    ACTUATOR_STATE = auto()
 
 
 N_OUTPUTS = len(Y)
@@ -145,6 +151,7 @@ OUTPUT_UNITS = {
     "VALVE_FLOW": "m^3/s",
     "SUPPLY_PRESSURE": "Pa",
     "BODY_VELOCITY": "m/s",
+    "ACTUATOR_STATE": "the actuator's command unit (A or N)",
 }
 
 
@@ -220,17 +227,25 @@ def gas_pressure(v_gas_m3: float, pp: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def tyre_force(y: np.ndarray, road_m: float, road_rate_m_s: float, pp: np.ndarray) -> float:
+def tyre_contact_force(
+    z_wheel_m: float, v_wheel_m_s: float, road_m: float, road_rate_m_s: float, pp: np.ndarray
+) -> float:
     """Tyre contact force, N: spring and damper on the deflection, never pulling.
 
     ``F = max(0, k_t (z_r - z_u + d0) + c_t (dz_r/dt - dz_u/dt))`` with the
     static deflection ``d0``: the tyre leaves the road when the force would
-    go negative.
+    go negative. Every plant variant's tyre (the one home of this law).
     """
-    f = pp[PP.K_T] * (road_m - y[X.Z_WHEEL] + pp[PP.TYRE_PRELOAD]) + pp[PP.C_T] * (
-        road_rate_m_s - y[X.V_WHEEL]
+    f = pp[PP.K_T] * (road_m - z_wheel_m + pp[PP.TYRE_PRELOAD]) + pp[PP.C_T] * (
+        road_rate_m_s - v_wheel_m_s
     )
     return max(f, 0.0)
+
+
+@njit(cache=True)
+def tyre_force(y: np.ndarray, road_m: float, road_rate_m_s: float, pp: np.ndarray) -> float:
+    """:func:`tyre_contact_force` of a state in the plant's layout (:class:`X`), N."""
+    return tyre_contact_force(y[X.Z_WHEEL], y[X.V_WHEEL], road_m, road_rate_m_s, pp)
 
 
 @njit(cache=True)
@@ -246,6 +261,45 @@ def travel_stop_force(travel: float, rate: float, pp: np.ndarray) -> float:
 
 
 @njit(cache=True)
+def strut_force(p_cyl_Pa: float, travel_m: float, rate_m_s: float, pp: np.ndarray) -> float:
+    """Force of the strut on the body (upwards +), N: ``A_p P_cyl + F_stop``."""
+    return pp[PP.A_PISTON] * p_cyl_Pa + travel_stop_force(travel_m, rate_m_s, pp)
+
+
+@njit(cache=True)
+def car_accelerations(f_up_N: float, f_tyre_N: float, pp: np.ndarray) -> tuple[float, float]:
+    """Body and wheel accelerations of the quarter car, m/s^2 (the one home of its equations).
+
+    ``m_s a_s = F - m_s g`` and ``m_u a_u = F_tyre - F - m_u g``, where ``F``
+    is everything the suspension pushes the body up with (and the wheel down):
+    the strut, its stops and any actuator in parallel.
+    """
+    return f_up_N / pp[PP.M_S] - pp[PP.G], (f_tyre_N - f_up_N) / pp[PP.M_U] - pp[PP.G]
+
+
+@njit(cache=True)
+def car_rates(
+    y: np.ndarray, f_up_N: float, f_tyre_N: float, pp: np.ndarray,
+    z_body: int, v_body: int, z_wheel: int, v_wheel: int, dy: np.ndarray,
+) -> None:  # fmt: skip
+    """Write the quarter car's four rates into ``dy`` at the given slots.
+
+    The accelerations are :func:`car_accelerations`'.
+    """
+    a_body, a_wheel = car_accelerations(f_up_N, f_tyre_N, pp)
+    dy[z_body] = y[v_body]
+    dy[v_body] = a_body
+    dy[z_wheel] = y[v_wheel]
+    dy[v_wheel] = a_wheel
+
+
+@njit(cache=True)
+def static_gas_volume(p_Pa: float, pp: np.ndarray) -> float:
+    """Gas volume at gauge pressure ``p_Pa``, m^3: the inverse of :func:`gas_pressure`."""
+    return pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_Pa + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
+
+
+@njit(cache=True)
 def damper_flow(p_cyl: float, v_gas: float, vp: np.ndarray, pp: np.ndarray) -> float:
     """Flow from the cylinder into the sphere through the damping orifice, m^3/s."""
     return orifice_flow(
@@ -255,6 +309,29 @@ def damper_flow(p_cyl: float, v_gas: float, vp: np.ndarray, pp: np.ndarray) -> f
         vp[VP.RHO],
         pp[PP.DPCR_DAMPER],
     )
+
+
+@njit(cache=True)
+def strut_pressure_from_flow(
+    q_damper_m3_s: float, v_gas_m3: float, rho_kg_m3: float, pp: np.ndarray
+) -> tuple[float, float]:
+    """Cylinder pressure when the damper passes ``q_damper_m3_s``, Pa, and its slope, Pa s/m^3.
+
+    With the oil column taken as incompressible (its mode lies at kilohertz),
+    the cylinder's flow balance fixes the damper's flow, and
+    ``P = P_gas(V_gas) + dp_d(Q_d)`` inverts the orifice law
+    (:func:`~suspension.fluid.orifice_pressure_drop`). Floored at
+    :data:`P_ROOT_LOW_PA`: a strut extending faster than it can be filled
+    cavitates rather than pulling a deeper vacuum (slope 0 there). Used by
+    every plant variant without a compressible cylinder (the reduced valve's
+    and the sealed strut of the force actuators).
+    """
+    k = pp[PP.CD_DAMPER] * pp[PP.A_DAMPER] * math.sqrt(2.0 / rho_kg_m3)
+    dp, slope = orifice_pressure_drop(q_damper_m3_s, k, pp[PP.DPCR_DAMPER])
+    p = gas_pressure(v_gas_m3, pp) + dp
+    if p < P_ROOT_LOW_PA:
+        return P_ROOT_LOW_PA, 0.0
+    return p, slope
 
 
 @njit(cache=True)
@@ -295,12 +372,9 @@ def plant_rhs(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray, dy: 
     dy[X.P_CYL] = cylinder_bulk_modulus(p_cyl, vp, pp) / v_cyl * (q_c - q_d - a_p * rate)
     dy[X.V_GAS] = -q_d
 
-    f_strut = a_p * p_cyl + travel_stop_force(travel, rate, pp)
+    f_strut = strut_force(p_cyl, travel, rate, pp)
     f_tyre = tyre_force(y, u[U.ROAD], u[U.ROAD_RATE], pp)
-    dy[X.Z_BODY] = y[X.V_BODY]
-    dy[X.V_BODY] = f_strut / pp[PP.M_S] - pp[PP.G]
-    dy[X.Z_WHEEL] = y[X.V_WHEEL]
-    dy[X.V_WHEEL] = (f_tyre - f_strut) / pp[PP.M_U] - pp[PP.G]
+    car_rates(y, f_strut, f_tyre, pp, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL, dy)
 
 
 @njit(cache=True)
@@ -310,10 +384,10 @@ def plant_outputs(
     """Fill ``out`` (slots :class:`Y`) with the plant's measured outputs."""
     travel = y[X.Z_BODY] - y[X.Z_WHEEL]
     rate = y[X.V_BODY] - y[X.V_WHEEL]
-    f_strut = pp[PP.A_PISTON] * y[X.P_CYL] + travel_stop_force(travel, rate, pp)
+    f_strut = strut_force(y[X.P_CYL], travel, rate, pp)
     p_load = y[X.P_CYL] if pp[PP.VALVE_CONNECTED] > 0.5 else y[VX.P3]
     q_i, _, _, q_s, _, _, _, q_c = flows(y[:N_VALVE_STATES], p_load, vp)
-    out[Y.BODY_ACCEL] = f_strut / pp[PP.M_S] - pp[PP.G]
+    out[Y.BODY_ACCEL] = car_accelerations(f_strut, 0.0, pp)[0]
     out[Y.TRAVEL] = travel
     out[Y.TRAVEL_RATE] = rate
     out[Y.TYRE_LOAD] = tyre_force(y, u[U.ROAD], u[U.ROAD_RATE], pp)
@@ -322,6 +396,7 @@ def plant_outputs(
     out[Y.VALVE_FLOW] = q_c
     out[Y.SUPPLY_PRESSURE] = y[VX.P1]
     out[Y.BODY_VELOCITY] = y[X.V_BODY]
+    out[Y.ACTUATOR_STATE] = y[VX.I_SOL]
 
 
 def plant_state_scale() -> np.ndarray:

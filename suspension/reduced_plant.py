@@ -70,8 +70,8 @@ import numpy as np
 from numba import njit, prange
 
 from ._layout import ZeroBasedEnum
-from .fluid import orifice_flow
-from .integrator import (
+from .fluid import orifice_flow, orifice_pressure_drop
+from .kernel_status import (
     MAX_PRESSURE_PA,
     MIN_PRESSURE_PA,
     STATUS_CODE,
@@ -80,11 +80,17 @@ from .integrator import (
     STATUS_PRESSURE_RANGE,
     set_status,
 )
-from .plant import PP, X, Y, gas_pressure, travel_stop_force, tyre_force
+from .plant import (
+    PP,
+    X,
+    Y,
+    car_accelerations,
+    car_rates,
+    strut_force,
+    strut_pressure_from_flow,
+    tyre_force,
+)
 from .valve_model import VP, VX, metering_area_slopes, metering_areas
-
-#: Floor of the strut pressure, Pa (gauge): a vacuum.
-P_ROOT_LOW_PA = -0.1e6
 
 #: ``h lambda`` of the spool's regulating mode above which its rate is filtered.
 STIFF_THRESHOLD = 0.25
@@ -152,25 +158,6 @@ def set_pressure(i_A: float, rv: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def orifice_pressure_drop(q_m3_s: float, k: float, dp_cr_Pa: float) -> tuple[float, float]:
-    """Pressure drop that drives ``q_m3_s`` through an orifice, and its slope ``d dp / dQ``.
-
-    The exact inverse of :func:`~suspension.fluid.orifice_flow` with
-    ``k = Cd A sqrt(2 / rho)``: with ``D = dp^2``,
-    ``Q = k dp / (D + c^2)^(1/4)`` gives ``k^4 D^2 - Q^4 D - Q^4 c^2 = 0``,
-    whose positive root is taken. Returns ``(dp_Pa, ddp_dQ_Pa_s_m3)``.
-    """
-    c = dp_cr_Pa
-    q2 = (q_m3_s / k) ** 2
-    q4 = q2 * q2
-    d = 0.5 * (q4 + math.sqrt(q4 * q4 + 4.0 * q4 * c * c))
-    dp = math.copysign(math.sqrt(d), q_m3_s)
-    s = d + c * c
-    sq = math.sqrt(math.sqrt(s))
-    return dp, (s * sq) / (k * (0.5 * d + c * c))
-
-
-@njit(cache=True)
 def damper_pressure_drop(q_d_m3_s: float, vp: np.ndarray, pp: np.ndarray) -> float:
     """Pressure drop that drives ``q_d_m3_s`` through the damping orifice, Pa."""
     k = pp[PP.CD_DAMPER] * pp[PP.A_DAMPER] * math.sqrt(2.0 / vp[VP.RHO])
@@ -183,16 +170,10 @@ def strut_pressure_and_slope(
 ) -> tuple[float, float]:
     """Strut pressure from the cylinder's flow balance (Pa) and ``dP/dQ_valve`` (Pa s/m^3).
 
-    Floored at :data:`P_ROOT_LOW_PA`: a strut extending faster than the valve
-    can fill it cavitates rather than pulling a deeper vacuum (slope 0 there).
+    :func:`~suspension.plant.strut_pressure_from_flow` with the valve's flow.
     """
-    k = pp[PP.CD_DAMPER] * pp[PP.A_DAMPER] * math.sqrt(2.0 / vp[VP.RHO])
-    dp, slope = orifice_pressure_drop(q_valve_m3_s - pp[PP.A_PISTON] * rate_m_s, k,
-                                      pp[PP.DPCR_DAMPER])  # fmt: skip
-    p = gas_pressure(v_gas_m3, pp) + dp
-    if p < P_ROOT_LOW_PA:
-        return P_ROOT_LOW_PA, 0.0
-    return p, slope
+    return strut_pressure_from_flow(q_valve_m3_s - pp[PP.A_PISTON] * rate_m_s, v_gas_m3,
+                                    vp[VP.RHO], pp)  # fmt: skip
 
 
 @njit(cache=True)
@@ -336,12 +317,9 @@ def reduced_rhs(
     dy[VX.I_SOL] = (i_cmd_A - y[VX.I_SOL]) / rv[RV.TAU]
     dy[SPOOL] = v
     dy[X.V_GAS] = -(q - pp[PP.A_PISTON] * rate)
-    f_strut = pp[PP.A_PISTON] * p + travel_stop_force(travel, rate, pp)
+    f_strut = strut_force(p, travel, rate, pp)
     f_tyre = tyre_force(y, road_m, road_rate_m_s, pp)
-    dy[X.Z_BODY] = y[X.V_BODY]
-    dy[X.V_BODY] = f_strut / pp[PP.M_S] - pp[PP.G]
-    dy[X.Z_WHEEL] = y[X.V_WHEEL]
-    dy[X.V_WHEEL] = (f_tyre - f_strut) / pp[PP.M_U] - pp[PP.G]
+    car_rates(y, f_strut, f_tyre, pp, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL, dy)
     return lam
 
 
@@ -451,8 +429,8 @@ def reduced_outputs(
     rate = y[X.V_BODY] - y[X.V_WHEEL]
     q, _, _, _, q_in = spool_stage(y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv, vp)
     p = strut_pressure(q, y[X.V_GAS], rate, vp, pp)
-    f_strut = pp[PP.A_PISTON] * p + travel_stop_force(travel, rate, pp)
-    out[Y.BODY_ACCEL] = f_strut / pp[PP.M_S] - pp[PP.G]
+    f_strut = strut_force(p, travel, rate, pp)
+    out[Y.BODY_ACCEL] = car_accelerations(f_strut, 0.0, pp)[0]
     out[Y.TRAVEL] = travel
     out[Y.TRAVEL_RATE] = rate
     out[Y.TYRE_LOAD] = tyre_force(y, road_m, road_rate_m_s, pp)
@@ -461,3 +439,4 @@ def reduced_outputs(
     out[Y.VALVE_FLOW] = q
     out[Y.SUPPLY_PRESSURE] = rv[RV.P_SUPPLY]
     out[Y.BODY_VELOCITY] = y[X.V_BODY]
+    out[Y.ACTUATOR_STATE] = y[VX.I_SOL]

@@ -131,8 +131,13 @@ class Flat(Road):
 class RandomRoad(Road):
     """An ISO 8608 random road driven at a constant speed.
 
-    The profile is interpolated by a cubic spline, so elevation and rate are
-    smooth between samples.
+    ``interpolation="cubic"`` (default): a cubic spline through the samples,
+    so that elevation and rate are smooth. ``"linear"``: straight between
+    samples, the rate the slope of each piece (cheaper to build: what the
+    environments use, drawing a road per episode). ``periodic=True``: the
+    profile repeats (the spectral method makes it periodic in its length, so
+    the repetition is seamless) and the road is defined at any time ``t >= 0``;
+    otherwise past ``duration_s`` is a ValueError.
     """
 
     road_class: str = "C"
@@ -140,22 +145,42 @@ class RandomRoad(Road):
     length_m: float = 1000.0
     dx_m: float = 0.05
     seed: int = 0
+    interpolation: str = "cubic"
+    periodic: bool = False
     _spline: Any = field(init=False, repr=False, compare=False)
+    _profile: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         v.positive("speed_m_s", self.speed_m_s)
+        if self.interpolation not in ("cubic", "linear"):
+            raise ValueError(
+                f"interpolation must be 'cubic' or 'linear', got {self.interpolation!r}"
+            )
         profile = iso8608(self.road_class, self.length_m, self.dx_m, self.seed)
+        if self.periodic:
+            profile = np.append(profile, profile[0])  # close the period
         x = np.arange(profile.size) * self.dx_m
-        object.__setattr__(self, "_spline", CubicSpline(x, profile))
+        object.__setattr__(self, "_profile", (x, profile, np.diff(profile) / self.dx_m))
+        spline = None
+        if self.interpolation == "cubic":
+            spline = CubicSpline(x, profile, bc_type="periodic" if self.periodic else "not-a-knot")
+        object.__setattr__(self, "_spline", spline)
 
     @property
     def duration_s(self) -> float:
-        """Time to drive the profile, s."""
-        return (self.length_m - self.dx_m) / self.speed_m_s
+        """Time to drive the profile, s (one period, if periodic)."""
+        x = self._profile[0]
+        return x[-1] / self.speed_m_s
 
     def _x(self, t_s):
         x = self.speed_m_s * np.asarray(t_s, dtype=float)
-        if np.any(x > self.length_m - self.dx_m) or np.any(x < 0):
+        end = self._profile[0][-1]
+        lo, hi = (x.min(), x.max()) if x.size else (0.0, 0.0)
+        if self.periodic:
+            if lo < 0:
+                raise ValueError("t_s must be >= 0")
+            return np.mod(x, end) if hi >= end else x
+        if hi > end or lo < 0:
             raise ValueError(
                 f"t_s must lie in [0, {self.duration_s:.4g}] s for a {self.length_m} m "
                 f"profile at {self.speed_m_s} m/s"
@@ -163,10 +188,19 @@ class RandomRoad(Road):
         return x
 
     def elevation(self, t_s):
-        return self._spline(self._x(t_s))[()]
+        x = self._x(t_s)
+        if self._spline is not None:
+            return self._spline(x)[()]
+        xs, prof, _ = self._profile
+        return np.interp(x, xs, prof)[()]
 
     def rate(self, t_s):
-        return (self.speed_m_s * self._spline(self._x(t_s), 1))[()]
+        x = self._x(t_s)
+        if self._spline is not None:
+            return (self.speed_m_s * self._spline(x, 1))[()]
+        slope = self._profile[2]
+        k = np.clip((x / self.dx_m).astype(np.int64), 0, slope.size - 1)
+        return (self.speed_m_s * slope[k])[()]
 
 
 def _raised_cosine(x: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:

@@ -6,18 +6,20 @@ import pytest
 
 import envs  # noqa: F401
 from controllers import LQR, Groundhook, Hybrid, Passive, Skyhook
-from controllers.base import Sensors, ValveMap
+from controllers.base import Sensors
 from controllers.evaluation import score
 from envs.config import EnvConfig
-from suspension.plant_model import Plant
+from suspension.actuators import ACTUATORS
+from suspension.actuators.valve_force_map import ValveForceMap
+from suspension.plant import PlantParams
 from suspension.reduced_valve import ReducedValveParams
 
-REDUCED_C = {"valve_model": "reduced", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
+REDUCED_C = {"actuator": "reduced_valve", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
 
 
 @pytest.fixture(scope="module")
-def plant():
-    return Plant()
+def cfg():
+    return EnvConfig()
 
 
 def test_sb3_evaluate_policy_runs_a_classical_controller():
@@ -30,14 +32,45 @@ def test_sb3_evaluate_policy_runs_a_classical_controller():
     assert np.isfinite(mean) and mean < 0 and np.isfinite(std)
 
 
-def test_valve_map_inverts_the_static_characteristic(plant):
-    vm = ValveMap(plant)
-    rv = ReducedValveParams.from_full(plant.params)
-    assert vm.current_for_force(0.0) == pytest.approx(vm.static_current_A)
+def test_valve_map_inverts_the_static_characteristic(cfg):
+    vm = Passive(cfg).force_map
+    assert isinstance(vm, ValveForceMap)
+    rv = ReducedValveParams.from_full(PlantParams())
+    assert vm.command_for_force(0.0) == pytest.approx(vm.rest_command)
     for f in (-800.0, 300.0, 1500.0):
-        i = vm.current_for_force(f)
+        i = vm.command_for_force(f)
         assert rv.set_pressure_Pa(i) == pytest.approx(vm.p_static_Pa + f / vm.area_m2, rel=1e-9)
-    assert vm.current_for_force(-1e6) == pytest.approx(vm._i[0])  # saturates, never extrapolates
+    low = rv.rising_table()[0][0]
+    assert vm.command_for_force(-1e6) == pytest.approx(low)  # saturates, never extrapolates
+
+
+def test_a_force_actuator_takes_the_force_demand_itself_within_its_limit():
+    c = Passive(EnvConfig(actuator="force_lag"))
+    lim = c.command.high
+    assert c.command.low == -lim and c.command.unit == "N"
+    np.testing.assert_allclose(c.force_map.command_for_force([-500.0, 1200.0]), [-500.0, 1200.0])
+    assert c.force_map.command_for_force(10 * lim) == lim
+    # the default limit: what the valve can deliver at the strut about rest
+    car = PlantParams()
+    p0 = car.static_pressure_Pa
+    up = car.supply.relief_cracking_pressure_Pa - p0
+    assert lim == pytest.approx(car.strut.piston_area_m2 * min(up, p0))
+
+
+@pytest.mark.parametrize("actuator", sorted(ACTUATORS))
+def test_every_controller_runs_on_every_actuator(actuator):
+    from controllers import CONTROLLERS
+
+    kw = {"actuator": actuator, "episode_s": 0.3, "road_classes": ("C",)}
+    env = gym.make("ActiveSuspension-v0", **kw)
+    for name, make in CONTROLLERS.items():
+        ctrl = make(EnvConfig(**kw))
+        obs, _ = env.reset(seed=1)
+        for _ in range(30):
+            action, _ = ctrl.predict(obs)
+            assert action.shape == (1,) and np.all(np.abs(action) <= 1.0), name
+            obs, r, te, _, info = env.step(action)
+            assert np.isfinite(r) and not info["diverged"] and not te, (name, actuator)
 
 
 def _sensors(v_body=0.0, rate=0.0):
@@ -45,52 +78,55 @@ def _sensors(v_body=0.0, rate=0.0):
     return Sensors(one, one, np.array([rate]), one, one, np.array([v_body]))
 
 
-def test_skyhook_and_groundhook_push_the_right_way(plant):
-    sky = Skyhook(plant=plant, height_hold=False)
-    rest = sky.valve.static_current_A
+def test_skyhook_and_groundhook_push_the_right_way(cfg):
+    plant = cfg
+    sky = Skyhook(plant, height_hold=False)
+    rest = sky.force_map.rest_command
     start = np.array([True])
     assert sky.act(_sensors(v_body=0.2), start)[0] < rest  # body rising: less strut force
     assert sky.act(_sensors(v_body=-0.2), start)[0] > rest
-    ground = Groundhook(plant=plant, height_hold=False)
+    ground = Groundhook(plant, height_hold=False)
     # wheel moving up (v_wheel = v_body - rate > 0): the damper to ground pulls the wheel down,
     # so the strut pushes harder
     assert ground.act(_sensors(v_body=0.0, rate=-0.2), start)[0] > rest
-    hyb = Hybrid(plant=plant, alpha=1.0, height_hold=False)
+    hyb = Hybrid(plant, alpha=1.0, height_hold=False)
     np.testing.assert_allclose(hyb.act(_sensors(0.1), start), sky.act(_sensors(0.1), start))
 
 
-def test_bad_gains_are_refused(plant):
+def test_bad_gains_are_refused(cfg):
     with pytest.raises(ValueError, match="c_sky_N_s_m"):
-        Skyhook(plant=plant, c_sky_N_s_m=-1.0)
+        Skyhook(cfg, c_sky_N_s_m=-1.0)
     with pytest.raises(ValueError, match="alpha"):
-        Hybrid(plant=plant, alpha=1.5)
+        Hybrid(cfg, alpha=1.5)
     with pytest.raises(ValueError, match="current_ref_A"):
-        LQR(plant=plant, current_ref_A=0.0)
+        LQR(cfg, current_ref_A=0.0)
 
 
-def test_lqr_closed_loop_is_stable_and_its_design_model_has_the_car_modes(plant):
-    lqr = LQR(plant=plant)
+@pytest.mark.parametrize("actuator", ["full_valve", "force_lag", "ideal_force"])
+def test_lqr_closed_loop_is_stable_and_its_design_model_has_the_car_modes(actuator):
+    lqr = LQR(EnvConfig(actuator=actuator))
     assert np.all(np.real(lqr.closed_loop_poles) < 0)
     f = np.abs(np.linalg.eigvals(lqr.model.A)) / (2 * np.pi)
     # a body mode near 1 Hz and a wheel hop near sqrt(k_t / m_u) / 2 pi = 11 Hz
     assert np.any((f > 0.7) & (f < 1.5))
-    k_t, m_u = plant.params.car.tyre_stiffness_N_m, plant.params.car.unsprung_mass_kg
-    assert np.any(np.abs(f - np.sqrt(k_t / m_u) / (2 * np.pi)) < 1.5)
+    car = PlantParams().car
+    assert np.any(np.abs(f - np.sqrt(car.tyre_stiffness_N_m / car.unsprung_mass_kg) / (2 * np.pi))
+                  < 1.5)  # fmt: skip
 
 
-def test_predict_takes_single_and_batched_observations(plant):
-    c = Passive(plant=plant)
+def test_predict_takes_single_and_batched_observations(cfg):
+    c = Passive(cfg)
     obs = np.zeros(7, dtype=np.float32)
     a, state = c.predict(obs)
     assert a.shape == (1,) and state is None
     a, _ = c.predict(np.zeros((5, 7)), episode_start=np.ones(5, dtype=bool))
     assert a.shape == (5, 1)
-    np.testing.assert_allclose(a, 2 * c.valve.static_current_A / c.valve.rated_A - 1, atol=1e-6)
+    np.testing.assert_allclose(a, c.command.to_action(c.force_map.rest_command), atol=1e-6)
 
 
-def test_skyhook_and_lqr_lower_the_0_2_hz_band_on_the_reduced_car(plant):
-    res = score([Passive(plant=plant), Skyhook(plant=plant), LQR(plant=plant)], REDUCED_C,
-                [7, 8], 6.0)  # fmt: skip
+def test_skyhook_and_lqr_lower_the_0_2_hz_band_on_the_reduced_car():
+    cfg = EnvConfig(**REDUCED_C)
+    res = score([Passive(cfg), Skyhook(cfg), LQR(cfg)], REDUCED_C, [7, 8], 6.0)
     p, sky, lqr = (r["accel_band_rms_m_s2"]["0-2Hz"] for r in res)
     assert sky < 0.85 * p and lqr < 0.85 * p
 

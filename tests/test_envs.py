@@ -15,22 +15,25 @@ from envs.core import REWARD_TERMS, wk_sos
 from envs.sb3 import SB3VecEnv
 from envs.vector import ActiveSuspensionVectorEnv
 
-FAST = {"valve_model": "reduced", "episode_s": 2.0}
+FAST = {"actuator": "reduced_valve", "episode_s": 2.0}
+ACTUATORS = ("ideal_force", "force_lag", "reduced_valve", "full_valve")
 
 
 def make(**kw):
     return gym.make("ActiveSuspension-v0", **(FAST | kw))
 
 
-def test_gymnasium_and_sb3_checkers_pass_without_warnings():
+@pytest.mark.parametrize("actuator", ACTUATORS)
+def test_gymnasium_and_sb3_checkers_pass_without_warnings(actuator):
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
+    episode = 0.5 if actuator == "full_valve" else 2.0
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        gym_check(make().unwrapped)
-        gym_check(make(valve_model="full", episode_s=0.5).unwrapped)
-        sb3_check(make(preview_s=0.5, sensor_noise=0.01).unwrapped)
+        gym_check(make(actuator=actuator, episode_s=episode).unwrapped)
+        sb3_check(make(actuator=actuator, episode_s=episode, preview_s=0.5,
+                       sensor_noise=0.01).unwrapped)  # fmt: skip
 
 
 def test_make_vec_uses_the_native_vector_env():
@@ -53,11 +56,16 @@ def rollout_scalar(env, seed, actions):
     return rows
 
 
-def test_same_seed_same_actions_same_everything_and_sub_env_k_equals_a_scalar_env():
+@pytest.mark.parametrize("actuator", ACTUATORS)
+def test_same_seed_same_actions_same_everything_and_sub_env_k_equals_a_scalar_env(actuator):
     rng = np.random.default_rng(5)
-    n_steps, n_envs, seed = 230, 3, 11  # 2 s episodes: crosses an autoreset
+    n_envs, seed = 3, 11
+    # 2 s episodes (0.5 s on the costly full valve): the run crosses an autoreset
+    episode = 0.5 if actuator == "full_valve" else 2.0
+    n_steps = round(1.15 * episode / 0.01)
     actions = rng.uniform(-1, 1, (n_steps, n_envs, 1))
-    kw = FAST | {"sensor_noise": 0.02, "vehicle_randomisation": 0.1, "preview_s": 0.3}
+    kw = FAST | {"actuator": actuator, "episode_s": episode, "sensor_noise": 0.02,
+                 "vehicle_randomisation": 0.1, "preview_s": 0.3}  # fmt: skip
     venv = ActiveSuspensionVectorEnv(n_envs, **kw)
     obs0, _ = venv.reset(seed=seed)
     vec = [obs0]
@@ -92,7 +100,7 @@ def test_same_seed_same_actions_same_everything_and_sub_env_k_equals_a_scalar_en
 def test_random_policy_50000_steps_over_mixed_roads_stays_finite_and_in_space():
     n_envs = 50
     venv = ActiveSuspensionVectorEnv(
-        n_envs, valve_model="reduced", episode_s=2.0, road_classes=("A", "B", "C", "D", "E"),
+        n_envs, actuator="reduced_valve", episode_s=2.0, road_classes=("A", "B", "C", "D", "E"),
         speed_range_m_s=(5.0, 40.0), vehicle_randomisation=0.2, sensor_noise=0.05, preview_s=0.5,
     )  # fmt: skip
     space = venv.single_observation_space
@@ -106,7 +114,7 @@ def test_random_policy_50000_steps_over_mixed_roads_stays_finite_and_in_space():
 
 
 def test_full_valve_env_runs_a_rough_episode_without_diverging():
-    env = make(valve_model="full", road_classes=("D",), speed_range_m_s=(15.0, 15.0),
+    env = make(actuator="full_valve", road_classes=("D",), speed_range_m_s=(15.0, 15.0),
                episode_s=1.5)  # fmt: skip
     env.reset(seed=0)
     for _ in range(150):
@@ -119,9 +127,9 @@ def test_actions_are_clipped_and_nan_is_refused():
     env = make()
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([5.0]))
-    assert info["current_A"] == pytest.approx(0.8)
+    assert info["command"] == pytest.approx(0.8)
     _, _, _, _, info = env.step(np.array([-5.0]))
-    assert info["current_A"] == 0.0
+    assert info["command"] == 0.0
     with pytest.raises(ValueError, match="finite"):
         env.step(np.array([np.nan]))
     with pytest.raises(ValueError, match="finite"):
@@ -145,8 +153,14 @@ def test_configuration_is_validated():
         make(not_a_keyword=1)
     with pytest.raises(ValueError, match="control_period_s"):
         make(control_period_s=0.0105)  # not a multiple of the 2 ms step
-    with pytest.raises(ValueError, match="valve_model"):
-        make(valve_model="magic")
+    with pytest.raises(ValueError, match="actuator"):
+        make(actuator="magic")
+    with pytest.raises(TypeError, match="actuator='full_valve'"):
+        make(valve_model="full")  # gone: the error names its replacement
+    with pytest.raises(ValueError, match="car"):
+        make(car=42)
+    with pytest.raises(ValueError, match="does not exist"):
+        make(car="no/such/car.toml")
     with pytest.raises(ValueError, match="road_classes"):
         make(road_classes=("Z",))
     with pytest.raises(ValueError, match="reward_weights"):
@@ -215,7 +229,7 @@ def test_online_wk_filter_matches_the_weighting_gain():
 
 
 def test_sb3_adapter_resets_ended_envs_and_reports_terminal_observations():
-    venv = SB3VecEnv(4, valve_model="reduced", episode_s=0.1)
+    venv = SB3VecEnv(4, actuator="reduced_valve", episode_s=0.1)
     venv.seed(7)
     obs = venv.reset()
     for _k in range(10):
@@ -229,7 +243,7 @@ def test_sb3_adapter_resets_ended_envs_and_reports_terminal_observations():
 def test_ppo_trains_saves_reloads_and_runs_on_the_batched_reduced_env(tmp_path):
     from stable_baselines3 import PPO
 
-    venv = SB3VecEnv(16, valve_model="reduced", episode_s=2.0)
+    venv = SB3VecEnv(16, actuator="reduced_valve", episode_s=2.0)
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=256, n_epochs=2, seed=0, verbose=0)
     model.learn(2048)
     model.save(tmp_path / "ppo")
@@ -245,7 +259,7 @@ def test_full_state_of_the_reduced_env_keeps_its_valve_states_unsaturated():
     from envs.core import N_SENSOR_OBS, OBS_CLIP
     from suspension.reduced_plant import PILOT_PLAY, SPOOL
 
-    env = ActiveSuspensionEnv(valve_model="reduced", full_state=True, road_classes=("D",),
+    env = ActiveSuspensionEnv(actuator="reduced_valve", full_state=True, road_classes=("D",),
                               speed_range_m_s=(20.0, 20.0), episode_s=2.0)  # fmt: skip
     obs, _ = env.reset(seed=3)
     cols = {name: [] for name in ("spool", "play")}
@@ -257,3 +271,49 @@ def test_full_state_of_the_reduced_env_keeps_its_valve_states_unsaturated():
     for name, c in cols.items():
         c = np.abs(np.array(c))
         assert 0.01 < c.max() < OBS_CLIP, name  # it moves, and is not clipped
+
+
+def test_a_car_file_reaches_the_env_and_the_fleet_is_drawn_around_it(tmp_path):
+    import dataclasses
+
+    from suspension.car_file import load_car, save_car
+    from suspension.plant import PlantParams
+
+    default = PlantParams()
+    heavy = dataclasses.replace(default, car=dataclasses.replace(default.car, sprung_mass_kg=480.0))
+    path = tmp_path / "heavy.json"
+    save_car(heavy, path)
+    assert load_car(path) == heavy
+    toml = tmp_path / "heavy.toml"
+    toml.write_text("[car]\nsprung_mass_kg = 480.0\n")
+    assert load_car(toml) == heavy
+    for bad, match in (("[car]\nmass = 1.0\n", "unknown field"), ("[wing]\n", "unknown table")):
+        toml.write_text(bad)
+        with pytest.raises(ValueError, match=match):
+            load_car(toml)
+    # gymnasium.make, the vector env and the SB3 adapter all take it
+    env = make(actuator="ideal_force", car=str(path))
+    env.reset(seed=0)
+    assert env.unwrapped.core.p_static[0] == pytest.approx(heavy.static_pressure_Pa)
+    venv = ActiveSuspensionVectorEnv(40, actuator="ideal_force", car=heavy,
+                                     vehicle_randomisation=0.1)  # fmt: skip
+    venv.reset(seed=0)
+    masses = venv.core.p_static * heavy.strut.piston_area_m2 / heavy.car.gravity_m_s2
+    assert 0.9 * 480 <= masses.min() < masses.max() <= 1.1 * 480
+    assert abs(np.mean(masses) - 480.0) < 15.0  # around the car given, not the default 400 kg
+    sb3 = SB3VecEnv(2, actuator="force_lag", car=str(path))
+    sb3.reset()
+    assert sb3.core.p_static[0] == pytest.approx(heavy.static_pressure_Pa)
+
+
+@pytest.mark.parametrize("actuator", ACTUATORS)
+def test_the_action_spans_each_actuators_command_range(actuator):
+    from suspension.actuators import make_actuator
+    from suspension.plant import PlantParams
+
+    cmd = make_actuator(actuator).command(PlantParams())
+    env = make(actuator=actuator, episode_s=0.5)
+    env.reset(seed=0)
+    for a, want in ((1.0, cmd.high), (-1.0, cmd.low), (0.0, 0.5 * (cmd.low + cmd.high))):
+        _, _, _, _, info = env.step(np.array([a]))
+        assert info["command"] == pytest.approx(want)

@@ -21,11 +21,14 @@ from suspension.integrator import (
     lu_factor,
     lu_solve,
     rollout_batch,
+    step_matrix_plan,
 )
-from suspension.plant import X
+from suspension.plant import X, state_names
 from suspension.plant_model import Plant
 from suspension.road import Bump, FadeIn, RandomRoad, Sinusoid
 from suspension.valve_model import VX
+
+PLAN = tuple(step_matrix_plan())
 
 
 @pytest.fixture(scope="module")
@@ -93,13 +96,13 @@ def test_batched_cars_equal_single_cars(plant):
     vp = np.repeat(plant.vp[None, :], 3, axis=0)
     pp = np.repeat(plant.pp[None, :], 3, axis=0)
     for _ in range(4):  # four control periods
-        rollout_batch(y_batch, currents, z, dz, vp, pp, h, np.zeros(3), empty_status(3))
+        rollout_batch(y_batch, currents, z, dz, vp, pp, h, np.zeros(3), empty_status(3), PLAN)
     for k in range(3):
         y = eq.state.copy()[None, :]
         for _ in range(4):
             rollout_batch(
                 y, currents[k : k + 1], z[k : k + 1], dz[k : k + 1], vp[:1], pp[:1], h,
-                np.zeros(1), empty_status(1),
+                np.zeros(1), empty_status(1), PLAN,
             )  # fmt: skip
         np.testing.assert_array_equal(y[0], y_batch[k])
     assert not np.array_equal(y_batch[0], y_batch[1])
@@ -116,12 +119,12 @@ def test_a_diverging_car_is_reported_and_the_others_go_on(plant):
     vp = np.repeat(plant.vp[None, :], 3, axis=0)
     pp = np.repeat(plant.pp[None, :], 3, axis=0)
     cur = np.full(3, eq.current_A)
-    rollout_batch(y, cur, zeros, zeros, vp, pp, 1e-4, np.array([0.5, 0.5, 0.5]), status)
+    rollout_batch(y, cur, zeros, zeros, vp, pp, 1e-4, np.array([0.5, 0.5, 0.5]), status, PLAN)
     assert status[0, 0] == STATUS_OK
     assert status[1, 0] == STATUS_NON_FINITE
     assert status[2, 0] == STATUS_PRESSURE_RANGE
-    assert describe_status(status[1]) == "P2 is not finite at t = 0.5 s"
-    assert "P_CYL left the physical pressure range" in describe_status(status[2])
+    assert describe_status(status[1], state_names()) == "P2 is not finite at t = 0.5 s"
+    assert "P_CYL left the physical pressure range" in describe_status(status[2], state_names())
     np.testing.assert_allclose(y[0], eq.state, rtol=0, atol=1e-6 * np.abs(eq.state).max())
 
 

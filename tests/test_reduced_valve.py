@@ -126,8 +126,8 @@ def test_pilot_play_explains_the_full_valves_pilot_pressure_on_a_road(plant, rv)
     from suspension.road import FadeIn, RandomRoad
 
     road = FadeIn(RandomRoad("C", 20.0, 40.0, 0.05, 7), 0.3)
-    sim = BatchSimulator(plant, 1, valve_model="full", control_period_s=2e-3)
-    cur = np.array([sim.rest_current_A])
+    sim = BatchSimulator("full_valve", 1, car=plant.params, control_period_s=2e-3)
+    cur = np.array([sim.rest_command])
     rows = []
     for _ in range(750):
         tt = sim.road_sample_times()
@@ -167,19 +167,21 @@ def test_orifice_pressure_drop_inverts_the_orifice_law():
 
 def test_regulating_rate_is_the_slope_of_the_spools_rate(plant):
     """``reduced_rhs`` returns ``lambda = -d(dx_s/dt)/dx_s`` (unfiltered): finite differences."""
-    sim = BatchSimulator(plant, 1, valve_model="reduced")
+    sim = BatchSimulator("reduced_valve", 1, car=plant.params)
     y0 = sim.rest_state.copy()
     dy = np.empty_like(y0)
     for x, rate in ((0.26e-3, 0.2), (-0.3e-3, -0.4), (0.05e-3, 0.1), (0.22e-3, -0.3)):
         y0[SPOOL] = x
         y0[X.V_BODY] = rate
-        lam = reduced_rhs(y0.copy(), sim.rest_current_A, 0.0, 0.0, sim.rv[0], plant.vp, plant.pp,
-                          0.0, dy)  # fmt: skip
+        rv = sim.packed[2][0]
+        lam = reduced_rhs(y0.copy(), sim.rest_command, 0.0, 0.0, rv, plant.vp, plant.pp, 0.0, dy)
         rates = []
         for d in (1e-9, -1e-9):
             y = y0.copy()
             y[SPOOL] = x + d
-            reduced_rhs(y, sim.rest_current_A, 0.0, 0.0, sim.rv[0], plant.vp, plant.pp, 0.0, dy)
+            reduced_rhs(
+                y, sim.rest_command, 0.0, 0.0, sim.packed[2][0], plant.vp, plant.pp, 0.0, dy
+            )
             rates.append(dy[SPOOL])
         assert lam == pytest.approx(-(rates[0] - rates[1]) / 2e-9, rel=1e-4, abs=1e-3)
 
@@ -194,12 +196,12 @@ def test_stiff_filter_bounds_the_regulating_mode_and_vanishes_for_small_steps(pl
     from suspension.fluid import P_ATM_PA
 
     pp = plant.pp
-    sim = BatchSimulator(plant, 1, valve_model="reduced")
-    i0 = sim.rest_current_A
+    sim = BatchSimulator("reduced_valve", 1, car=plant.params)
+    i0 = sim.rest_command
     f = rv.pilot_friction_Pa
     w = f / (rv.pilot_stuck_droop_Pa_s_m3 - rv.pilot_droop_Pa_s_m3)
     x = rv.static_spool_position_m(0.3e6 + f, i0, plant.vp)  # the poppet sliding open: +f
-    q = spool_stage(x, rv.set_pressure_Pa(i0), sim.rv[0], plant.vp)[0]
+    q = spool_stage(x, rv.set_pressure_Pa(i0), sim.packed[2][0], plant.vp)[0]
     p_gas = rv.set_pressure_Pa(i0) - 0.3e6 - damper_pressure_drop(q, plant.vp, pp)
     y = sim.rest_state.copy()
     y[SPOOL] = x
@@ -207,7 +209,7 @@ def test_stiff_filter_bounds_the_regulating_mode_and_vanishes_for_small_steps(pl
     y[X.V_GAS] = pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_gas + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
     dy_plain, dy_filtered = np.empty_like(y), np.empty_like(y)
     y[SPOOL] = x + 2e-6  # a little past its rest: closing again
-    args = (i0, 0.0, 0.0, sim.rv[0], plant.vp, pp)
+    args = (i0, 0.0, 0.0, sim.packed[2][0], plant.vp, pp)
     lam = reduced_rhs(y.copy(), *args, 0.0, dy_plain)
     h = sim.physics_step_s
     assert dy_plain[SPOOL] < 0.0
@@ -226,9 +228,9 @@ def test_reduced_model_follows_the_full_one_on_a_road_it_was_not_identified_on(p
 
     road = FadeIn(RandomRoad("C", 20.0, 80.0, 0.05, 7), 0.5)
     p = {}
-    for model in ("full", "reduced"):
-        sim = BatchSimulator(plant, 1, valve_model=model, control_period_s=0.01)
-        cur = np.array([sim.rest_current_A])
+    for model in ("full_valve", "reduced_valve"):
+        sim = BatchSimulator(model, 1, car=plant.params, control_period_s=0.01)
+        cur = np.array([sim.rest_command])
         out = []
         for _ in range(300):
             tt = sim.road_sample_times()
@@ -236,7 +238,7 @@ def test_reduced_model_follows_the_full_one_on_a_road_it_was_not_identified_on(p
             te = sim.t.copy()
             out.append(sim.outputs(cur, road.elevation(te), road.rate(te))[0, Y.STRUT_PRESSURE])
         p[model] = np.array(out)
-    err = np.abs(p["reduced"] - p["full"]) / np.ptp(p["full"])
+    err = np.abs(p["reduced_valve"] - p["full_valve"]) / np.ptp(p["full_valve"])
     assert err.max() < 0.10
     assert np.sqrt(np.mean(err**2)) < 0.02
 
@@ -265,15 +267,15 @@ def test_after_a_bump_the_reduced_car_drifts_as_the_full_one(plant):
     """
     road = Bump(0.05, 0.5, 10.0, 0.5)
     travel = {}
-    for model in ("full", "reduced"):
-        sim = BatchSimulator(plant, 1, valve_model=model, control_period_s=0.01)
-        cur = np.array([sim.rest_current_A])
+    for model in ("full_valve", "reduced_valve"):
+        sim = BatchSimulator(model, 1, car=plant.params, control_period_s=0.01)
+        cur = np.array([sim.rest_command])
         for _ in range(250):
             tt = sim.road_sample_times()
             sim.advance(cur, road.elevation(tt), road.rate(tt))
         travel[model] = sim.outputs(cur, np.zeros(1), np.zeros(1))[0, Y.TRAVEL]
-    assert travel["full"] < -0.03  # the premise: the full car has sunk by centimetres
-    assert travel["reduced"] == pytest.approx(travel["full"], rel=0.10)
+    assert travel["full_valve"] < -0.03  # the premise: the full car has sunk by centimetres
+    assert travel["reduced_valve"] == pytest.approx(travel["full_valve"], rel=0.10)
 
 
 def test_step_response_settles_within_10_percent_of_the_full_valve(rig, rv):
@@ -287,19 +289,19 @@ def test_step_response_settles_within_10_percent_of_the_full_valve(rig, rv):
 
 
 def test_reduced_plant_rests_at_its_equilibrium(plant):
-    sim = BatchSimulator(plant, 1, valve_model="reduced")
+    sim = BatchSimulator("reduced_valve", 1, car=plant.params)
     for _ in range(100):
         tt = sim.road_sample_times()
-        sim.advance(np.array([sim.rest_current_A]), np.zeros_like(tt), np.zeros_like(tt))
-    out = sim.outputs(np.array([sim.rest_current_A]), np.zeros(1), np.zeros(1))[0]
+        sim.advance(np.array([sim.rest_command]), np.zeros_like(tt), np.zeros_like(tt))
+    out = sim.outputs(np.array([sim.rest_command]), np.zeros(1), np.zeros(1))[0]
     assert abs(out[Y.TRAVEL]) < 1e-6
     assert abs(out[Y.BODY_ACCEL]) < 1e-6
 
 
 def _drive(plant, road, h, duration_s, n_cars=1):
-    sim = BatchSimulator(plant, n_cars, valve_model="reduced", control_period_s=0.01,
+    sim = BatchSimulator("reduced_valve", n_cars, car=plant.params, control_period_s=0.01,
                          physics_step_s=h)  # fmt: skip
-    cur = np.full(n_cars, sim.rest_current_A)
+    cur = np.full(n_cars, sim.rest_command)
     for _ in range(round(duration_s / 0.01)):
         tt = sim.road_sample_times()
         sim.advance(cur, road.elevation(tt), road.rate(tt))
@@ -334,10 +336,10 @@ def test_batched_equals_scalar(plant):
 
 
 def test_a_diverging_car_is_reported_and_the_others_go_on(plant):
-    sim = BatchSimulator(plant, 3, valve_model="reduced")
+    sim = BatchSimulator("reduced_valve", 3, car=plant.params)
     sim.y[1, X.V_BODY] = np.nan
     tt = sim.road_sample_times()
-    sim.advance(np.full(3, sim.rest_current_A), np.zeros_like(tt), np.zeros_like(tt))
+    sim.advance(np.full(3, sim.rest_command), np.zeros_like(tt), np.zeros_like(tt))
     assert list(np.flatnonzero(sim.failed())) == [1]
     assert sim.status[1, 0] == STATUS_NON_FINITE
     ((car, text),) = sim.failures()

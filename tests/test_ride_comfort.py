@@ -25,8 +25,8 @@ MINI = [
 
 def test_the_suite_is_deterministic():
     names = ["passive", "skyhook", "lqr"]
-    a, _ = run_suite(MINI, names, "full")
-    b, _ = run_suite(MINI, names, "full")
+    a, _ = run_suite(MINI, names, "full_valve")
+    b, _ = run_suite(MINI, names, "full_valve")
     assert [r["metrics"] for r in a] == [r["metrics"] for r in b]
     assert not any(r["diverged"] for r in a)
 
@@ -35,7 +35,7 @@ def test_the_suite_is_deterministic():
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     ride_comfort.main(["--controllers", "passive,skyhook", "--scenarios", "bump", "sine_sweep",
-                       "--valve-model", "reduced", "--out", str(out)])  # fmt: skip
+                       "--actuator", "reduced_valve", "--out", str(out)])  # fmt: skip
     return out
 
 
@@ -87,3 +87,38 @@ def test_compare_flags_changes_and_refuses_other_schemas(report, tmp_path, capsy
     with pytest.raises(SystemExit):
         compare.main([str(a), str(bad)])
     assert "schema" in capsys.readouterr().err
+
+
+def test_several_actuators_give_a_fidelity_table_and_a_car_file_is_taken(tmp_path):
+    from suspension.car_file import save_car
+    from suspension.plant import PlantParams
+
+    car = tmp_path / "car.json"
+    save_car(PlantParams(), car)
+    out = tmp_path / "fid"
+    args = ["--controllers", "passive,skyhook", "--scenarios", "bump", "--actuator",
+            "ideal_force", "reduced_valve", "--car", str(car), "--out", str(out)]  # fmt: skip
+    ride_comfort.main(args)
+    data = json.loads((out / "results.json").read_text())
+    assert {r["actuator"] for r in data["runs"]} == {"ideal_force", "reduced_valve"}
+    assert data["config"]["car_params"]["car"]["sprung_mass_kg"] == 400.0
+    md = (out / "report.md").read_text()
+    assert (
+        "## Fidelity" in md
+        and "| scenario | controller | metric | ideal_force | reduced_valve |" in md
+    )
+    html = (out / "report.html").read_text()
+    assert "Fidelity" in html and html.count("<table>") >= 3
+    # the skyhook rows carry a change on each actuator, and they differ
+    row = next(line for line in md.splitlines() if line.startswith("| bump | skyhook | 0-2 Hz"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[3].endswith("%") and cells[4].endswith("%") and cells[3] != cells[4]
+
+
+def test_the_old_valve_model_option_names_its_replacement(capsys):
+    with pytest.raises(SystemExit):
+        ride_comfort.main(["--valve-model", "full"])
+    assert "--actuator full_valve" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        ride_comfort.main(["--actuator", "magic"])
+    assert "ideal_force" in capsys.readouterr().err

@@ -1,0 +1,61 @@
+"""The observation contract of every ActiveSuspension environment: slots, scales, clip.
+
+Controllers read observations through this module (``controllers.base.Sensors``),
+not through the env's engine. Observation, normalised and clipped to
++-:data:`OBS_CLIP`, in order:
+
+=======================  =============================================  ============
+slot                     signal                                         scale
+=======================  =============================================  ============
+``body_accel``           body acceleration (accelerometer)              5 m/s^2
+``travel``               suspension travel (+ rebound)                  0.08 m
+``travel_rate``          its rate                                       1 m/s
+``strut_pressure``       strut pressure less the static one             3 MPa
+``actuator_state``       the actuator's own state (coil current, or     as the action
+                         actuator force), normalised as the action
+``last_action``          the action held over the last period           1
+``body_velocity_est``    leaky integral of the measured accel           0.5 m/s
+=======================  =============================================  ============
+
+then ``preview_points`` road elevations ahead (less the one under the tyre,
+over :data:`PREVIEW_SCALE_M`) if ``preview_s > 0``, then the full state less
+its rest value over the actuator's state scale if ``full_state``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+OBS_NAMES = (
+    "body_accel",
+    "travel",
+    "travel_rate",
+    "strut_pressure",
+    "actuator_state",
+    "last_action",
+    "body_velocity_est",
+)
+N_SENSOR_OBS = len(OBS_NAMES)
+#: Slot of each named sensor observation.
+OBS_SLOT = {name: k for k, name in enumerate(OBS_NAMES)}
+OBS_CLIP = 10.0
+ACCEL_SCALE_M_S2 = 5.0
+TRAVEL_SCALE_M = 0.08
+TRAVEL_RATE_SCALE_M_S = 1.0
+PRESSURE_SCALE_PA = 3e6
+VELOCITY_SCALE_M_S = 0.5
+#: Physical value of one unit of each normalised sensor observation.
+SENSOR_SCALES = {
+    "body_accel": ACCEL_SCALE_M_S2,
+    "travel": TRAVEL_SCALE_M,
+    "travel_rate": TRAVEL_RATE_SCALE_M_S,
+    "strut_pressure": PRESSURE_SCALE_PA,
+    "body_velocity_est": VELOCITY_SCALE_M_S,
+}
+#: Sensors that carry noise: accelerometer, travel, travel rate, pressure (their scales).
+NOISY_SCALES = np.array(
+    [ACCEL_SCALE_M_S2, TRAVEL_SCALE_M, TRAVEL_RATE_SCALE_M_S, PRESSURE_SCALE_PA]
+)
+#: Time constant of the ECU's leaky integrator for the body velocity, s.
+VELOCITY_ESTIMATE_TAU_S = 1.0
+PREVIEW_SCALE_M = 0.05

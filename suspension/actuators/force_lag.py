@@ -1,0 +1,240 @@
+"""``force_lag``: the sealed hydro-pneumatic strut with a bounded, lagged force actuator beside it.
+
+The valve's ports are blocked: the strut is the conventional hydro-pneumatic
+corner, a gas spring behind a damping orifice (cylinder pressure from its
+flow balance, :func:`~suspension.plant.strut_pressure_from_flow`), with its
+bump and rebound stops, on the same quarter car and tyre. In parallel with it
+a force actuator pushes the body up and the wheel down by ``F``, which
+follows the commanded force through a first-order lag,
+
+``dF/dt = (clamp(F_cmd, -F_max, F_max) - F) / tau``, ``tau = 1 / (2 pi f_b)``,
+
+with the bandwidth ``f_b`` (default 10 Hz) and the force limit ``F_max``
+(default: what the valve can deliver at this strut, the smaller of
+``A_p (p_relief - p_static)`` upwards and ``A_p p_static`` downwards, since
+the valve can neither exceed its relief pressure nor pull a vacuum).
+With ``bandwidth_Hz=None`` the lag vanishes (:mod:`~suspension.actuators.ideal_force`).
+
+States (:data:`FORCE_STATES`): the actuator force (N), the gas volume (m^3),
+the body's and the wheel's position and velocity (m, m/s) from the static
+equilibrium. Integrated by the generic RK4 kernel (:mod:`suspension.rk4`).
+Command: the force, N, in ``[-F_max, F_max]``.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from .. import _validate as v
+from ..first_use import first_use
+from ..kernel_status import empty_status
+from ..plant import (
+    PP,
+    PlantParams,
+    Y,
+    car_accelerations,
+    car_rates,
+    pack_plant_params,
+    strut_force,
+    strut_pressure_from_flow,
+    tyre_contact_force,
+)
+from ..rk4 import outputs_kernel, rk4_kernels
+from .base import Actuator, Command, ForceMap
+
+
+class FX(IntEnum):
+    """Slots of the force-actuator plant's state."""
+
+    F_ACT = 0  #: actuator force on the body (up +), N
+    V_GAS = 1  #: gas volume in the sphere, m^3
+    Z_BODY = 2  #: body position, m
+    V_BODY = 3  #: body velocity, m/s
+    Z_WHEEL = 4  #: wheel position, m
+    V_WHEEL = 5  #: wheel velocity, m/s
+
+
+FORCE_STATES = tuple(m.name for m in FX)
+
+
+class FP(IntEnum):
+    """Slots appended to the packed plant array (:class:`~suspension.plant.PP`)."""
+
+    RHO = len(PP)  #: oil density, kg/m^3
+    TAU = len(PP) + 1  #: actuator time constant, s (0: no lag)
+    F_MAX = len(PP) + 2  #: force limit, N
+
+
+@njit(cache=True)
+def _strut(y: np.ndarray, p: np.ndarray) -> tuple[float, float, float]:
+    """``(travel, rate, cylinder pressure)`` of the sealed strut."""
+    travel = y[FX.Z_BODY] - y[FX.Z_WHEEL]
+    rate = y[FX.V_BODY] - y[FX.V_WHEEL]
+    p_cyl = strut_pressure_from_flow(-p[PP.A_PISTON] * rate, y[FX.V_GAS], p[FP.RHO], p)[0]
+    return travel, rate, p_cyl
+
+
+@njit(cache=True)
+def _actuator_force(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> float:
+    """The force the actuator applies now, N: its lagged state, or the command if no lag."""
+    if p[FP.TAU] > 0.0:
+        return y[FX.F_ACT]
+    return min(max(u[0], -p[FP.F_MAX]), p[FP.F_MAX])
+
+
+@njit(cache=True)
+def force_lag_rhs(y: np.ndarray, u: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
+    """Rates of the force-actuator plant (module docstring); ``u = [F_cmd, z_r, dz_r/dt]``."""
+    travel, rate, p_cyl = _strut(y, p)
+    f_act = _actuator_force(y, u, p)
+    if p[FP.TAU] > 0.0:
+        dy[FX.F_ACT] = (min(max(u[0], -p[FP.F_MAX]), p[FP.F_MAX]) - f_act) / p[FP.TAU]
+    else:
+        dy[FX.F_ACT] = 0.0
+    dy[FX.V_GAS] = p[PP.A_PISTON] * rate  # sealed: the piston displaces through the damper
+    f_up = strut_force(p_cyl, travel, rate, p) + f_act
+    f_tyre = tyre_contact_force(y[FX.Z_WHEEL], y[FX.V_WHEEL], u[1], u[2], p)
+    car_rates(y, f_up, f_tyre, p, FX.Z_BODY, FX.V_BODY, FX.Z_WHEEL, FX.V_WHEEL, dy)
+
+
+@njit(cache=True)
+def force_lag_project(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+    """Without a lag the force state is the (bounded) command itself."""
+    if p[FP.TAU] <= 0.0:
+        y[FX.F_ACT] = _actuator_force(y, u, p)
+
+
+@njit(cache=True)
+def force_lag_outputs(y: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """Outputs (slots :class:`~suspension.plant.Y`) of the force-actuator plant.
+
+    ``HYDRAULIC_POWER`` is the power the actuator puts into the suspension,
+    ``F d(travel)/dt`` (W, negative while it absorbs); there is no valve flow
+    or supply pressure (0).
+    """
+    travel, rate, p_cyl = _strut(y, p)
+    f_act = _actuator_force(y, u, p)
+    f_up = strut_force(p_cyl, travel, rate, p) + f_act
+    out[Y.BODY_ACCEL] = car_accelerations(f_up, 0.0, p)[0]
+    out[Y.TRAVEL] = travel
+    out[Y.TRAVEL_RATE] = rate
+    out[Y.TYRE_LOAD] = tyre_contact_force(y[FX.Z_WHEEL], y[FX.V_WHEEL], u[1], u[2], p)
+    out[Y.STRUT_PRESSURE] = p_cyl
+    out[Y.HYDRAULIC_POWER] = f_act * rate
+    out[Y.VALVE_FLOW] = 0.0
+    out[Y.SUPPLY_PRESSURE] = 0.0
+    out[Y.BODY_VELOCITY] = y[FX.V_BODY]
+    out[Y.ACTUATOR_STATE] = f_act
+
+
+def valve_force_limit_N(params: PlantParams) -> float:
+    """What the valve can deliver at the strut about rest, N (module docstring)."""
+    p0 = params.static_pressure_Pa
+    up = params.supply.relief_cracking_pressure_Pa - p0
+    return params.strut.piston_area_m2 * min(up, p0)
+
+
+class IdentityForceMap(ForceMap):
+    """A force actuator is commanded in force: the demand itself, within the limit."""
+
+    def __init__(self, command: Command) -> None:
+        self.command = command
+        self.rest_command = 0.0
+
+    def command_for_force(self, force_N: np.ndarray) -> np.ndarray:
+        return np.clip(np.asarray(force_N, dtype=float), self.command.low, self.command.high)
+
+
+class ForceLag(Actuator):
+    """The sealed strut plus a lagged, bounded force actuator (module docstring).
+
+    Parameters
+    ----------
+    bandwidth_Hz : float or None
+        Corner frequency of the actuator's first-order lag, Hz, in (0, 1000];
+        None for no lag.
+    force_limit_N : float, optional
+        Largest force either way, N, > 0; default :func:`valve_force_limit_N`.
+    """
+
+    name = "force_lag"
+    state_names: ClassVar[tuple[str, ...]] = FORCE_STATES
+    default_step_s = 1e-3
+    road_sampling = "half_step"
+
+    def __init__(self, bandwidth_Hz: float | None = 10.0,
+                 force_limit_N: float | None = None) -> None:  # fmt: skip
+        if bandwidth_Hz is not None:
+            v.in_range("bandwidth_Hz", bandwidth_Hz, 1e-3, 1000.0)
+        if force_limit_N is not None:
+            v.positive("force_limit_N", force_limit_N)
+        self.bandwidth_Hz = None if bandwidth_Hz is None else float(bandwidth_Hz)
+        self.force_limit_N = None if force_limit_N is None else float(force_limit_N)
+
+    @property
+    def time_constant_s(self) -> float:
+        """The lag's time constant, s (0 without a lag)."""
+        return 0.0 if self.bandwidth_Hz is None else 1.0 / (2.0 * math.pi * self.bandwidth_Hz)
+
+    def limit_N(self, params: PlantParams) -> float:
+        """The force limit in the car ``params``, N."""
+        return self.force_limit_N if self.force_limit_N is not None else valve_force_limit_N(params)
+
+    def command(self, params: PlantParams) -> Command:
+        f = self.limit_N(params)
+        return Command("force", "N", -f, f)
+
+    def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
+        pp = pack_plant_params(params)[1]
+        extra = np.empty(len(FP))
+        extra[FP.RHO - len(PP)] = params.valve.oil.density_kg_m3
+        extra[FP.TAU - len(PP)] = self.time_constant_s
+        extra[FP.F_MAX - len(PP)] = self.limit_N(params)
+        return (np.concatenate([pp, extra]),)
+
+    def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
+        y = np.zeros(len(FX))
+        y[FX.V_GAS] = params.strut.gas_volume_at(params.static_pressure_Pa)
+        return y, 0.0
+
+    def prepare(self) -> None:
+        first_use("compiling the RK4 kernels", 6, _warm_up)
+
+    def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
+        batch, one_thread = rk4_kernels()
+        (one_thread if serial else batch)(force_lag_rhs, force_lag_project, y, command, road_m,
+                                          road_rate_m_s, packed[0], h, t0, status)  # fmt: skip
+
+    def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
+        outputs_kernel()(force_lag_outputs, y, command, road_m, road_rate_m_s, packed[0], out)
+
+    def state_scale(self) -> np.ndarray:
+        s = np.ones(len(FX))
+        s[FX.F_ACT] = 5e3
+        s[FX.V_GAS] = 1e-4
+        s[[FX.Z_BODY, FX.Z_WHEEL]] = 0.1
+        return s
+
+    def force_map(self, params: PlantParams) -> ForceMap:
+        return IdentityForceMap(self.command(params))
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(bandwidth_Hz={self.bandwidth_Hz}, " \
+               f"force_limit_N={self.force_limit_N})"  # fmt: skip
+
+
+def _warm_up() -> None:
+    """Compile (or load) the RK4 rollouts and the output map on one step at rest."""
+    params = PlantParams()
+    model = ForceLag()
+    y, f = model.rest(params)
+    p = model.pack(params)[0][None, :]
+    for serial in (True, False):
+        model.advance(y[None, :].copy(), np.array([f]), np.zeros((1, 3)), np.zeros((1, 3)), (p,),
+                      1e-3, np.zeros(1), empty_status(1), serial)  # fmt: skip
+    model.outputs(y[None, :], np.array([f]), np.zeros(1), np.zeros(1), (p,), np.empty((1, len(Y))))

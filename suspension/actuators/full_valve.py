@@ -1,0 +1,131 @@
+"""``full_valve``: the seed paper's valve, every chamber and body, on the ROS2 kernel.
+
+The plant of :mod:`suspension.plant` (valve of :mod:`suspension.valve_model`,
+strut, quarter car; 19 states, :class:`~suspension.plant.X`) integrated by the
+compiled ROS2 kernel with the analytic Jacobian (:mod:`suspension.integrator`).
+Command: the solenoid current, 0 A to the rated current.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import ClassVar
+
+import numpy as np
+from numba import njit, prange
+
+from ..first_use import first_use
+from ..fixed_step import DEFAULT_PHYSICS_STEP_S
+from ..integrator import rollout_batch, rollout_serial, step_matrix_plan
+from ..kernel_status import empty_status
+from ..plant import N_INPUTS, PlantParams, U, X, Y, pack_plant_params, plant_outputs, state_names
+from ..plant_model import Plant
+from ..valve_model import VX
+from .base import Actuator, Command, ForceMap
+from .valve_force_map import ValveForceMap
+
+
+@njit(cache=True)
+def _full_outputs_one(y, current_A, road_m, road_rate_m_s, vp, pp, out):
+    u = np.empty(N_INPUTS)
+    u[U.CURRENT] = current_A
+    u[U.ROAD] = road_m
+    u[U.ROAD_RATE] = road_rate_m_s
+    plant_outputs(y, u, vp, pp, out)
+
+
+@njit(cache=True, parallel=True)
+def full_outputs_batch(y, current_A, road_m, road_rate_m_s, vp, pp, out):
+    """``out[b] = plant_outputs(y[b], ...)`` for every car, threaded."""
+    for b in prange(y.shape[0]):
+        _full_outputs_one(y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], out[b])
+
+
+@njit(cache=True)
+def full_outputs_serial(y, current_A, road_m, road_rate_m_s, vp, pp, out):
+    """:func:`full_outputs_batch` on the calling thread."""
+    for b in range(y.shape[0]):
+        _full_outputs_one(y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], out[b])
+
+
+@functools.lru_cache(maxsize=256)
+def full_valve_rest(params: PlantParams) -> tuple[np.ndarray, float]:
+    """Rest state and current of the full plant (a Newton solve; cached per car)."""
+    eq = Plant(params).equilibrium()
+    return eq.state.copy(), eq.current_A
+
+
+def valve_command(params: PlantParams) -> Command:
+    """The solenoid current, 0 A to the rated current."""
+    return Command("current", "A", 0.0, params.valve.solenoid.rated_current_A)
+
+
+def valve_state_scale() -> np.ndarray:
+    """Excursions of the valve plant's 19 states (:class:`~suspension.plant.X`) from rest."""
+    s = np.empty(len(state_names()))
+    s[VX.I_SOL] = 0.8
+    s[[VX.X_P]] = 1e-4
+    s[[VX.V_P, VX.V_S]] = 0.1
+    s[[VX.Z_P, VX.Z_S]] = 1e-7
+    s[VX.X_S] = 1e-3
+    s[VX.P1 : VX.P6 + 1] = 5e6
+    s[X.P_CYL] = 3e6
+    s[X.V_GAS] = 1e-4
+    s[[X.Z_BODY, X.Z_WHEEL]] = 0.1
+    s[[X.V_BODY, X.V_WHEEL]] = 1.0
+    return s
+
+
+class FullValve(Actuator):
+    """The full valve model (module docstring)."""
+
+    name = "full_valve"
+    state_names: ClassVar[tuple[str, ...]] = tuple(state_names())
+    default_step_s = DEFAULT_PHYSICS_STEP_S
+    road_sampling = "midpoint"
+
+    def command(self, params: PlantParams) -> Command:
+        return valve_command(params)
+
+    def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
+        return pack_plant_params(params)
+
+    def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
+        y, i = full_valve_rest(params)
+        return y.copy(), i
+
+    def prepare(self) -> None:
+        first_use("compiling full_valve kernels", 20, _warm_up)
+
+    def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
+        vp, pp = packed
+        kernel = rollout_serial if serial else rollout_batch
+        kernel(y, command, road_m, road_rate_m_s, vp, pp, h, t0, status, _plan())
+
+    def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
+        kernel = full_outputs_serial if serial else full_outputs_batch
+        kernel(y, command, road_m, road_rate_m_s, *packed, out)
+
+    def state_scale(self) -> np.ndarray:
+        return valve_state_scale()
+
+    def force_map(self, params: PlantParams) -> ForceMap:
+        return ValveForceMap(params, self.command(params))
+
+
+@functools.lru_cache(maxsize=1)
+def _plan() -> tuple:
+    return tuple(step_matrix_plan())
+
+
+def _warm_up() -> None:
+    """Compile (or load) both rollouts and the output map on one short step at rest."""
+    params = PlantParams()
+    y, i = full_valve_rest(params)
+    vp, pp = (a[None, :] for a in pack_plant_params(params))
+    for kernel in (rollout_serial, rollout_batch):
+        yy = y[None, :].copy()
+        kernel(yy, np.array([i]), np.zeros((1, 1)), np.zeros((1, 1)), vp, pp, 1e-4,
+               np.zeros(1), empty_status(1), _plan())  # fmt: skip
+    for outputs in (full_outputs_serial, full_outputs_batch):
+        outputs(y[None, :], np.array([i]), np.zeros(1), np.zeros(1), vp, pp, np.empty((1, len(Y))))

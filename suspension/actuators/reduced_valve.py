@@ -1,0 +1,152 @@
+"""``reduced_valve``: the valve's main stage with everything faster taken as instantaneous.
+
+The reduced valve of :mod:`suspension.reduced_valve` (identified from the
+full valve's own equations and steady states, cached on disk) in the plant
+of :mod:`suspension.reduced_plant`, on its compiled RK4 kernel with the
+spool's regulating mode stabilised. It keeps the full plant's 19-slot layout
+(:class:`~suspension.plant.X`), advancing only the coil current, the spool,
+the gas volume and the car; the pilot's stiction state lives in the
+poppet's friction slot. Command: the solenoid current.
+
+A car of the randomised fleet shares the reduced valve identified for the
+nominal car it was drawn around (its valve and supply do not change).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numba import njit, prange
+
+from ..first_use import first_use
+from ..kernel_status import empty_status
+from ..plant import N_PLANT_STATES, PlantParams, X, Y, pack_plant_params, state_names
+from ..reduced_plant import (
+    PILOT_PLAY,
+    SPOOL,
+    reduced_outputs,
+    reduced_rollout_batch,
+    reduced_rollout_serial,
+)
+from ..reduced_valve import ReducedValveParams
+from ..valve_model import VX
+from .base import Actuator, Command, ForceMap
+from .full_valve import valve_command, valve_state_scale
+from .valve_force_map import ValveForceMap
+
+
+@njit(cache=True, parallel=True)
+def reduced_outputs_batch(y, road_m, road_rate_m_s, vp, pp, rv, out):
+    """``out[b] = reduced_outputs(y[b], ...)`` for every car, threaded."""
+    for b in prange(y.shape[0]):
+        reduced_outputs(y[b], road_m[b], road_rate_m_s[b], rv[b], vp[b], pp[b], out[b])
+
+
+@njit(cache=True)
+def reduced_outputs_serial(y, road_m, road_rate_m_s, vp, pp, rv, out):
+    """:func:`reduced_outputs_batch` on the calling thread."""
+    for b in range(y.shape[0]):
+        reduced_outputs(y[b], road_m[b], road_rate_m_s[b], rv[b], vp[b], pp[b], out[b])
+
+
+def reduced_equilibrium(params: PlantParams, rv: ReducedValveParams) -> tuple[np.ndarray, float]:
+    """Rest state and current of the reduced plant on a level road.
+
+    The strut pressure carries the sprung weight, the gas is compressed to
+    it, the set pressure equals it (the table inverted on its rising part),
+    the car is at its static ride height and nothing moves. Closed form: no
+    Newton solve of the full valve.
+    """
+    p_static = params.static_pressure_Pa
+    i_rest = float(rv.current_for_pressure_A(p_static))
+    y = np.zeros(N_PLANT_STATES)
+    y[VX.I_SOL] = i_rest
+    y[SPOOL] = 0.0  # centred: both lands closed, the set pressure is the strut's
+    y[X.P_CYL] = p_static
+    y[X.V_GAS] = params.strut.gas_volume_at(p_static)
+    return y, i_rest
+
+
+class ReducedValve(Actuator):
+    """The reduced valve (module docstring).
+
+    Parameters
+    ----------
+    reduced_valve : ReducedValveParams, optional
+        The reduced valve itself; by default identified from the car's full
+        valve on first use (a few seconds, then cached on disk).
+    """
+
+    name = "reduced_valve"
+    state_names: ClassVar[tuple[str, ...]] = tuple(state_names())
+    default_step_s = 5e-3
+    road_sampling = "half_step"
+
+    def __init__(self, reduced_valve: ReducedValveParams | None = None) -> None:
+        if reduced_valve is not None and not isinstance(reduced_valve, ReducedValveParams):
+            raise ValueError(
+                f"reduced_valve must be a ReducedValveParams, got {type(reduced_valve).__name__}"
+            )
+        self._given = reduced_valve
+        self._identified: dict[tuple, ReducedValveParams] = {}
+
+    def reduced_valve(self, params: PlantParams) -> ReducedValveParams:
+        """The reduced valve of the car ``params`` (given, or identified from its valve)."""
+        if self._given is not None:
+            return self._given
+        key = (params.valve, params.supply)
+        if key not in self._identified:
+            self._identified[key] = first_use(
+                "identifying the reduced valve from the full one",
+                6,
+                lambda: ReducedValveParams.from_full(params),
+            )
+        return self._identified[key]
+
+    def command(self, params: PlantParams) -> Command:
+        return valve_command(params)
+
+    def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
+        vp, pp = pack_plant_params(params)
+        return vp, pp, self.reduced_valve(params).pack()
+
+    def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
+        return reduced_equilibrium(params, self.reduced_valve(params))
+
+    def prepare(self) -> None:
+        first_use("compiling reduced_valve kernels", 8, _warm_up)
+
+    def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
+        vp, pp, rv = packed
+        kernel = reduced_rollout_serial if serial else reduced_rollout_batch
+        kernel(y, command, road_m, road_rate_m_s, rv, vp, pp, h, t0, status)
+
+    def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
+        kernel = reduced_outputs_serial if serial else reduced_outputs_batch
+        kernel(y, road_m, road_rate_m_s, *packed, out)
+
+    def state_scale(self) -> np.ndarray:
+        s = valve_state_scale()
+        s[PILOT_PLAY] = 1e-5  # the pilot's play: a spool displacement flow (0.13 m/s), m^3/s
+        return s
+
+    def force_map(self, params: PlantParams) -> ForceMap:
+        return ValveForceMap(params, self.command(params), self.reduced_valve(params))
+
+    def __repr__(self) -> str:
+        return "ReducedValve()" if self._given is None else f"ReducedValve({self._given!r})"
+
+
+def _warm_up() -> None:
+    """Compile (or load) both rollouts and the output map on one step at rest."""
+    params = PlantParams()
+    model = ReducedValve()
+    y, i = model.rest(params)
+    vp, pp, rv = (a[None, :] for a in model.pack(params))
+    for kernel in (reduced_rollout_serial, reduced_rollout_batch):
+        yy = y[None, :].copy()
+        kernel(yy, np.array([i]), np.zeros((1, 3)), np.zeros((1, 3)), rv, vp, pp, 1e-3,
+               np.zeros(1), empty_status(1))  # fmt: skip
+    for outputs in (reduced_outputs_serial, reduced_outputs_batch):
+        outputs(y[None, :], np.zeros(1), np.zeros(1), vp, pp, rv, np.empty((1, len(Y))))

@@ -1,4 +1,4 @@
-"""The plant with the reduced valve: compiled right-hand side and batched RK4 kernel.
+"""The plant with the reduced valve: compiled right-hand side, outputs, and its RK4 model.
 
 State layout: the full plant's (:class:`~suspension.plant.X`, 19 slots), so
 that every consumer reads one layout. The reduced model advances the coil
@@ -48,7 +48,9 @@ orifice law (:func:`damper_pressure_drop`). Neglecting the oil's
 compressibility costs the ratio of the oil column's stiffness to the gas
 spring's (below 1 %).
 
-**The integrator** is the classical RK4 at 5 ms. The spool's regulating
+**The integrator** is the classical RK4 at 5 ms, the generic stepper of
+:mod:`~suspension.rk4` (:func:`reduced_model_rhs`, :func:`reduced_model_project`,
+:func:`reduced_model_finish`). The spool's regulating
 mode, ``lambda = -d(dx_s/dt)/dx_s`` (analytic, :func:`reduced_rhs`), reaches
 1700 1/s on an ISO C road at 20 m/s once a land is open (``h lambda = 8.5``
 at 5 ms); RK4 is stable for ``h lambda < 2.78``. Where ``h lambda`` exceeds
@@ -67,19 +69,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ._layout import ZeroBasedEnum
 from .fluid import orifice_flow, orifice_pressure_drop
-from .kernel_status import (
-    MAX_PRESSURE_PA,
-    MIN_PRESSURE_PA,
-    STATUS_CODE,
-    STATUS_NON_FINITE,
-    STATUS_OK,
-    STATUS_PRESSURE_RANGE,
-    set_status,
-)
+from .kernel_status import MAX_PRESSURE_PA, MIN_PRESSURE_PA, STATUS_OK, STATUS_PRESSURE_RANGE
 from .plant import (
     PP,
     X,
@@ -90,7 +84,7 @@ from .plant import (
     strut_pressure_from_flow,
     tyre_force,
 )
-from .valve_model import VP, VX, metering_area_slopes, metering_areas
+from .valve_model import N_VALVE_PARAMS, VP, VX, metering_area_slopes, metering_areas
 
 #: ``h lambda`` of the spool's regulating mode above which its rate is filtered.
 STIFF_THRESHOLD = 0.25
@@ -323,94 +317,47 @@ def reduced_rhs(
     return lam
 
 
-_P_CYL = int(X.P_CYL)  # a plain int for numba's status row
-
-#: Slots the reduced plant advances.
+#: Slots the reduced plant advances (the others hold their values).
 ADVANCED = np.array(
     [VX.I_SOL, SPOOL, X.V_GAS, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL], dtype=np.int64
 )
 
+#: Offsets of the valve's, the plant's and the reduced valve's parts of a packed array.
+NV, NP = N_VALVE_PARAMS, len(PP)
+
+
+def pack_reduced_params(vp: np.ndarray, pp: np.ndarray, rv: np.ndarray) -> np.ndarray:
+    """One packed array per car for the RK4 stepper: the valve's, plant's, reduced valve's."""
+    return np.ascontiguousarray(np.concatenate([vp, pp, rv]))
+
 
 @njit(cache=True)
-def _rk4_one(
-    y: np.ndarray, current_A: float, road_m: np.ndarray, road_rate_m_s: np.ndarray,
-    rv: np.ndarray, vp: np.ndarray, pp: np.ndarray, h: float, t0: float, status: np.ndarray,
-) -> None:  # fmt: skip
-    n = y.size
-    k1 = np.zeros(n)
-    k2 = np.zeros(n)
-    k3 = np.zeros(n)
-    k4 = np.zeros(n)
-    ys = y.copy()  # the slots not advanced keep their values
-    n_steps = (road_m.size - 1) // 2
-    for i in ADVANCED:  # handed a state already outside the physical range?
-        if not math.isfinite(y[i]):
-            set_status(status, STATUS_NON_FINITE, i, t0)
-            return
-    for k in range(n_steps):
-        z0, zm, z1 = road_m[2 * k], road_m[2 * k + 1], road_m[2 * k + 2]
-        r0, rm, r1 = road_rate_m_s[2 * k], road_rate_m_s[2 * k + 1], road_rate_m_s[2 * k + 2]
-        reduced_rhs(y, current_A, z0, r0, rv, vp, pp, h, k1)  # also solves y's strut pressure
-        if k > 0 and not (MIN_PRESSURE_PA <= y[X.P_CYL] <= MAX_PRESSURE_PA):
-            set_status(status, STATUS_PRESSURE_RANGE, _P_CYL, t0 + k * h)
-            return
-        for i in ADVANCED:
-            ys[i] = y[i] + 0.5 * h * k1[i]
-        reduced_rhs(ys, current_A, zm, rm, rv, vp, pp, h, k2)
-        for i in ADVANCED:
-            ys[i] = y[i] + 0.5 * h * k2[i]
-        reduced_rhs(ys, current_A, zm, rm, rv, vp, pp, h, k3)
-        for i in ADVANCED:
-            ys[i] = y[i] + h * k3[i]
-        reduced_rhs(ys, current_A, z1, r1, rv, vp, pp, h, k4)
-        x_old = y[SPOOL]
-        for i in ADVANCED:
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        y[PILOT_PLAY] = pilot_play(y[PILOT_PLAY], vp[VP.SP_AREA] * (y[SPOOL] - x_old) / h, rv)
-        for i in ADVANCED:
-            if not math.isfinite(y[i]):
-                set_status(status, STATUS_NON_FINITE, i, t0 + (k + 1) * h)
-                return
+def reduced_model_rhs(y: np.ndarray, u: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
+    """:func:`reduced_rhs` as the generic RK4 stepper takes it (:mod:`~suspension.rk4`).
+
+    ``u = [current, road, road rate, h]``: the step ``h`` is the one the
+    spool's rate is filtered for. Writes the strut pressure into ``y`` and the
+    rates of :data:`ADVANCED` only (the others stay 0: held).
+    """
+    reduced_rhs(y, u[0], u[1], u[2], p[NV + NP :], p[:NV], p[NV : NV + NP], u[3], dy)
+
+
+@njit(cache=True)
+def reduced_model_project(y: np.ndarray, y_old: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+    """After a step, the pilot's play follows the spool's mean draw over it (:func:`pilot_play`)."""
+    draw = p[VP.SP_AREA] * (y[SPOOL] - y_old[SPOOL]) / u[3]
+    y[PILOT_PLAY] = pilot_play(y[PILOT_PLAY], draw, p[NV + NP :])
+
+
+@njit(cache=True)
+def reduced_model_finish(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> tuple[int, int]:
+    """At the end of a call: the strut pressure of the final state, checked for its range."""
+    rv, vp, pp = p[NV + NP :], p[:NV], p[NV : NV + NP]
     q = spool_stage(y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv, vp)[0]
     y[X.P_CYL] = strut_pressure(q, y[X.V_GAS], y[X.V_BODY] - y[X.V_WHEEL], vp, pp)
     if not (MIN_PRESSURE_PA <= y[X.P_CYL] <= MAX_PRESSURE_PA):
-        set_status(status, STATUS_PRESSURE_RANGE, _P_CYL, t0 + n_steps * h)
-
-
-@njit(cache=True, parallel=True)
-def reduced_rollout_batch(
-    y: np.ndarray, current_A: np.ndarray, road_m: np.ndarray, road_rate_m_s: np.ndarray,
-    rv: np.ndarray, vp: np.ndarray, pp: np.ndarray, h: float, t0: np.ndarray, status: np.ndarray,
-) -> None:  # fmt: skip
-    """Advance ``B`` cars of the reduced plant in place by ``(road_m.shape[1] - 1) / 2`` RK4 steps.
-
-    As :func:`~suspension.integrator.rollout_batch`, except that the road is
-    sampled at every half step (``2 n + 1`` samples from the start to the end
-    of the call), as RK4 evaluates at the start, middle and end of a step,
-    and ``rv`` (B, n_rv) holds each car's reduced valve.
-    """
-    for b in prange(y.shape[0]):
-        if status[b, STATUS_CODE] != STATUS_OK:
-            continue
-        _rk4_one(
-            y[b], current_A[b], road_m[b], road_rate_m_s[b], rv[b], vp[b], pp[b], h, t0[b],
-            status[b],
-        )  # fmt: skip
-
-
-@njit(cache=True)
-def reduced_rollout_serial(
-    y: np.ndarray, current_A: np.ndarray, road_m: np.ndarray, road_rate_m_s: np.ndarray,
-    rv: np.ndarray, vp: np.ndarray, pp: np.ndarray, h: float, t0: np.ndarray, status: np.ndarray,
-) -> None:  # fmt: skip
-    """:func:`reduced_rollout_batch` on the calling thread (for one car or a few)."""
-    for b in range(y.shape[0]):
-        if status[b, STATUS_CODE] != STATUS_OK:
-            continue
-        _rk4_one(
-            y[b], current_A[b], road_m[b], road_rate_m_s[b], rv[b], vp[b], pp[b], h, t0[b],
-            status[b],
-        )  # fmt: skip
+        return STATUS_PRESSURE_RANGE, X.P_CYL
+    return STATUS_OK, -1
 
 
 @njit(cache=True)

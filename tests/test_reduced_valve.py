@@ -7,6 +7,8 @@ from suspension.integrator import STATUS_NON_FINITE
 from suspension.plant import PP, X, Y
 from suspension.plant_model import Plant
 from suspension.reduced_plant import (
+    NP,
+    NV,
     PILOT_PLAY,
     SPOOL,
     damper_pressure_drop,
@@ -173,15 +175,13 @@ def test_regulating_rate_is_the_slope_of_the_spools_rate(plant):
     for x, rate in ((0.26e-3, 0.2), (-0.3e-3, -0.4), (0.05e-3, 0.1), (0.22e-3, -0.3)):
         y0[SPOOL] = x
         y0[X.V_BODY] = rate
-        rv = sim.packed[2][0]
+        rv = sim.packed[0][0][NV + NP :]
         lam = reduced_rhs(y0.copy(), sim.rest_command, 0.0, 0.0, rv, plant.vp, plant.pp, 0.0, dy)
         rates = []
         for d in (1e-9, -1e-9):
             y = y0.copy()
             y[SPOOL] = x + d
-            reduced_rhs(
-                y, sim.rest_command, 0.0, 0.0, sim.packed[2][0], plant.vp, plant.pp, 0.0, dy
-            )
+            reduced_rhs(y, sim.rest_command, 0.0, 0.0, rv, plant.vp, plant.pp, 0.0, dy)
             rates.append(dy[SPOOL])
         assert lam == pytest.approx(-(rates[0] - rates[1]) / 2e-9, rel=1e-4, abs=1e-3)
 
@@ -201,7 +201,7 @@ def test_stiff_filter_bounds_the_regulating_mode_and_vanishes_for_small_steps(pl
     f = rv.pilot_friction_Pa
     w = f / (rv.pilot_stuck_droop_Pa_s_m3 - rv.pilot_droop_Pa_s_m3)
     x = rv.static_spool_position_m(0.3e6 + f, i0, plant.vp)  # the poppet sliding open: +f
-    q = spool_stage(x, rv.set_pressure_Pa(i0), sim.packed[2][0], plant.vp)[0]
+    q = spool_stage(x, rv.set_pressure_Pa(i0), sim.packed[0][0][NV + NP :], plant.vp)[0]
     p_gas = rv.set_pressure_Pa(i0) - 0.3e6 - damper_pressure_drop(q, plant.vp, pp)
     y = sim.rest_state.copy()
     y[SPOOL] = x
@@ -209,7 +209,7 @@ def test_stiff_filter_bounds_the_regulating_mode_and_vanishes_for_small_steps(pl
     y[X.V_GAS] = pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_gas + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
     dy_plain, dy_filtered = np.empty_like(y), np.empty_like(y)
     y[SPOOL] = x + 2e-6  # a little past its rest: closing again
-    args = (i0, 0.0, 0.0, sim.packed[2][0], plant.vp, pp)
+    args = (i0, 0.0, 0.0, sim.packed[0][0][NV + NP :], plant.vp, pp)
     lam = reduced_rhs(y.copy(), *args, 0.0, dy_plain)
     h = sim.physics_step_s
     assert dy_plain[SPOOL] < 0.0

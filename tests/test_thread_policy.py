@@ -47,12 +47,12 @@ def test_the_environment_variable_is_validated(monkeypatch):
 def test_importing_the_envs_builds_no_plan_solves_nothing_and_compiles_nothing():
     code = (
         "import envs, benchmarks.ride_comfort\n"
-        "from suspension import integrator, rk4\n"
+        "from suspension import integrator, plant, rk4, ros2\n"
         "from suspension.actuators import full_valve\n"
         "print(integrator.step_matrix_plan.cache_info().currsize,"
         " full_valve.full_valve_rest.cache_info().currsize,"
-        " rk4.rk4_kernels.cache_info().currsize,"
-        " len(integrator.rollout_batch.overloads))\n"
+        " rk4.rk4_kernels.cache_info().currsize, ros2.ros2_kernels.cache_info().currsize,"
+        " len(plant.plant_rhs.overloads))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["0", "0", "0", "0"]
+    assert out.stdout.split() == ["0"] * 5

@@ -44,7 +44,7 @@ from ..plant import (
     strut_pressure_from_flow,
     tyre_contact_force,
 )
-from ..rk4 import outputs_kernel, rk4_kernels
+from ..rk4 import no_finish, outputs_kernel, rk4_kernels
 from .base import Actuator, Command, ForceMap
 
 
@@ -103,7 +103,7 @@ def force_lag_rhs(y: np.ndarray, u: np.ndarray, p: np.ndarray, dy: np.ndarray) -
 
 
 @njit(cache=True)
-def force_lag_project(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+def force_lag_project(y: np.ndarray, y_old: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
     """Without a lag the force state is the (bounded) command itself."""
     if p[FP.TAU] <= 0.0:
         y[FX.F_ACT] = _actuator_force(y, u, p)
@@ -207,8 +207,9 @@ class ForceLag(Actuator):
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
         batch, one_thread = rk4_kernels()
-        (one_thread if serial else batch)(force_lag_rhs, force_lag_project, y, command, road_m,
-                                          road_rate_m_s, packed[0], h, t0, status)  # fmt: skip
+        kernel = one_thread if serial else batch
+        kernel(force_lag_rhs, force_lag_project, no_finish, y, command, road_m, road_rate_m_s,
+               packed[0], h, t0, status)  # fmt: skip
 
     def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
         outputs_kernel()(force_lag_outputs, y, command, road_m, road_rate_m_s, packed[0], out)

@@ -16,36 +16,37 @@ from numba import njit, prange
 
 from ..first_use import first_use
 from ..fixed_step import DEFAULT_PHYSICS_STEP_S
-from ..integrator import rollout_batch, rollout_serial, step_matrix_plan
+from ..integrator import NV, full_valve_model, pack_full_params
 from ..kernel_status import empty_status
 from ..plant import N_INPUTS, PlantParams, U, X, Y, pack_plant_params, plant_outputs, state_names
 from ..plant_model import Plant
+from ..ros2 import ros2_kernels
 from ..valve_model import VX
 from .base import Actuator, Command, ForceMap
 from .valve_force_map import ValveForceMap
 
 
 @njit(cache=True)
-def _full_outputs_one(y, current_A, road_m, road_rate_m_s, vp, pp, out):
+def _full_outputs_one(y, current_A, road_m, road_rate_m_s, p, out):
     u = np.empty(N_INPUTS)
     u[U.CURRENT] = current_A
     u[U.ROAD] = road_m
     u[U.ROAD_RATE] = road_rate_m_s
-    plant_outputs(y, u, vp, pp, out)
+    plant_outputs(y, u, p[:NV], p[NV:], out)
 
 
 @njit(cache=True, parallel=True)
-def full_outputs_batch(y, current_A, road_m, road_rate_m_s, vp, pp, out):
-    """``out[b] = plant_outputs(y[b], ...)`` for every car, threaded."""
+def full_outputs_batch(y, current_A, road_m, road_rate_m_s, p, out):
+    """``out[b] = plant_outputs(y[b], ...)`` for every car (packed parameters), threaded."""
     for b in prange(y.shape[0]):
-        _full_outputs_one(y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], out[b])
+        _full_outputs_one(y[b], current_A[b], road_m[b], road_rate_m_s[b], p[b], out[b])
 
 
 @njit(cache=True)
-def full_outputs_serial(y, current_A, road_m, road_rate_m_s, vp, pp, out):
+def full_outputs_serial(y, current_A, road_m, road_rate_m_s, p, out):
     """:func:`full_outputs_batch` on the calling thread."""
     for b in range(y.shape[0]):
-        _full_outputs_one(y[b], current_A[b], road_m[b], road_rate_m_s[b], vp[b], pp[b], out[b])
+        _full_outputs_one(y[b], current_A[b], road_m[b], road_rate_m_s[b], p[b], out[b])
 
 
 @functools.lru_cache(maxsize=256)
@@ -88,7 +89,7 @@ class FullValve(Actuator):
         return valve_command(params)
 
     def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
-        return pack_plant_params(params)
+        return (pack_full_params(*pack_plant_params(params)),)
 
     def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
         y, i = full_valve_rest(params)
@@ -98,9 +99,9 @@ class FullValve(Actuator):
         first_use("compiling full_valve kernels", 20, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        vp, pp = packed
-        kernel = rollout_serial if serial else rollout_batch
-        kernel(y, command, road_m, road_rate_m_s, vp, pp, h, t0, status, _plan())
+        batch, one_thread = ros2_kernels()
+        kernel = one_thread if serial else batch
+        kernel(*full_valve_model(), y, command, road_m, road_rate_m_s, packed[0], h, t0, status)
 
     def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
         kernel = full_outputs_serial if serial else full_outputs_batch
@@ -113,19 +114,15 @@ class FullValve(Actuator):
         return ValveForceMap(params, self.command(params))
 
 
-@functools.lru_cache(maxsize=1)
-def _plan() -> tuple:
-    return tuple(step_matrix_plan())
-
-
 def _warm_up() -> None:
     """Compile (or load) both rollouts and the output map on one short step at rest."""
     params = PlantParams()
-    y, i = full_valve_rest(params)
-    vp, pp = (a[None, :] for a in pack_plant_params(params))
-    for kernel in (rollout_serial, rollout_batch):
-        yy = y[None, :].copy()
-        kernel(yy, np.array([i]), np.zeros((1, 1)), np.zeros((1, 1)), vp, pp, 1e-4,
-               np.zeros(1), empty_status(1), _plan())  # fmt: skip
+    model = FullValve()
+    y, i = model.rest(params)
+    p = model.pack(params)
+    for serial in (True, False):
+        model.advance(y[None, :].copy(), np.array([i]), np.zeros((1, 1)), np.zeros((1, 1)),
+                      (p[0][None, :],), 1e-4, np.zeros(1), empty_status(1), serial)  # fmt: skip
     for outputs in (full_outputs_serial, full_outputs_batch):
-        outputs(y[None, :], np.array([i]), np.zeros(1), np.zeros(1), vp, pp, np.empty((1, len(Y))))
+        outputs(y[None, :], np.array([i]), np.zeros(1), np.zeros(1), p[0][None, :],
+                np.empty((1, len(Y))))  # fmt: skip

@@ -2,11 +2,12 @@
 
 The reduced valve of :mod:`suspension.reduced_valve` (identified from the
 full valve's own equations and steady states, cached on disk) in the plant
-of :mod:`suspension.reduced_plant`, on its compiled RK4 kernel with the
-spool's regulating mode stabilised. It keeps the full plant's 19-slot layout
-(:class:`~suspension.plant.X`), advancing only the coil current, the spool,
-the gas volume and the car; the pilot's stiction state lives in the
-poppet's friction slot. Command: the solenoid current.
+of :mod:`suspension.reduced_plant`, on the generic compiled RK4 stepper
+(:mod:`suspension.rk4`) with the spool's regulating mode stabilised. It
+keeps the full plant's 19-slot layout (:class:`~suspension.plant.X`),
+advancing only the coil current, the spool, the gas volume and the car; the
+pilot's stiction state lives in the poppet's friction slot. Command: the
+solenoid current.
 
 A car of the randomised fleet shares the reduced valve identified for the
 nominal car it was drawn around (its valve and supply do not change).
@@ -23,31 +24,41 @@ from ..first_use import first_use
 from ..kernel_status import empty_status
 from ..plant import N_PLANT_STATES, PlantParams, X, Y, pack_plant_params, state_names
 from ..reduced_plant import (
+    NP,
+    NV,
     PILOT_PLAY,
     SPOOL,
+    pack_reduced_params,
+    reduced_model_finish,
+    reduced_model_project,
+    reduced_model_rhs,
     reduced_outputs,
-    reduced_rollout_batch,
-    reduced_rollout_serial,
 )
 from ..reduced_valve import ReducedValveParams
+from ..rk4 import rk4_kernels
 from ..valve_model import VX
 from .base import Actuator, Command, ForceMap
 from .full_valve import valve_command, valve_state_scale
 from .valve_force_map import ValveForceMap
 
 
+@njit(cache=True)
+def _outputs_one(y, road_m, road_rate_m_s, p, out):
+    reduced_outputs(y, road_m, road_rate_m_s, p[NV + NP :], p[:NV], p[NV : NV + NP], out)
+
+
 @njit(cache=True, parallel=True)
-def reduced_outputs_batch(y, road_m, road_rate_m_s, vp, pp, rv, out):
-    """``out[b] = reduced_outputs(y[b], ...)`` for every car, threaded."""
+def reduced_outputs_batch(y, road_m, road_rate_m_s, p, out):
+    """``out[b] = reduced_outputs(y[b], ...)`` for every car (packed parameters), threaded."""
     for b in prange(y.shape[0]):
-        reduced_outputs(y[b], road_m[b], road_rate_m_s[b], rv[b], vp[b], pp[b], out[b])
+        _outputs_one(y[b], road_m[b], road_rate_m_s[b], p[b], out[b])
 
 
 @njit(cache=True)
-def reduced_outputs_serial(y, road_m, road_rate_m_s, vp, pp, rv, out):
+def reduced_outputs_serial(y, road_m, road_rate_m_s, p, out):
     """:func:`reduced_outputs_batch` on the calling thread."""
     for b in range(y.shape[0]):
-        reduced_outputs(y[b], road_m[b], road_rate_m_s[b], rv[b], vp[b], pp[b], out[b])
+        _outputs_one(y[b], road_m[b], road_rate_m_s[b], p[b], out[b])
 
 
 def reduced_equilibrium(params: PlantParams, rv: ReducedValveParams) -> tuple[np.ndarray, float]:
@@ -109,7 +120,7 @@ class ReducedValve(Actuator):
 
     def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
         vp, pp = pack_plant_params(params)
-        return vp, pp, self.reduced_valve(params).pack()
+        return (pack_reduced_params(vp, pp, self.reduced_valve(params).pack()),)
 
     def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
         return reduced_equilibrium(params, self.reduced_valve(params))
@@ -118,9 +129,10 @@ class ReducedValve(Actuator):
         first_use("compiling reduced_valve kernels", 8, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        vp, pp, rv = packed
-        kernel = reduced_rollout_serial if serial else reduced_rollout_batch
-        kernel(y, command, road_m, road_rate_m_s, rv, vp, pp, h, t0, status)
+        batch, one_thread = rk4_kernels()
+        (one_thread if serial else batch)(reduced_model_rhs, reduced_model_project,
+                                          reduced_model_finish, y, command, road_m,
+                                          road_rate_m_s, packed[0], h, t0, status)  # fmt: skip
 
     def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
         kernel = reduced_outputs_serial if serial else reduced_outputs_batch
@@ -143,10 +155,9 @@ def _warm_up() -> None:
     params = PlantParams()
     model = ReducedValve()
     y, i = model.rest(params)
-    vp, pp, rv = (a[None, :] for a in model.pack(params))
-    for kernel in (reduced_rollout_serial, reduced_rollout_batch):
-        yy = y[None, :].copy()
-        kernel(yy, np.array([i]), np.zeros((1, 3)), np.zeros((1, 3)), rv, vp, pp, 1e-3,
-               np.zeros(1), empty_status(1))  # fmt: skip
-    for outputs in (reduced_outputs_serial, reduced_outputs_batch):
-        outputs(y[None, :], np.zeros(1), np.zeros(1), vp, pp, rv, np.empty((1, len(Y))))
+    p = (model.pack(params)[0][None, :],)
+    for serial in (True, False):
+        model.advance(y[None, :].copy(), np.array([i]), np.zeros((1, 3)), np.zeros((1, 3)), p,
+                      1e-3, np.zeros(1), empty_status(1), serial)  # fmt: skip
+        model.outputs(y[None, :], np.array([i]), np.zeros(1), np.zeros(1), p,
+                      np.empty((1, len(Y))), serial)  # fmt: skip

@@ -346,9 +346,20 @@ def _md_table(header, rows) -> list[str]:
             *("| " + " | ".join(r) + " |" for r in rows)]  # fmt: skip
 
 
-def _html_table(header, rows) -> str:
+def _shade(cell: str) -> str:
+    """A change's cell coloured (lower is better): green below -5 %, red above +5 %."""
+    try:
+        x = float(cell.replace("%", "").strip())
+    except ValueError:
+        return f"<td>{cell}</td>"
+    colour = "#d9f2d9" if x < -5 else "#f8d7d7" if x > 5 else ""
+    return f"<td style='background:{colour}'>{cell}</td>" if colour else f"<td>{cell}</td>"
+
+
+def _html_table(header, rows, shade: bool = False) -> str:
+    cell = _shade if shade else (lambda c: f"<td>{c}</td>")
     return ("<table><tr>" + "".join(f"<th>{h}</th>" for h in header) + "</tr>"
-            + "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
+            + "".join("<tr>" + "".join(cell(c) for c in r) + "</tr>" for r in rows)
             + "</table>")  # fmt: skip
 
 
@@ -391,8 +402,9 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             *_md_table(header, rows),
             "",
         ]
-        html.append(f"<h2>Fidelity: what survives a real actuator</h2><p>{intro}</p>"
-                    + _html_table(header, rows))  # fmt: skip
+        html.append(f"<h2>Fidelity: what survives a real actuator</h2><p>{intro} Green: "
+                    "more than 5 % better than passive; red: more than 5 % worse.</p>"
+                    + _html_table(header, rows, shade=True))  # fmt: skip
     for a in actuators:
         ra = [r for r in runs if r["actuator"] == a]
         fa = figs[a]

@@ -40,7 +40,7 @@ from .kernel_status import (  # noqa: F401 (re-exported: the kernel's status API
 from .plant import X, plant_rhs
 from .plant_jacobian import jacobian_pattern, plant_jacobian
 from .plant_model import Plant
-from .ros2 import GAMMA, lu_factor, lu_solve, ros2_kernels, spread  # noqa: F401 (re-exported)
+from .ros2 import GAMMA, lu_factor, lu_solve, ros2_kernels  # noqa: F401 (re-exported)
 from .sparse_lu import EliminationPlan, plan_elimination
 from .valve_model import N_VALVE_PARAMS, VP, VX
 
@@ -190,19 +190,16 @@ def pack_full_params(vp: np.ndarray, pp: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([vp, pp], axis=-1))
 
 
-def full_valve_model(plan: tuple | None = None) -> tuple:
-    """The full valve plant as the ROS2 kernels take it: :func:`~suspension.ros2.spread` of
-    ``(rhs, jac, project, check, step_check, error_scale, plan)``; the plan is
-    :func:`step_matrix_plan` unless given."""
-    if plan is None:
-        return _default_model()
-    return spread((full_rhs, full_jacobian, full_project, full_check, full_step_check,
-                   STEP_ERROR_SCALE, tuple(plan)))  # fmt: skip
+def full_valve_kernels(plan: tuple | None = None) -> tuple:
+    """``(batch, serial)``: the ROS2 rollouts compiled for the full valve plant.
 
-
-@functools.lru_cache(maxsize=1)
-def _default_model() -> tuple:
-    return full_valve_model(tuple(step_matrix_plan()))
+    :func:`~suspension.ros2.ros2_kernels` with this module's functions, error
+    scale and the step matrix's plan (:func:`step_matrix_plan` unless given).
+    """
+    plan = step_matrix_plan() if plan is None else plan
+    return ros2_kernels("full_valve", full_rhs, full_jacobian, full_project, full_check,
+                        full_step_check, tuple(STEP_ERROR_SCALE),
+                        tuple(tuple(int(i) for i in a) for a in plan))  # fmt: skip
 
 
 def rollout_batch(y, current_A, road_m, road_rate_m_s, vp, pp, h, t0, status, plan=None,
@@ -231,10 +228,9 @@ def rollout_batch(y, current_A, road_m, road_rate_m_s, vp, pp, h, t0, status, pl
     serial : bool
         On the calling thread (else over numba's threads).
     """
-    batch, one_thread = ros2_kernels()
+    batch, one_thread = full_valve_kernels(plan)
     kernel = one_thread if serial else batch
-    kernel(*full_valve_model(None if plan is None else tuple(plan)), y, current_A, road_m,
-           road_rate_m_s, pack_full_params(vp, pp), h, t0, status)  # fmt: skip
+    kernel(y, current_A, road_m, road_rate_m_s, pack_full_params(vp, pp), h, t0, status)
 
 
 def rollout_serial(y, current_A, road_m, road_rate_m_s, vp, pp, h, t0, status, plan=None):

@@ -12,8 +12,10 @@ analytic Jacobian, no Newton iteration, so a step costs a fixed amount of
 work. L-stability damps the fast modes of a stiff model at a step a hundred
 times longer than they are.
 
-The stepper knows nothing of the model. It takes, as first-class numba
-functions (``numba.types.FunctionType``), the model's
+The stepper knows nothing of the model. It is written once, as templates that
+call the model's functions by name, and compiled once per model with them
+bound in (:mod:`~suspension.kernel_template`: cached on disk, called
+directly). A model gives
 
 - ``rhs(y, u, p, dy)`` and ``jac(y, u, p, J)`` (``u = [command, road (m),
   road rate (m/s)]``, ``p`` the car's packed parameters);
@@ -25,9 +27,9 @@ functions (``numba.types.FunctionType``), the model's
   a reason of the model's own (:data:`~suspension.kernel_status.STATUS_STEP_ERROR`
   to split);
 
-and, as arrays, the largest accepted local error estimate per slot and the
-step matrix's elimination plan on the Jacobian's fixed sparsity pattern
-(:mod:`~suspension.sparse_lu`). A step that leaves physics, fails the model's
+and, as constant arrays, the largest accepted local error estimate per slot
+(``error_scale``) and the step matrix's elimination plan on the Jacobian's
+fixed sparsity pattern (:mod:`~suspension.sparse_lu`). A step that leaves physics, fails the model's
 step check or its embedded error estimate (second order against the linearly
 implicit Euler ``y + h k1``) is covered by adaptive sub-steps down to
 ``h / MAX_SPLIT``. If even those fail, that car stops and its status row
@@ -41,11 +43,10 @@ from __future__ import annotations
 
 import functools
 import math
-import warnings
+from collections.abc import Callable
 
 import numpy as np
-from numba import njit, prange, types
-from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba import njit, prange
 
 from .kernel_status import (
     STATUS_CODE,
@@ -54,27 +55,16 @@ from .kernel_status import (
     STATUS_STEP_ERROR,
     set_status,
 )
+from .kernel_template import instantiate
 from .sparse_lu import sparse_lu_factor, sparse_lu_solve
 
-# First-class function types are what let one kernel serve every model; numba calls the
-# feature experimental (it is tested here: kernel against reference, batch = scalar), and
-# its note is muted where the kernels are compiled.
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 #: A step that fails is covered by adaptive sub-steps no shorter than 1 / MAX_SPLIT of it.
 MAX_SPLIT = 4096
 #: How the step matrix was factored (0: singular).
 FACTOR_FAILED, FACTOR_SPARSE, FACTOR_DENSE = 0, 1, 2
 N_INPUTS = 3  #: command, road elevation, road rate
-
-_VEC = types.float64[::1]
-_MAT = types.float64[:, ::1]
-_VERDICT = types.UniTuple(types.int64, 2)
-#: Signatures of a stiff model's functions.
-RHS_SIGNATURE = types.void(_VEC, _VEC, _VEC, _VEC)
-JACOBIAN_SIGNATURE = types.void(_VEC, _VEC, _VEC, _MAT)
-PROJECT_SIGNATURE = types.void(_VEC, _VEC, _VEC)
-CHECK_SIGNATURE = _VERDICT(_VEC, _VEC)
-STEP_CHECK_SIGNATURE = _VERDICT(_VEC, _VEC, types.float64, _VEC)
+N_INPUTS = 3  #: command, road elevation, road rate
 
 
 @njit(cache=True)
@@ -128,10 +118,14 @@ def lu_solve(lu: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
         b[i] = s / lu[i, i]
 
 
-@njit(cache=True)
-def _assemble_step_matrix(jac, y, u, h, p, w) -> None:
+# --- templates: the model's functions and arrays, and these, are bound per model -------
+# (rhs, jac, project, check, step_check, ERROR_SCALE and the plan L_PTR, L_ROWS, U_PTR,
+# U_COLS: kernel_template.instantiate)
+
+
+def _assemble_step_matrix(y, u, h, p, w) -> None:
     n = y.size
-    jac(y, u, p, w)
+    jac(y, u, p, w)  # noqa: F821
     gh = GAMMA * h
     for i in range(n):
         for j in range(n):
@@ -139,16 +133,15 @@ def _assemble_step_matrix(jac, y, u, h, p, w) -> None:
         w[i, i] += 1.0
 
 
-@njit(cache=True)
-def factor_step_matrix(jac, y, u, h, p, w, piv, plan) -> int:
+def _factor_step_matrix(y, u, h, p, w, piv) -> int:
     """``w <- LU(I - gamma h J(y, u))``; return how (:data:`FACTOR_SPARSE`, ...).
 
     The sparse no-pivot elimination (:mod:`~suspension.sparse_lu`) first; if a
     pivot is small, the dense factorisation with partial pivoting. The code is
     negative if a diagonal entry of ``gamma h J`` exceeds one (a growth the
     step cannot resolve).
-    """  # fmt: skip
-    _assemble_step_matrix(jac, y, u, h, p, w)
+    """
+    assemble_step_matrix(y, u, h, p, w)  # noqa: F821
     # A state growing faster than the step resolves (gamma h J_ii > 1: a cavitated
     # chamber being refilled, its bulk modulus rising with its pressure) would be
     # damped away by an L-stable step; flag it (negative code) so that it is split.
@@ -157,70 +150,61 @@ def factor_step_matrix(jac, y, u, h, p, w, piv, plan) -> int:
         if w[i, i] < 0.0:
             sign = -1
             break
-    if sparse_lu_factor(w, plan[0], plan[1], plan[2], plan[3]):
+    if sparse_lu_factor(w, L_PTR, L_ROWS, U_PTR, U_COLS):  # noqa: F821
         return sign * FACTOR_SPARSE
-    _assemble_step_matrix(jac, y, u, h, p, w)
+    assemble_step_matrix(y, u, h, p, w)  # noqa: F821
     return sign * FACTOR_DENSE if lu_factor(w, piv) else FACTOR_FAILED
 
 
-@njit(cache=True)
-def step_matrix_solve(w, piv, how, b, plan) -> None:
-    """Solve with the step matrix factored by :func:`factor_step_matrix`, in place."""
+def _step_matrix_solve(w, piv, how, b) -> None:
+    """Solve with the step matrix factored by :func:`_factor_step_matrix`, in place."""
     if abs(how) == FACTOR_SPARSE:
-        sparse_lu_solve(w, plan[0], plan[1], plan[2], plan[3], b)
+        sparse_lu_solve(w, L_PTR, L_ROWS, U_PTR, U_COLS, b)  # noqa: F821
     else:
         lu_solve(w, piv, b)
 
 
-@njit(cache=True)
-def ros2_advance(rhs, y, u, h, p, w, piv, how, k1, k2, tmp, plan) -> None:
+def _ros2_advance(y, u, h, p, w, piv, how, k1, k2, tmp) -> None:
     """Advance ``y`` in place by one ROS2 step with the factored matrix ``w``."""
     n = y.size
-    rhs(y, u, p, k1)
-    step_matrix_solve(w, piv, how, k1, plan)
+    rhs(y, u, p, k1)  # noqa: F821
+    step_matrix_solve(w, piv, how, k1)  # noqa: F821
     for i in range(n):
         tmp[i] = y[i] + h * k1[i]
-    rhs(tmp, u, p, k2)
+    rhs(tmp, u, p, k2)  # noqa: F821
     for i in range(n):
         k2[i] -= 2.0 * k1[i]
-    step_matrix_solve(w, piv, how, k2, plan)
+    step_matrix_solve(w, piv, how, k2)  # noqa: F821
     for i in range(n):
         y[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
 
 
-@njit(cache=True)
-def _ros2_step(m, y, y_old, u, h, p, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
-    """One ROS2 step, projected; the verdict of the model's checks and the error estimate.
-
-    ``m`` is the model: ``(rhs, jac, project, check, step_check, error_scale, plan)``.
-    """
-    rhs, _, project, check, step_check, error_scale, plan = m
+def _ros2_step(y, y_old, u, h, p, w, piv, how, k1, k2, tmp) -> tuple[int, int]:
+    """One ROS2 step, projected; the verdict of the model's checks and the error estimate."""
     if how == FACTOR_FAILED:
         return STATUS_NON_FINITE, -1
-    ros2_advance(rhs, y, u, h, p, w, piv, how, k1, k2, tmp, plan)
-    project(y, u, p)
-    code, sig = check(y, p)
+    ros2_advance(y, u, h, p, w, piv, how, k1, k2, tmp)  # noqa: F821
+    project(y, u, p)  # noqa: F821
+    code, sig = check(y, p)  # noqa: F821
     if code != STATUS_OK:
         return code, sig
     if how < 0:
         return STATUS_STEP_ERROR, -1
-    code, sig = step_check(y, y_old, h, p)
+    code, sig = step_check(y, y_old, h, p)  # noqa: F821
     if code != STATUS_OK:
         return code, sig
     for i in range(y.size):  # y_new - (y_old + h k1) = h (k1 + k2) / 2
-        if abs(0.5 * h * (k1[i] + k2[i])) > error_scale[i]:
+        if abs(0.5 * h * (k1[i] + k2[i])) > ERROR_SCALE[i]:  # noqa: F821
             return STATUS_STEP_ERROR, i
     return STATUS_OK, -1
 
 
-@njit(cache=True)
-def _substep(m, y, u, h, p, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
+def _substep(y, u, h, p, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
     """Cover one step of ``h`` with adaptive shorter ROS2 steps; the verdict of the last.
 
     A sub-step that fails is halved, down to ``h / MAX_SPLIT``, where only a
     state outside physics (not a large error estimate) fails it.
     """
-    jac, plan = m[1], m[6]
     n = y.size
     h_min = h / MAX_SPLIT
     left = h
@@ -230,8 +214,8 @@ def _substep(m, y, u, h, p, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
         dt = min(dt, left)
         for i in range(n):
             y_try[i] = y[i]
-        how = factor_step_matrix(jac, y, u, dt, p, w, piv, plan)
-        code, sig = _ros2_step(m, y, y_try, u, dt, p, w, piv, how, k1, k2, tmp)
+        how = factor_step_matrix(y, u, dt, p, w, piv)  # noqa: F821
+        code, sig = ros2_step(y, y_try, u, dt, p, w, piv, how, k1, k2, tmp)  # noqa: F821
         if code == STATUS_STEP_ERROR and dt <= h_min * (1.0 + 1e-9):
             code = STATUS_OK
         if code == STATUS_OK:
@@ -246,13 +230,8 @@ def _substep(m, y, u, h, p, w, piv, k1, k2, tmp, y_try) -> tuple[int, int]:
     return code, sig
 
 
-@njit(cache=True)
-def _rollout_one(
-    rhs, jac, project, check, step_check, error_scale, l_ptr, l_rows, u_ptr, u_cols,
-    y, command, road_m, road_rate_m_s, p, h, t0, status,
-) -> None:  # fmt: skip
-    plan = (l_ptr, l_rows, u_ptr, u_cols)
-    m = (rhs, jac, project, check, step_check, error_scale, plan)
+def _rollout_one(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
+    """Advance one car by ``road_m.size`` steps; its status row on failure."""
     n = y.size
     w = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
@@ -262,7 +241,7 @@ def _rollout_one(
     y_start = np.empty(n)
     u = np.empty(N_INPUTS)
     u[0] = command
-    code, sig = check(y, p)
+    code, sig = check(y, p)  # noqa: F821
     if code != STATUS_OK:  # handed a state already outside the physical range
         set_status(status, code, sig, t0)
         return
@@ -271,10 +250,10 @@ def _rollout_one(
         u[2] = road_rate_m_s[k]
         # A fresh Jacobian every step: reusing it (a W-method) is unstable for the
         # valve, the friction bristles' stiffness changing with velocity.
-        how = factor_step_matrix(jac, y, u, h, p, w, piv, plan)
+        how = factor_step_matrix(y, u, h, p, w, piv)  # noqa: F821
         for i in range(n):
             y_start[i] = y[i]
-        code, sig = _ros2_step(m, y, y_start, u, h, p, w, piv, how, k1, k2, tmp)
+        code, sig = ros2_step(y, y_start, u, h, p, w, piv, how, k1, k2, tmp)  # noqa: F821
         if code != STATUS_OK:
             # The step left physics or its error estimate is too large (a poppet
             # striking its seat inside the step, say): cover it with shorter
@@ -282,74 +261,55 @@ def _rollout_one(
             # own Jacobian, down to h / MAX_SPLIT.
             for i in range(n):
                 y[i] = y_start[i]
-            code, sig = _substep(m, y, u, h, p, w, piv, k1, k2, tmp, y_start)
+            code, sig = substep(y, u, h, p, w, piv, k1, k2, tmp, y_start)  # noqa: F821
         if code != STATUS_OK:
             set_status(status, code, sig, t0 + (k + 1) * h)
             return
 
 
-_IDX = types.int64[::1]
-#: The model as the kernels take it, spread out (a parallel loop takes no tuple of arrays):
-#: rhs, jac, project, check, step_check, error_scale and the plan's four index arrays.
-_MODEL = (
-    types.FunctionType(RHS_SIGNATURE),
-    types.FunctionType(JACOBIAN_SIGNATURE),
-    types.FunctionType(PROJECT_SIGNATURE),
-    types.FunctionType(CHECK_SIGNATURE),
-    types.FunctionType(STEP_CHECK_SIGNATURE),
-    _VEC, _IDX, _IDX, _IDX, _IDX,
-)  # fmt: skip
-_ROLLOUT_SIGNATURE = types.void(*_MODEL, _MAT, _VEC, _MAT, _MAT, _MAT, types.float64, _VEC, _MAT)
+def _ros2_rollout_batch(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
+    """Every OK car, over numba's threads."""
+    for b in prange(y.shape[0]):
+        if status[b, STATUS_CODE] == STATUS_OK:
+            rollout_one(  # noqa: F821
+                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
+            )
 
 
-@functools.lru_cache(maxsize=1)
-def ros2_kernels():
-    """Compile (or load) the kernels of :func:`_ros2_kernels` (numba's feature note muted)."""
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
-        return _ros2_kernels()
+def _ros2_rollout_serial(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
+    """Every OK car, on the calling thread."""
+    for b in range(y.shape[0]):
+        if status[b, STATUS_CODE] == STATUS_OK:
+            rollout_one(  # noqa: F821
+                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
+            )
 
 
-def _ros2_kernels():
-    """``(batch, serial)``: the ROS2 rollout over cars, threaded and on the calling thread.
+_TEMPLATES = [
+    _assemble_step_matrix, _factor_step_matrix, _step_matrix_solve, _ros2_advance, _ros2_step,
+    _substep, _rollout_one, _ros2_rollout_batch, _ros2_rollout_serial,
+]  # fmt: skip
 
-    Both ``f(*spread(model), y, command, road_m, road_rate_m_s, p, h, t0, status)``
-    with ``model = (rhs, jac, project, check, step_check, error_scale, plan)``
-    (module docstring; :func:`spread` lays it out as arguments), ``y`` (B, n)
-    advanced in place by ``road_m.shape[1]`` steps of ``h`` seconds (the road
-    at each step's midpoint), ``command`` (B,) held,
-    ``p`` (B, n_p), ``t0`` (B,) each car's time and ``status`` (B, 3). Cars
-    with a nonzero status are skipped. Compiled (or loaded from numba's cache)
-    on the first call.
+
+@functools.cache
+def ros2_kernels(tag: str, rhs: Callable, jac: Callable, project: Callable, check: Callable,
+                 step_check: Callable, error_scale: tuple, plan: tuple):  # fmt: skip
+    """``(batch, serial)``: the ROS2 rollout of one model, threaded and on the calling thread.
+
+    Both ``f(y, command, road_m, road_rate_m_s, p, h, t0, status)`` with ``y``
+    (B, n) advanced in place by ``road_m.shape[1]`` steps of ``h`` seconds (the
+    road at each step's midpoint), ``command`` (B,) held, ``p`` (B, n_p),
+    ``t0`` (B,) each car's time and ``status`` (B, 3). Cars with a nonzero
+    status are skipped. ``tag`` names the model (a Python identifier);
+    ``error_scale`` and the four index arrays of ``plan`` are given as tuples
+    (hashable: the kernels are cached per model). Compiled (or loaded from
+    numba's cache) on the first call.
     """
-
-    @njit(_ROLLOUT_SIGNATURE, cache=True, parallel=True)
-    def ros2_rollout_batch(
-        rhs, jac, project, check, step_check, error_scale, l_ptr, l_rows, u_ptr, u_cols,
-        y, command, road_m, road_rate_m_s, p, h, t0, status,
-    ):  # fmt: skip
-        for b in prange(y.shape[0]):
-            if status[b, STATUS_CODE] == STATUS_OK:
-                _rollout_one(rhs, jac, project, check, step_check, error_scale, l_ptr, l_rows,
-                             u_ptr, u_cols, y[b], command[b], road_m[b], road_rate_m_s[b], p[b],
-                             h, t0[b], status[b])  # fmt: skip
-
-    @njit(_ROLLOUT_SIGNATURE, cache=True)
-    def ros2_rollout_serial(
-        rhs, jac, project, check, step_check, error_scale, l_ptr, l_rows, u_ptr, u_cols,
-        y, command, road_m, road_rate_m_s, p, h, t0, status,
-    ):  # fmt: skip
-        for b in range(y.shape[0]):
-            if status[b, STATUS_CODE] == STATUS_OK:
-                _rollout_one(rhs, jac, project, check, step_check, error_scale, l_ptr, l_rows,
-                             u_ptr, u_cols, y[b], command[b], road_m[b], road_rate_m_s[b], p[b],
-                             h, t0[b], status[b])  # fmt: skip
-
-    return ros2_rollout_batch, ros2_rollout_serial
-
-
-def spread(model: tuple) -> tuple:
-    """``(rhs, jac, project, check, step_check, error_scale, plan)`` as the kernels' arguments."""
-    *functions, error_scale, plan = model
-    return (*functions, np.ascontiguousarray(error_scale, dtype=float),
-            *(np.ascontiguousarray(a, dtype=np.int64) for a in plan))  # fmt: skip
+    bindings = {
+        "rhs": rhs, "jac": jac, "project": project, "check": check, "step_check": step_check,
+        "ERROR_SCALE": np.array(error_scale, dtype=float),
+    }  # fmt: skip
+    for name, idx in zip(("L_PTR", "L_ROWS", "U_PTR", "U_COLS"), plan, strict=True):
+        bindings[name] = np.array(idx, dtype=np.int64)
+    k = instantiate(_TEMPLATES, bindings, tag, parallel=frozenset({"ros2_rollout_batch"}))
+    return k["ros2_rollout_batch"], k["ros2_rollout_serial"]

@@ -3,10 +3,9 @@
 On a shared machine a threaded kernel can be many times slower than one
 thread: each control period is a fork-join over numba's threads, and when
 another process (torch training beside the env, a second job) holds a core,
-the join waits for a descheduled thread's next time slice. Measured on 2
-cores with two CPU-bound processes beside it, numba's OpenMP layer stepped
-the reduced env at N = 256 at 16 000 steps/s against 345 000 on one thread.
-No fixed choice is right on both an idle and a busy machine, so
+the join waits for a descheduled thread's next time slice (the README gives
+the measured figures: a factor of twenty for the reduced env at N = 256). No
+fixed choice is right on both an idle and a busy machine, so
 :class:`AdaptiveThreads` measures: it runs the mode it holds, times every
 call, and now and then times one call of the other mode; it switches when the
 other is faster by :data:`SWITCH_MARGIN`. A probe that loses doubles the

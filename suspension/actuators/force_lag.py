@@ -17,7 +17,8 @@ With ``bandwidth_Hz=None`` the lag vanishes (:mod:`~suspension.actuators.ideal_f
 
 States (:data:`FORCE_STATES`): the actuator force (N), the gas volume (m^3),
 the body's and the wheel's position and velocity (m, m/s) from the static
-equilibrium. Integrated by the generic RK4 kernel (:mod:`suspension.rk4`).
+equilibrium. Integrated by the generic RK4 stepper (:mod:`suspension.rk4`), compiled for these
+functions.
 Command: the force, N, in ``[-F_max, F_max]``.
 """
 
@@ -206,13 +207,13 @@ class ForceLag(Actuator):
         first_use("compiling the RK4 kernels", 6, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels()
-        kernel = one_thread if serial else batch
-        kernel(force_lag_rhs, force_lag_project, no_finish, y, command, road_m, road_rate_m_s,
-               packed[0], h, t0, status)  # fmt: skip
+        batch, one_thread = rk4_kernels("force_lag", force_lag_rhs, force_lag_project, no_finish)
+        (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
+                                          status)  # fmt: skip
 
     def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
-        outputs_kernel()(force_lag_outputs, y, command, road_m, road_rate_m_s, packed[0], out)
+        outputs_kernel("force_lag", force_lag_outputs)(y, command, road_m, road_rate_m_s,
+                                                       packed[0], out)  # fmt: skip
 
     def state_scale(self) -> np.ndarray:
         s = np.ones(len(FX))

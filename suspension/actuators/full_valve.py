@@ -16,11 +16,10 @@ from numba import njit, prange
 
 from ..first_use import first_use
 from ..fixed_step import DEFAULT_PHYSICS_STEP_S
-from ..integrator import NV, full_valve_model, pack_full_params
+from ..integrator import NV, full_valve_kernels, pack_full_params
 from ..kernel_status import empty_status
 from ..plant import N_INPUTS, PlantParams, U, X, Y, pack_plant_params, plant_outputs, state_names
 from ..plant_model import Plant
-from ..ros2 import ros2_kernels
 from ..valve_model import VX
 from .base import Actuator, Command, ForceMap
 from .valve_force_map import ValveForceMap
@@ -99,9 +98,9 @@ class FullValve(Actuator):
         first_use("compiling full_valve kernels", 20, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = ros2_kernels()
+        batch, one_thread = full_valve_kernels()
         kernel = one_thread if serial else batch
-        kernel(*full_valve_model(), y, command, road_m, road_rate_m_s, packed[0], h, t0, status)
+        kernel(y, command, road_m, road_rate_m_s, packed[0], h, t0, status)
 
     def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
         kernel = full_outputs_serial if serial else full_outputs_batch

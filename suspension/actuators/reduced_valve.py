@@ -129,10 +129,10 @@ class ReducedValve(Actuator):
         first_use("compiling reduced_valve kernels", 8, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels()
-        (one_thread if serial else batch)(reduced_model_rhs, reduced_model_project,
-                                          reduced_model_finish, y, command, road_m,
-                                          road_rate_m_s, packed[0], h, t0, status)  # fmt: skip
+        batch, one_thread = rk4_kernels("reduced_valve", reduced_model_rhs, reduced_model_project,
+                                        reduced_model_finish)  # fmt: skip
+        (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
+                                          status)  # fmt: skip
 
     def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
         kernel = reduced_outputs_serial if serial else reduced_outputs_batch

@@ -124,6 +124,48 @@ def run_batched(plant: Plant, actuator: str, n_cars: int, road: Road, duration_s
     return n_cars * n * CONTROL_PERIOD_S / wall
 
 
+def _env_cases(n: int = 256):
+    """The two env cases, made, reset and stepped once: ``(env, action, venv, actions)``.
+
+    The full-model scalar env with the action of the static current, and the
+    batched env with the reduced model at ``n`` cars.
+    """
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    env = gym.make("ActiveSuspension-v0", actuator="full_valve").unwrapped
+    env.reset(seed=0)
+    a = env.core.command.to_action(env.core.rest_command[:1]).astype(np.float32)
+    venv = gym.make_vec(
+        "ActiveSuspension-v0", num_envs=n, vectorization_mode="vector_entry_point",
+        actuator="reduced_valve",
+    )  # fmt: skip
+    venv.reset(seed=0)
+    actions = np.zeros((n, 1))
+    env.step(a)
+    venv.step(actions)
+    return env, a, venv, actions
+
+
+def _scalar_rate(env, a, n_steps: int) -> float:
+    """Simulated seconds per wall second of ``n_steps`` steps of the scalar env."""
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    return n_steps * env.config.control_period_s / (time.perf_counter() - t0)
+
+
+def _batched_rate(venv, actions, n_steps: int) -> float:
+    """Env steps per wall second of ``n_steps`` steps of the batched env."""
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        venv.step(actions)
+    return actions.shape[0] * n_steps / (time.perf_counter() - t0)
+
+
 def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
     """The environments' own rates at the default control period (10 ms).
 
@@ -134,37 +176,9 @@ def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
     fastest run is the one least disturbed). Episodes end and reset inside
     the runs.
     """
-    import gymnasium as gym
-
-    import envs  # noqa: F401
-
-    env = gym.make("ActiveSuspension-v0", actuator="full_valve").unwrapped
-    env.reset(seed=0)
-    a = env.core.command.to_action(env.core.rest_command[:1]).astype(np.float32)
-    env.step(a)
-    scalar = 0.0
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        for _ in range(n_steps_scalar):
-            _, _, term, trunc, _ = env.step(a)
-            if term or trunc:
-                env.reset()
-        rate = n_steps_scalar * env.config.control_period_s / (time.perf_counter() - t0)
-        scalar = max(scalar, rate)
-    n = 256
-    venv = gym.make_vec(
-        "ActiveSuspension-v0", num_envs=n, vectorization_mode="vector_entry_point",
-        actuator="reduced_valve",
-    )  # fmt: skip
-    venv.reset(seed=0)
-    actions = np.zeros((n, 1))
-    venv.step(actions)
-    batched = 0.0
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        for _ in range(n_steps_batched):
-            venv.step(actions)
-        batched = max(batched, n * n_steps_batched / (time.perf_counter() - t0))
+    env, a, venv, actions = _env_cases()
+    scalar = max(_scalar_rate(env, a, n_steps_scalar) for _ in range(REPEATS))
+    batched = max(_batched_rate(venv, actions, n_steps_batched) for _ in range(REPEATS))
     return {"full_scalar_sim_s_per_s": scalar, "reduced_n256_steps_per_s": batched}
 
 
@@ -186,24 +200,11 @@ def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
     the best of its rounds. ``*_ratio`` is the first over the second: at least
     0.5 means the threaded kernels degrade gracefully on a busy machine.
     """
-    import gymnasium as gym
     import numba
 
-    import envs  # noqa: F401
     from suspension.thread_policy import AdaptiveThreads
 
-    env = gym.make("ActiveSuspension-v0", actuator="full_valve").unwrapped
-    env.reset(seed=0)
-    a = env.core.command.to_action(env.core.rest_command[:1]).astype(np.float32)
-    n = 256
-    venv = gym.make_vec(
-        "ActiveSuspension-v0", num_envs=n, vectorization_mode="vector_entry_point",
-        actuator="reduced_valve",
-    )  # fmt: skip
-    venv.reset(seed=0)
-    actions = np.zeros((n, 1))
-    env.step(a)
-    venv.step(actions)
+    env, a, venv, actions = _env_cases()
     threads = numba.get_num_threads()
     best = {"default": [0.0, 0.0], "one_thread": [0.0, 0.0]}
     procs = _busy_processes(n_load)
@@ -213,16 +214,8 @@ def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
             for mode in ("default", "one_thread"):
                 numba.set_num_threads(1 if mode == "one_thread" else threads)
                 venv.unwrapped.core.sim.threads = AdaptiveThreads()
-                t0 = time.perf_counter()
-                for _ in range(100):
-                    _, _, term, trunc, _ = env.step(a)
-                    if term or trunc:
-                        env.reset()
-                scalar = 100 * env.config.control_period_s / (time.perf_counter() - t0)
-                t0 = time.perf_counter()
-                for _ in range(300):
-                    venv.step(actions)
-                batched = n * 300 / (time.perf_counter() - t0)
+                scalar = _scalar_rate(env, a, 100)
+                batched = _batched_rate(venv, actions, 300)
                 b = best[mode]
                 b[0], b[1] = max(b[0], scalar), max(b[1], batched)
     finally:

@@ -197,7 +197,7 @@ def full_valve_kernels(plan: tuple | None = None) -> tuple:
     scale and the step matrix's plan (:func:`step_matrix_plan` unless given).
     """
     plan = step_matrix_plan() if plan is None else plan
-    return ros2_kernels("full_valve", full_rhs, full_jacobian, full_project, full_check,
+    return ros2_kernels("ros2_full_valve", full_rhs, full_jacobian, full_project, full_check,
                         full_step_check, tuple(STEP_ERROR_SCALE),
                         tuple(tuple(int(i) for i in a) for a in plan))  # fmt: skip
 

@@ -21,7 +21,9 @@ from __future__ import annotations
 import types as pytypes
 from collections.abc import Callable
 
-from numba import njit
+from numba import njit, prange
+
+from .kernel_status import STATUS_CODE, STATUS_OK
 
 
 def instantiate(
@@ -45,7 +47,9 @@ def instantiate(
     """
     if not tag.isidentifier():
         raise ValueError(f"tag must be a Python identifier, got {tag!r}")
-    namespace = dict(templates[0].__globals__)
+    namespace: dict = {}
+    for fn in templates:  # each template sees its own module's names
+        namespace.update(fn.__globals__)
     namespace.update(bindings)
     out: dict[str, object] = {}
     for fn in templates:
@@ -57,3 +61,30 @@ def instantiate(
         out[key] = njit(cache=True, parallel=key in parallel)(copy)
         namespace[key] = out[key]  # the other copies call this one
     return out
+
+
+# --- templates shared by every stepper: the loop over cars around ``rollout_one`` -------
+
+
+def _rollout_batch(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
+    """Every OK car, over numba's threads (``rollout_one`` bound per stepper and model)."""
+    for b in prange(y.shape[0]):
+        if status[b, STATUS_CODE] == STATUS_OK:
+            rollout_one(  # noqa: F821
+                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
+            )
+
+
+def _rollout_serial(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
+    """Every OK car, on the calling thread."""
+    for b in range(y.shape[0]):
+        if status[b, STATUS_CODE] == STATUS_OK:
+            rollout_one(  # noqa: F821
+                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
+            )
+
+
+#: The loops over cars: add to a stepper's templates; they call its ``rollout_one``.
+ROLLOUT_LOOPS = [_rollout_batch, _rollout_serial]
+#: Of those, the one compiled with ``parallel=True``.
+PARALLEL_LOOP = frozenset({"rollout_batch"})

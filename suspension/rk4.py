@@ -35,10 +35,10 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from .kernel_status import STATUS_CODE, STATUS_NON_FINITE, STATUS_OK, set_status
-from .kernel_template import instantiate
+from .kernel_status import STATUS_NON_FINITE, STATUS_OK, set_status
+from .kernel_template import PARALLEL_LOOP, ROLLOUT_LOOPS, instantiate
 
 N_INPUTS = 4  #: command, road elevation, road rate, step
 
@@ -54,10 +54,10 @@ def no_finish(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> tuple[int, int]:
     return STATUS_OK, -1
 
 
-# --- templates: ``rhs``, ``project``, ``finish`` and ``rk4_one`` are bound per model -----
+# --- templates: ``rhs``, ``project``, ``finish`` are bound per model ---------------------
 
 
-def _rk4_one(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
+def _rollout_one(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
     """Advance one car by ``(road_m.size - 1) / 2`` steps; its status row on failure."""
     n = y.size
     k1 = np.zeros(n)
@@ -101,24 +101,6 @@ def _rk4_one(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
         set_status(status, code, slot, t0 + n_steps * h)
 
 
-def _rk4_rollout_batch(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
-    """Every OK car, over numba's threads."""
-    for b in prange(y.shape[0]):
-        if status[b, STATUS_CODE] == STATUS_OK:
-            rk4_one(  # noqa: F821
-                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
-            )
-
-
-def _rk4_rollout_serial(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
-    """Every OK car, on the calling thread."""
-    for b in range(y.shape[0]):
-        if status[b, STATUS_CODE] == STATUS_OK:
-            rk4_one(  # noqa: F821
-                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
-            )
-
-
 def _outputs_serial(y, command, road_m, road_rate_m_s, p, out) -> None:
     """``outputs(y[b], u, p[b], out[b])`` for every car, on the calling thread."""
     u = np.zeros(N_INPUTS)
@@ -142,10 +124,10 @@ def rk4_kernels(tag: str, rhs: Callable, project: Callable, finish: Callable):
     ``tag`` names the model (a Python identifier); compiled (or loaded from
     numba's cache) on the first call.
     """
-    k = instantiate([_rk4_one, _rk4_rollout_batch, _rk4_rollout_serial],
-                    {"rhs": rhs, "project": project, "finish": finish}, tag,
-                    parallel=frozenset({"rk4_rollout_batch"}))  # fmt: skip
-    return k["rk4_rollout_batch"], k["rk4_rollout_serial"]
+    k = instantiate([_rollout_one, *ROLLOUT_LOOPS],
+                    {"rhs": rhs, "project": project, "finish": finish}, f"rk4_{tag}",
+                    parallel=PARALLEL_LOOP)  # fmt: skip
+    return k["rollout_batch"], k["rollout_serial"]
 
 
 @functools.cache

@@ -46,16 +46,15 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .kernel_status import (
-    STATUS_CODE,
     STATUS_NON_FINITE,
     STATUS_OK,
     STATUS_STEP_ERROR,
     set_status,
 )
-from .kernel_template import instantiate
+from .kernel_template import PARALLEL_LOOP, ROLLOUT_LOOPS, instantiate
 from .sparse_lu import sparse_lu_factor, sparse_lu_solve
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
@@ -267,27 +266,9 @@ def _rollout_one(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
             return
 
 
-def _ros2_rollout_batch(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
-    """Every OK car, over numba's threads."""
-    for b in prange(y.shape[0]):
-        if status[b, STATUS_CODE] == STATUS_OK:
-            rollout_one(  # noqa: F821
-                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
-            )
-
-
-def _ros2_rollout_serial(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
-    """Every OK car, on the calling thread."""
-    for b in range(y.shape[0]):
-        if status[b, STATUS_CODE] == STATUS_OK:
-            rollout_one(  # noqa: F821
-                y[b], command[b], road_m[b], road_rate_m_s[b], p[b], h, t0[b], status[b]
-            )
-
-
 _TEMPLATES = [
     _assemble_step_matrix, _factor_step_matrix, _step_matrix_solve, _ros2_advance, _ros2_step,
-    _substep, _rollout_one, _ros2_rollout_batch, _ros2_rollout_serial,
+    _substep, _rollout_one, *ROLLOUT_LOOPS,
 ]  # fmt: skip
 
 
@@ -311,5 +292,5 @@ def ros2_kernels(tag: str, rhs: Callable, jac: Callable, project: Callable, chec
     }  # fmt: skip
     for name, idx in zip(("L_PTR", "L_ROWS", "U_PTR", "U_COLS"), plan, strict=True):
         bindings[name] = np.array(idx, dtype=np.int64)
-    k = instantiate(_TEMPLATES, bindings, tag, parallel=frozenset({"ros2_rollout_batch"}))
-    return k["ros2_rollout_batch"], k["ros2_rollout_serial"]
+    k = instantiate(_TEMPLATES, bindings, tag, parallel=PARALLEL_LOOP)
+    return k["rollout_batch"], k["rollout_serial"]

@@ -25,15 +25,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from benchmarks._cli import parser, write_json
-from suspension.frequency_response import (
+from suspension.vehicle.frequency_response import (
     TRANSMISSIBILITY_OUTPUTS,
     linear_gains,
     modal_frequencies,
     nonlinear_transmissibility,
     pressure_regulation,
 )
-from suspension.linearize import linearize
-from suspension.plant_model import Plant
+from suspension.vehicle.linearize import linearize
+from suspension.vehicle.plant_model import Plant
 
 SINE_FREQUENCIES_HZ = (
     0.5,

@@ -39,8 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from suspension.actuators import ACTUATORS, make_actuator
-from suspension.car_file import car_to_dict, load_car
-from suspension.plant import PlantParams
+from suspension.vehicle.car_file import car_to_dict, load_car
+from suspension.vehicle.plant import PlantParams
 
 SCHEMA = "suspension-testbed/ride-comfort/1"
 METRIC_KEYS = ("accel_rms_m_s2", "accel_wk_rms_m_s2", "accel_band_rms_m_s2", "travel_rms_m",
@@ -116,7 +116,7 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
               car=None, progress: Progress | None = None) -> tuple[list[dict], dict]:  # fmt: skip
     """Run every scenario on one actuator; return the runs and the traces kept for the figures.
 
-    ``car`` is a :class:`~suspension.plant.PlantParams` (the default corner if None).
+    ``car`` is a :class:`~suspension.vehicle.plant.PlantParams` (the default corner if None).
     """
     from controllers.evaluation import metrics, run
     from envs.config import EnvConfig
@@ -506,7 +506,7 @@ def main(argv: list[str] | None = None) -> Path:
         "--car",
         type=Path,
         default=None,
-        help="a car file (.json or .toml: see suspension.car_file); default: the default corner",
+        help="a car file (.json or .toml: see suspension.vehicle.car_file); default corner",
     )
     ap.add_argument("--valve-model", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, default=None, help="output folder (reports/<timestamp>)")

@@ -35,10 +35,10 @@ import time
 import numpy as np
 
 from benchmarks._cli import parser, write_json
-from suspension.plant import Y
-from suspension.plant_model import Plant
 from suspension.road import FadeIn, RandomRoad, Road
 from suspension.simulator import BatchSimulator
+from suspension.vehicle.plant import Y
+from suspension.vehicle.plant_model import Plant
 
 DURATION_S = 10.0
 SPEED_M_S = 20.0
@@ -194,7 +194,7 @@ def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
     """The env rates of :func:`env_rates` with ``n_load`` CPU-bound processes beside them.
 
     Each case is run as the library runs it (numba's threads, the kernel
-    chosen by :class:`~suspension.thread_policy.AdaptiveThreads`) and with one
+    chosen by :class:`~suspension.numerics.thread_policy.AdaptiveThreads`) and with one
     numba thread (``numba.set_num_threads(1)``), the two alternated ``rounds``
     times under the same load so that both meet the same machine; each rate is
     the best of its rounds. ``*_ratio`` is the first over the second: at least
@@ -202,7 +202,7 @@ def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
     """
     import numba
 
-    from suspension.thread_policy import AdaptiveThreads
+    from suspension.numerics.thread_policy import AdaptiveThreads
 
     env, a, venv, actions = _env_cases()
     threads = numba.get_num_threads()

@@ -21,13 +21,13 @@ import time
 import numpy as np
 
 from benchmarks._cli import parser, write_json
-from suspension.plotting import (
+from suspension.rig.experiments import static_characteristic, step_response
+from suspension.rig.plotting import (
     plot_static_characteristic,
     plot_step_displacements,
     plot_step_pressures,
 )
-from suspension.test_rig import RigParams, ValveTestRig
-from suspension.valve_experiments import static_characteristic, step_response
+from suspension.rig.test_rig import RigParams, ValveTestRig
 
 #: The paper's figures, and the band each model figure must fall in (issue 2).
 PAPER = {

@@ -22,7 +22,7 @@ import numpy as np
 from envs.config import EnvConfig
 from envs.observation import OBS_SLOT, PRESSURE_SCALE_PA, SENSOR_SCALES
 from suspension.actuators import Command, ForceMap, make_actuator
-from suspension.plant import PlantParams
+from suspension.vehicle.plant import PlantParams
 
 
 @dataclass

@@ -4,14 +4,14 @@
 
 Linearising the full plant at rest puts the spool in its overlap: the lands
 are closed and the current has no small-signal path to the strut (README).
-The design model is therefore the reduced valve (:mod:`~suspension.reduced_valve`,
+The design model is therefore the reduced valve (:mod:`~suspension.reduced.valve`,
 derived from the full model) linearised in its *regulating* regime, with the
 spool at rest where it holds a typical pressure error ``e_typ`` (a land open,
 past the overlap): its static pressure-flow law by the secant through
 ``e_typ`` instead of its slope at zero, and the spool's regulation as a
 first-order lag ``tau_s`` of the error its position stands for (the
 reduced spool linearised at that position:
-:meth:`~suspension.reduced_valve.ReducedValveParams.regulation_time_constant_s`,
+:meth:`~suspension.reduced.valve.ReducedValveParams.regulation_time_constant_s`,
 about 1 ms).
 
 States, in the road's frame so that the road velocity ``w`` is the only
@@ -45,8 +45,8 @@ import numpy as np
 
 from suspension.actuators import Actuator
 from suspension.fluid import P_ATM_PA
-from suspension.plant import PlantParams, pack_plant_params
-from suspension.reduced_valve import ReducedValveParams
+from suspension.reduced.valve import ReducedValveParams
+from suspension.vehicle.plant import PlantParams, pack_plant_params
 
 STATES = ("dI", "e", "dV_gas", "travel", "v_body", "tyre_defl", "v_wheel")
 FORCE_STATES = ("dF", "travel", "v_body", "tyre_defl", "v_wheel")

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from suspension.plant import Y
+from suspension.vehicle.plant import Y
 
 from .config import EnvConfig
 from .core import OBS_CLIP, SuspensionBatch

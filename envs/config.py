@@ -15,9 +15,9 @@ from typing import Any
 
 from suspension import _validate as v
 from suspension.actuators import ACTUATORS, Actuator, make_actuator
-from suspension.car_file import load_car
-from suspension.plant import PlantParams
 from suspension.road import ISO8608_CLASSES, ROADS, Road
+from suspension.vehicle.car_file import load_car
+from suspension.vehicle.plant import PlantParams
 
 #: Default reward weights: each term is dimensionless (see envs/core.py).
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
@@ -40,7 +40,7 @@ class EnvConfig:
         object (for its parameters, e.g. ``ForceLag(bandwidth_Hz=5.0)``).
     car : PlantParams, str or Path
         The car (strut, quarter car, supply), or a JSON/TOML file of one
-        (:mod:`suspension.car_file`); the default corner by default. The
+        (:mod:`suspension.vehicle.car_file`); the default corner by default. The
         randomised fleet is drawn around it.
     road : str, Road or dict
         ``"random"``: an ISO 8608 road of a class drawn from ``road_classes``

@@ -33,9 +33,9 @@ from numba import njit
 
 from suspension.actuators import make_actuator
 from suspension.metrics import WK_PARAMS, _wk_analog
-from suspension.plant import PlantParams, Y
 from suspension.road import FadeIn, RandomRoad, Road, make_road
 from suspension.simulator import BatchSimulator
+from suspension.vehicle.plant import PlantParams, Y
 
 from .config import EnvConfig
 from .observation import (  # noqa: F401 (re-exported: the engine's observation contract)

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from scipy import signal as sps
 
-from . import _validate as v
+from suspension import _validate as v
 
 #: Wk parameters (ISO 2631-1:1997 Table A.2): band limits, a-v transition, upward step.
 WK_PARAMS = {

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from . import _validate as v
+from suspension import _validate as v
 
 ISO8608_CLASSES = "ABCDEFGH"
 #: Reference spatial frequency of ISO 8608, cycles/m.

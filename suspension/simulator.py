@@ -14,11 +14,11 @@ import time
 
 import numpy as np
 
-from .actuators import Actuator, make_actuator
-from .fixed_step import substeps
-from .kernel_status import describe_status, empty_status
-from .plant import N_OUTPUTS, PlantParams
-from .thread_policy import AdaptiveThreads
+from suspension.actuators import Actuator, make_actuator
+from suspension.numerics.kernel_status import describe_status, empty_status
+from suspension.numerics.thread_policy import AdaptiveThreads
+from suspension.vehicle.fixed_step import substeps
+from suspension.vehicle.plant import N_OUTPUTS, PlantParams
 
 #: Fewer cars than this run on the calling thread (the same per-car code, no thread start-up).
 SERIAL_BELOW = 2
@@ -56,7 +56,7 @@ class BatchSimulator:
     Notes
     -----
     A batch of cars runs on numba's threads or on the calling thread,
-    whichever measures faster on this machine now (:mod:`~suspension.thread_policy`;
+    whichever measures faster on this machine now (:mod:`~suspension.numerics.thread_policy`;
     ``SUSPENSION_THREADING`` overrides it); one car always on the calling thread.
     """
 
@@ -157,7 +157,7 @@ class BatchSimulator:
         self.t += self.control_period_s
 
     def outputs(self, command: np.ndarray, road_m: np.ndarray, road_rate_m_s: np.ndarray):
-        """Measured outputs (B, N_OUTPUTS), slots :class:`~suspension.plant.Y`, at the cars' now."""
+        """Outputs (B, N_OUTPUTS) now, slots :class:`~suspension.vehicle.plant.Y`."""
         cmd = _as_array(command, (self.n_cars,))
         z = _as_array(road_m, (self.n_cars,))
         dz = _as_array(road_rate_m_s, (self.n_cars,))

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from suspension.test_rig import ValveTestRig
+from suspension.rig.test_rig import ValveTestRig
 
 
 @pytest.fixture(scope="session")

@@ -8,9 +8,9 @@ import pytest
 from suspension.actuators import ACTUATORS, make_actuator
 from suspension.actuators.force_lag import FX, ForceLag
 from suspension.fluid import P_ATM_PA
-from suspension.plant import PlantParams, Y
 from suspension.road import FadeIn, Sinusoid
 from suspension.simulator import BatchSimulator
+from suspension.vehicle.plant import PlantParams, Y
 
 
 def closed_form_skyhook_transmissibility(car: PlantParams, c_sky: float, f_Hz: np.ndarray):

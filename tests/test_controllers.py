@@ -11,8 +11,8 @@ from controllers.evaluation import score
 from envs.config import EnvConfig
 from suspension.actuators import ACTUATORS
 from suspension.actuators.valve_force_map import ValveForceMap
-from suspension.plant import PlantParams
-from suspension.reduced_valve import ReducedValveParams
+from suspension.reduced.valve import ReducedValveParams
+from suspension.vehicle.plant import PlantParams
 
 REDUCED_C = {"actuator": "reduced_valve", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
 

@@ -257,7 +257,7 @@ def test_ppo_trains_saves_reloads_and_runs_on_the_batched_reduced_env(tmp_path):
 def test_full_state_of_the_reduced_env_keeps_its_valve_states_unsaturated():
     """The spool position and the pilot's play centre are scaled to their own ranges."""
     from envs.core import N_SENSOR_OBS, OBS_CLIP
-    from suspension.reduced_plant import PILOT_PLAY, SPOOL
+    from suspension.reduced.plant import PILOT_PLAY, SPOOL
 
     env = ActiveSuspensionEnv(actuator="reduced_valve", full_state=True, road_classes=("D",),
                               speed_range_m_s=(20.0, 20.0), episode_s=2.0)  # fmt: skip
@@ -276,8 +276,8 @@ def test_full_state_of_the_reduced_env_keeps_its_valve_states_unsaturated():
 def test_a_car_file_reaches_the_env_and_the_fleet_is_drawn_around_it(tmp_path):
     import dataclasses
 
-    from suspension.car_file import load_car, save_car
-    from suspension.plant import PlantParams
+    from suspension.vehicle.car_file import load_car, save_car
+    from suspension.vehicle.plant import PlantParams
 
     default = PlantParams()
     heavy = dataclasses.replace(default, car=dataclasses.replace(default.car, sprung_mass_kg=480.0))
@@ -309,7 +309,7 @@ def test_a_car_file_reaches_the_env_and_the_fleet_is_drawn_around_it(tmp_path):
 @pytest.mark.parametrize("actuator", ACTUATORS)
 def test_the_action_spans_each_actuators_command_range(actuator):
     from suspension.actuators import make_actuator
-    from suspension.plant import PlantParams
+    from suspension.vehicle.plant import PlantParams
 
     cmd = make_actuator(actuator).command(PlantParams())
     env = make(actuator=actuator, episode_s=0.5)

@@ -5,14 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from suspension.fixed_step import (
+from suspension.road import Bump, FadeIn, RandomRoad, Sinusoid
+from suspension.valve.model import VX
+from suspension.vehicle.fixed_step import (
     DEFAULT_PHYSICS_STEP_S,
     SimulationDivergedError,
     road_samples,
     rollout,
     substeps,
 )
-from suspension.integrator import (
+from suspension.vehicle.integrator import (
     STATUS_NON_FINITE,
     STATUS_OK,
     STATUS_PRESSURE_RANGE,
@@ -23,10 +25,8 @@ from suspension.integrator import (
     rollout_batch,
     step_matrix_plan,
 )
-from suspension.plant import X, state_names
-from suspension.plant_model import Plant
-from suspension.road import Bump, FadeIn, RandomRoad, Sinusoid
-from suspension.valve_model import VX
+from suspension.vehicle.plant import X, state_names
+from suspension.vehicle.plant_model import Plant
 
 PLAN = tuple(step_matrix_plan())
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from suspension.plant import N_PLANT_STATES, state_names
-from suspension.plant_model import Plant
+from suspension.vehicle.plant import N_PLANT_STATES, state_names
+from suspension.vehicle.plant_model import Plant
 
 
 @pytest.fixture(scope="module")

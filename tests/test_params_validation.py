@@ -6,11 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from suspension.current_profile import CurrentProfile
-from suspension.supply import SupplyParams
-from suspension.test_rig import RigParams, ValveTestRig
-from suspension.valve_experiments import step_response
-from suspension.valve_params import (
+from suspension.rig.experiments import step_response
+from suspension.rig.test_rig import RigParams, ValveTestRig
+from suspension.valve.current_profile import CurrentProfile
+from suspension.valve.params import (
     ChamberParams,
     FrictionParams,
     OilParams,
@@ -20,6 +19,7 @@ from suspension.valve_params import (
     SpoolParams,
     ValveParams,
 )
+from suspension.valve.supply import SupplyParams
 
 
 @pytest.mark.parametrize(

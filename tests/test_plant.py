@@ -5,8 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from suspension.linearize import linearize
-from suspension.plant import (
+from suspension.road import Bump, Pothole
+from suspension.valve.model import N_VALVE_FLOWS, QF, VX, bulk_modulus, chamber_volumes, valve_flows
+from suspension.valve.supply import relief_flow
+from suspension.vehicle.linearize import linearize
+from suspension.vehicle.plant import (
     N_INPUTS,
     N_PLANT_STATES,
     PP,
@@ -18,12 +21,9 @@ from suspension.plant import (
     damper_flow,
     tyre_force,
 )
-from suspension.plant_model import Plant
-from suspension.quarter_car import QuarterCarParams
-from suspension.road import Bump, Pothole
-from suspension.strut import StrutParams
-from suspension.supply import relief_flow
-from suspension.valve_model import N_VALVE_FLOWS, QF, VX, bulk_modulus, chamber_volumes, valve_flows
+from suspension.vehicle.plant_model import Plant
+from suspension.vehicle.quarter_car import QuarterCarParams
+from suspension.vehicle.strut import StrutParams
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,7 @@ def test_sphere_follows_the_polytropic_gas_law(plant):
     # stiffness against a finite difference of the gas law, N/m
     p0, h = 4.9e6, 1e-9
     v0 = s.gas_volume_at(p0)
-    from suspension.plant import gas_pressure
+    from suspension.vehicle.plant import gas_pressure
 
     dp_dv = (gas_pressure(v0 + h, plant.pp) - gas_pressure(v0 - h, plant.pp)) / (2 * h)
     assert -dp_dv * s.piston_area_m2**2 == pytest.approx(s.gas_stiffness_N_m(p0), rel=1e-6)
@@ -184,7 +184,7 @@ def test_linearisation_matches_directional_finite_differences(plant, lin, rng):
 
 
 def test_linear_modes_match_the_closed_form_estimates(plant, lin):
-    from suspension.frequency_response import modal_frequencies
+    from suspension.vehicle.frequency_response import modal_frequencies
 
     f_body, f_wheel = modal_frequencies(lin)
     k = plant.params.strut.gas_stiffness_N_m(plant.params.static_pressure_Pa)

@@ -3,10 +3,7 @@
 import numpy as np
 import pytest
 
-from suspension.integrator import STATUS_NON_FINITE
-from suspension.plant import PP, X, Y
-from suspension.plant_model import Plant
-from suspension.reduced_plant import (
+from suspension.reduced.plant import (
     NP,
     NV,
     PILOT_PLAY,
@@ -19,12 +16,15 @@ from suspension.reduced_plant import (
     spool_stage,
     strut_pressure,
 )
-from suspension.reduced_valve import ReducedValveParams, rig_step_response
-from suspension.response_measures import settling_time
+from suspension.reduced.steady_state import valve_steady_state
+from suspension.reduced.valve import ReducedValveParams, rig_step_response
+from suspension.rig.response_measures import settling_time
 from suspension.road import Bump, Sinusoid
 from suspension.simulator import BatchSimulator
-from suspension.valve_model import VP, VX
-from suspension.valve_steady_state import valve_steady_state
+from suspension.valve.model import VP, VX
+from suspension.vehicle.integrator import STATUS_NON_FINITE
+from suspension.vehicle.plant import PP, X, Y
+from suspension.vehicle.plant_model import Plant
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +52,7 @@ def test_dead_zone_survives(rv):
 
 def test_static_flow_and_spool_position_follow_the_full_valves_steady_states(plant, rv):
     """Nothing of the spool stage is fitted: its steady flow is the full valve's within 2 %."""
-    from suspension.valve_steady_state import _rates
+    from suspension.reduced.steady_state import _rates
 
     eq = plant.equilibrium()
     p_set = rv.set_pressure_Pa(eq.current_A)
@@ -244,7 +244,7 @@ def test_reduced_model_follows_the_full_one_on_a_road_it_was_not_identified_on(p
 
 
 def test_strut_pressure_balances_the_flows(plant, rng):
-    from suspension.plant import damper_flow, gas_pressure
+    from suspension.vehicle.plant import damper_flow, gas_pressure
 
     for _ in range(200):
         q = rng.normal(0.0, 1e-4)
@@ -279,7 +279,7 @@ def test_after_a_bump_the_reduced_car_drifts_as_the_full_one(plant):
 
 
 def test_step_response_settles_within_10_percent_of_the_full_valve(rig, rv):
-    from suspension.valve_experiments import step_response
+    from suspension.rig.experiments import step_response
 
     i_step = 0.362  # the valve-validation step (5 MPa)
     full = step_response(rig, i_step).settling_time_s

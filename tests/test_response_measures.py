@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from suspension.response_measures import (
+from suspension.rig.response_measures import (
     NotSettledError,
     fit_line,
     overshoot_pct,

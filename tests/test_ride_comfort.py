@@ -90,8 +90,8 @@ def test_compare_flags_changes_and_refuses_other_schemas(report, tmp_path, capsy
 
 
 def test_several_actuators_give_a_fidelity_table_and_a_car_file_is_taken(tmp_path):
-    from suspension.car_file import save_car
-    from suspension.plant import PlantParams
+    from suspension.vehicle.car_file import save_car
+    from suspension.vehicle.plant import PlantParams
 
     car = tmp_path / "car.json"
     save_car(PlantParams(), car)

@@ -6,7 +6,7 @@ around the paper's values.
 
 import pytest
 
-from suspension.valve_experiments import static_characteristic, step_response
+from suspension.rig.experiments import static_characteristic, step_response
 
 
 @pytest.fixture(scope="module")

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from suspension.integrator import GAMMA, step_matrix_plan
-from suspension.plant_jacobian import sample_plant_states
-from suspension.plant_model import Plant
-from suspension.sparse_lu import plan_elimination, sparse_lu_factor, sparse_lu_solve
+from suspension.numerics.sparse_lu import plan_elimination, sparse_lu_factor, sparse_lu_solve
+from suspension.vehicle.integrator import GAMMA, step_matrix_plan
+from suspension.vehicle.plant_jacobian import sample_plant_states
+from suspension.vehicle.plant_model import Plant
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from suspension.thread_policy import MAX_PROBE_INTERVAL, AdaptiveThreads
+from suspension.numerics.thread_policy import MAX_PROBE_INTERVAL, AdaptiveThreads
 
 
 def drive(policy: AdaptiveThreads, cost: dict, n: int) -> list[bool]:
@@ -47,7 +47,8 @@ def test_the_environment_variable_is_validated(monkeypatch):
 def test_importing_the_envs_builds_no_plan_solves_nothing_and_compiles_nothing():
     code = (
         "import envs, benchmarks.ride_comfort\n"
-        "from suspension import integrator, plant, rk4, ros2\n"
+        "from suspension.numerics import rk4, ros2\n"
+        "from suspension.vehicle import integrator, plant\n"
         "from suspension.actuators import full_valve\n"
         "print(integrator.step_matrix_plan.cache_info().currsize,"
         " full_valve.full_valve_rest.cache_info().currsize,"

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from suspension.valve_geometry import land_area, poppet_area
+from suspension.valve.geometry import land_area, poppet_area
 
 D = 10e-3
 THETA = math.radians(50.0)
@@ -53,7 +53,7 @@ def test_poppet_area_matches_the_cone_frustum():
 
 
 def test_rounded_opening_is_c1_and_exact_outside_its_corner():
-    from suspension.valve_geometry import rounded_opening, rounded_opening_slope
+    from suspension.valve.geometry import rounded_opening, rounded_opening_slope
 
     eps = 1e-6
     assert rounded_opening(-1e-7, eps) == 0.0 and rounded_opening(0.0, eps) == 0.0

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from suspension.test_rig import (
+from suspension.rig.test_rig import (
     N_RIG_STATES,
     P7,
     RigParams,
@@ -13,8 +13,8 @@ from suspension.test_rig import (
     steady_state,
     throttle_flow,
 )
-from suspension.valve_geometry import poppet_area
-from suspension.valve_model import (
+from suspension.valve.geometry import poppet_area
+from suspension.valve.model import (
     N_VALVE_FLOWS,
     N_VALVE_STATES,
     QF,
@@ -28,7 +28,7 @@ from suspension.valve_model import (
     valve_flows,
     valve_rhs,
 )
-from suspension.valve_params import ValveParams
+from suspension.valve.params import ValveParams
 
 PRM = pack_valve_params(ValveParams.seed_paper())
 PRESSURES = (VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6)

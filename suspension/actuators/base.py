@@ -5,7 +5,7 @@ quarter car, tyre and road with a different way of pushing on them. It
 declares its state layout (named slots), its command (name, unit, range),
 its compiled kernel (how to advance ``B`` cars over a control period and
 where it wants the road sampled), its output map (slots of
-:class:`~suspension.plant.Y`), its rest state, and the map by which a
+:class:`~suspension.vehicle.plant.Y`), its rest state, and the map by which a
 controller's force demand becomes its command (:class:`ForceMap`).
 :class:`~suspension.simulator.BatchSimulator` drives any of them; nothing
 above this layer tests which one it has.
@@ -22,7 +22,7 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
-from ..plant import PlantParams
+from suspension.vehicle.plant import PlantParams
 
 RoadSampling = Literal["midpoint", "half_step"]
 
@@ -123,7 +123,7 @@ class Actuator(ABC):
     def outputs(self, y: np.ndarray, command: np.ndarray, road_m: np.ndarray,
                 road_rate_m_s: np.ndarray, packed: tuple[np.ndarray, ...],
                 out: np.ndarray, serial: bool = True) -> None:  # fmt: skip
-        """Fill ``out`` (B, N_OUTPUTS), slots :class:`~suspension.plant.Y`, for every car.
+        """Fill ``out`` (B, N_OUTPUTS), slots :class:`~suspension.vehicle.plant.Y`, for every car.
 
         ``serial``: on the calling thread (else threaded, where the model has that).
         """

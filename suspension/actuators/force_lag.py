@@ -2,7 +2,7 @@
 
 The valve's ports are blocked: the strut is the conventional hydro-pneumatic
 corner, a gas spring behind a damping orifice (cylinder pressure from its
-flow balance, :func:`~suspension.plant.strut_pressure_from_flow`), with its
+flow balance, :func:`~suspension.vehicle.plant.strut_pressure_from_flow`), with its
 bump and rebound stops, on the same quarter car and tyre. In parallel with it
 a force actuator pushes the body up and the wheel down by ``F``, which
 follows the commanded force through a first-order lag,
@@ -17,8 +17,8 @@ With ``bandwidth_Hz=None`` the lag vanishes (:mod:`~suspension.actuators.ideal_f
 
 States (:data:`FORCE_STATES`): the actuator force (N), the gas volume (m^3),
 the body's and the wheel's position and velocity (m, m/s) from the static
-equilibrium. Integrated by the generic RK4 stepper (:mod:`suspension.rk4`), compiled for these
-functions.
+equilibrium. Integrated by the generic RK4 stepper
+(:mod:`suspension.numerics.rk4`), compiled for these functions.
 Command: the force, N, in ``[-F_max, F_max]``.
 """
 
@@ -31,10 +31,11 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from .. import _validate as v
-from ..first_use import first_use
-from ..kernel_status import empty_status
-from ..plant import (
+from suspension import _validate as v
+from suspension.numerics.first_use import first_use
+from suspension.numerics.kernel_status import empty_status
+from suspension.numerics.rk4 import no_finish, outputs_kernel, rk4_kernels
+from suspension.vehicle.plant import (
     PP,
     PlantParams,
     Y,
@@ -45,7 +46,7 @@ from ..plant import (
     strut_pressure_from_flow,
     tyre_contact_force,
 )
-from ..rk4 import no_finish, outputs_kernel, rk4_kernels
+
 from .base import Actuator, Command, ForceMap
 
 
@@ -64,7 +65,7 @@ FORCE_STATES = tuple(m.name for m in FX)
 
 
 class FP(IntEnum):
-    """Slots appended to the packed plant array (:class:`~suspension.plant.PP`)."""
+    """Slots appended to the packed plant array (:class:`~suspension.vehicle.plant.PP`)."""
 
     RHO = len(PP)  #: oil density, kg/m^3
     TAU = len(PP) + 1  #: actuator time constant, s (0: no lag)
@@ -112,7 +113,7 @@ def force_lag_project(y: np.ndarray, y_old: np.ndarray, u: np.ndarray, p: np.nda
 
 @njit(cache=True)
 def force_lag_outputs(y: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    """Outputs (slots :class:`~suspension.plant.Y`) of the force-actuator plant.
+    """Outputs (slots :class:`~suspension.vehicle.plant.Y`) of the force-actuator plant.
 
     ``HYDRAULIC_POWER`` is the power the actuator puts into the suspension,
     ``F d(travel)/dt`` (W, negative while it absorbs); there is no valve flow

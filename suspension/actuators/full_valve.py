@@ -1,8 +1,8 @@
 """``full_valve``: the seed paper's valve, every chamber and body, on the ROS2 kernel.
 
-The plant of :mod:`suspension.plant` (valve of :mod:`suspension.valve_model`,
-strut, quarter car; 19 states, :class:`~suspension.plant.X`) integrated by the
-compiled ROS2 kernel with the analytic Jacobian (:mod:`suspension.integrator`).
+The plant of :mod:`suspension.vehicle.plant` (valve of :mod:`suspension.valve.model`,
+strut, quarter car; 19 states, :class:`~suspension.vehicle.plant.X`) integrated by the
+compiled ROS2 kernel with the analytic Jacobian (:mod:`suspension.vehicle.integrator`).
 Command: the solenoid current, 0 A to the rated current.
 """
 
@@ -14,13 +14,23 @@ from typing import ClassVar
 import numpy as np
 from numba import njit, prange
 
-from ..first_use import first_use
-from ..fixed_step import DEFAULT_PHYSICS_STEP_S
-from ..integrator import NV, full_valve_kernels, pack_full_params
-from ..kernel_status import empty_status
-from ..plant import N_INPUTS, PlantParams, U, X, Y, pack_plant_params, plant_outputs, state_names
-from ..plant_model import Plant
-from ..valve_model import VX
+from suspension.numerics.first_use import first_use
+from suspension.numerics.kernel_status import empty_status
+from suspension.valve.model import VX
+from suspension.vehicle.fixed_step import DEFAULT_PHYSICS_STEP_S
+from suspension.vehicle.integrator import NV, full_valve_kernels, pack_full_params
+from suspension.vehicle.plant import (
+    N_INPUTS,
+    PlantParams,
+    U,
+    X,
+    Y,
+    pack_plant_params,
+    plant_outputs,
+    state_names,
+)
+from suspension.vehicle.plant_model import Plant
+
 from .base import Actuator, Command, ForceMap
 from .valve_force_map import ValveForceMap
 
@@ -61,7 +71,7 @@ def valve_command(params: PlantParams) -> Command:
 
 
 def valve_state_scale() -> np.ndarray:
-    """Excursions of the valve plant's 19 states (:class:`~suspension.plant.X`) from rest."""
+    """Excursions of the 19 valve-plant states (:class:`~suspension.vehicle.plant.X`)."""
     s = np.empty(len(state_names()))
     s[VX.I_SOL] = 0.8
     s[[VX.X_P]] = 1e-4

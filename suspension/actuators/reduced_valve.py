@@ -1,10 +1,10 @@
 """``reduced_valve``: the valve's main stage with everything faster taken as instantaneous.
 
-The reduced valve of :mod:`suspension.reduced_valve` (identified from the
+The reduced valve of :mod:`suspension.reduced.valve` (identified from the
 full valve's own equations and steady states, cached on disk) in the plant
-of :mod:`suspension.reduced_plant`, on the generic compiled RK4 stepper
-(:mod:`suspension.rk4`) with the spool's regulating mode stabilised. It
-keeps the full plant's 19-slot layout (:class:`~suspension.plant.X`),
+of :mod:`suspension.reduced.plant`, on the generic compiled RK4 stepper
+(:mod:`suspension.numerics.rk4`) with the spool's regulating mode stabilised. It
+keeps the full plant's 19-slot layout (:class:`~suspension.vehicle.plant.X`),
 advancing only the coil current, the spool, the gas volume and the car; the
 pilot's stiction state lives in the poppet's friction slot. Command: the
 solenoid current.
@@ -20,10 +20,10 @@ from typing import ClassVar
 import numpy as np
 from numba import njit, prange
 
-from ..first_use import first_use
-from ..kernel_status import empty_status
-from ..plant import N_PLANT_STATES, PlantParams, X, Y, pack_plant_params, state_names
-from ..reduced_plant import (
+from suspension.numerics.first_use import first_use
+from suspension.numerics.kernel_status import empty_status
+from suspension.numerics.rk4 import rk4_kernels
+from suspension.reduced.plant import (
     NP,
     NV,
     PILOT_PLAY,
@@ -34,9 +34,17 @@ from ..reduced_plant import (
     reduced_model_rhs,
     reduced_outputs,
 )
-from ..reduced_valve import ReducedValveParams
-from ..rk4 import rk4_kernels
-from ..valve_model import VX
+from suspension.reduced.valve import ReducedValveParams
+from suspension.valve.model import VX
+from suspension.vehicle.plant import (
+    N_PLANT_STATES,
+    PlantParams,
+    X,
+    Y,
+    pack_plant_params,
+    state_names,
+)
+
 from .base import Actuator, Command, ForceMap
 from .full_valve import valve_command, valve_state_scale
 from .valve_force_map import ValveForceMap

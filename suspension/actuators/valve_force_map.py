@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plant import PlantParams
-from ..reduced_valve import ReducedValveParams
+from suspension.reduced.valve import ReducedValveParams
+from suspension.vehicle.plant import PlantParams
+
 from .base import Command, ForceMap
 
 
@@ -13,7 +14,7 @@ class ValveForceMap(ForceMap):
     """Desired strut force to current through the valve's static characteristic.
 
     The characteristic is the blocked-port set pressure against current of
-    the full valve (the table of :class:`~suspension.reduced_valve.ReducedValveParams`,
+    the full valve (the table of :class:`~suspension.reduced.valve.ReducedValveParams`,
     Newton steady states of the full model), inverted on its rising part: the
     current whose set pressure is ``p_static + F / A_piston``.
     """

@@ -1,0 +1,50 @@
+"""Say once, on first use, that the compiled kernels are being built and where they go.
+
+numba compiles a kernel the first time it is called and keeps it on disk
+(:func:`suspension.cache_dir`); the first call of a fresh install or of
+edited sources therefore takes seconds to tens of seconds. :func:`first_use`
+runs such a step and, if no earlier run left its marker beside the cache,
+prints one line before it and records how long it took.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from suspension import cache_dir
+
+
+def first_use(what: str, about_s: float, build: Callable[[], object]) -> object:
+    """Run ``build``; the first time for these sources, say so on stderr.
+
+    Parameters
+    ----------
+    what : str
+        What is done, e.g. ``"compiling full_valve kernels"`` (also the marker's name).
+    about_s : float
+        The time it takes from empty caches on a 2-core machine, s (measured; README).
+    build : callable
+        Does the work (compiles, identifies) and returns its result.
+    """
+    marker = cache_dir("numba") / f"{what.replace(' ', '_')}.built"
+    if marker.exists():
+        return build()
+    sys.stderr.write(
+        f"{what}, about {about_s:.0f} s, cached under {cache_dir('numba').parent.parent}\n"
+    )
+    sys.stderr.flush()
+    t0 = time.perf_counter()
+    out = build()
+    _write(marker, f"{time.perf_counter() - t0:.1f} s\n")
+    return out
+
+
+def _write(path: Path, text: str) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    except OSError:  # a read-only cache: say it again next time, nothing worse
+        pass

@@ -1,0 +1,77 @@
+"""A car (the corner's strut, quarter car and supply) from a JSON or TOML file, and back.
+
+The file holds up to three tables, each with fields of one parameter class,
+SI units in the field names; what a table leaves out keeps its default::
+
+    [car]                        # QuarterCarParams
+    sprung_mass_kg = 420.0
+    [strut]                      # StrutParams
+    precharge_Pa = 3.0e6
+    [supply]                     # SupplyParams
+    pump_flow_m3_s = 2.5e-4
+
+The valve stays the seed paper's (:meth:`~suspension.valve.params.ValveParams.seed_paper`).
+An unknown table or field is a ValueError naming it and the ones allowed; a
+bad value is the parameter class's own ValueError.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import tomllib
+from pathlib import Path
+
+from suspension.valve.supply import SupplyParams
+from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.quarter_car import QuarterCarParams
+from suspension.vehicle.strut import StrutParams
+
+#: The tables of a car file and the parameter class of each.
+SECTIONS: dict[str, type] = {"car": QuarterCarParams, "strut": StrutParams, "supply": SupplyParams}
+
+
+def car_from_dict(d: dict) -> PlantParams:
+    """A :class:`~suspension.vehicle.plant.PlantParams` from a dict of the file's tables."""
+    if not isinstance(d, dict):
+        raise ValueError(f"a car must be a table of {sorted(SECTIONS)}, got {type(d).__name__}")
+    unknown = sorted(set(d) - set(SECTIONS))
+    if unknown:
+        raise ValueError(f"car: unknown table(s) {unknown}; the tables are {sorted(SECTIONS)}")
+    parts = {}
+    for name, cls in SECTIONS.items():
+        fields = d.get(name, {})
+        if not isinstance(fields, dict):
+            raise ValueError(f"car: [{name}] must be a table, got {type(fields).__name__}")
+        allowed = {f.name for f in dataclasses.fields(cls) if f.init}
+        bad = sorted(set(fields) - allowed)
+        if bad:
+            raise ValueError(
+                f"car: [{name}] has unknown field(s) {bad}; it takes {sorted(allowed)}"
+            )
+        parts[name] = cls(**fields)
+    return PlantParams(**parts)
+
+
+def car_to_dict(params: PlantParams) -> dict:
+    """The file's tables of a car (every field, defaults included)."""
+    return {name: dataclasses.asdict(getattr(params, name)) for name in SECTIONS}
+
+
+def load_car(path: str | Path) -> PlantParams:
+    """Read a car from a ``.json`` or ``.toml`` file (module docstring)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"car file {str(p)!r} does not exist")
+    if p.suffix == ".json":
+        d = json.loads(p.read_text())
+    elif p.suffix == ".toml":
+        d = tomllib.loads(p.read_text())
+    else:
+        raise ValueError(f"car file must end in .json or .toml, got {p.name!r}")
+    return car_from_dict(d)
+
+
+def save_car(params: PlantParams, path: str | Path) -> None:
+    """Write a car as JSON (every field), to be read back by :func:`load_car`."""
+    Path(path).write_text(json.dumps(car_to_dict(params), indent=2) + "\n")

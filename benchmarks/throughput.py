@@ -182,12 +182,16 @@ def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
     return {"full_scalar_sim_s_per_s": scalar, "reduced_n256_steps_per_s": batched}
 
 
+#: A CPU-bound loop that ends by itself when its parent is gone (killed before its cleanup).
+_BUSY_LOOP = "import os\nparent = os.getppid()\nwhile os.getppid() == parent:\n    pass\n"
+
+
 def _busy_processes(n: int) -> list:
     """``n`` CPU-bound processes (a bare Python loop each), to be killed by the caller."""
     import subprocess
     import sys
 
-    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+    return [subprocess.Popen([sys.executable, "-c", _BUSY_LOOP]) for _ in range(n)]
 
 
 def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:

@@ -44,7 +44,6 @@ import control
 import numpy as np
 
 from suspension.actuators import Actuator
-from suspension.fluid import P_ATM_PA
 from suspension.reduced.valve import ReducedValveParams
 from suspension.vehicle.plant import PlantParams, pack_plant_params
 
@@ -89,11 +88,11 @@ class DesignModel:
 def strut_small_signal(prm: PlantParams) -> tuple[float, float]:
     """``(K_g, R_d)``: the gas's ``-dp/dV`` (Pa/m^3) and the damper's laminar resistance (Pa s/m^3).
 
-    The gas law linearised at the static pressure, and the orifice law's slope
-    at zero flow, ``dQ/d(dp) = k / sqrt(dp_cr)``.
+    The gas law linearised at the static pressure (the strut's own
+    :meth:`~suspension.vehicle.strut.StrutParams.gas_stiffness_N_m`, over ``A^2``),
+    and the orifice law's slope at zero flow, ``dQ/d(dp) = k / sqrt(dp_cr)``.
     """
-    p0 = prm.static_pressure_Pa
-    k_g = prm.strut.gas_polytropic_index * (p0 + P_ATM_PA) / prm.strut.gas_volume_at(p0)
+    k_g = prm.strut.gas_stiffness_N_m(prm.static_pressure_Pa) / prm.strut.piston_area_m2**2
     k_d = (
         prm.strut.damper_discharge_coefficient
         * prm.strut.damper_area_m2

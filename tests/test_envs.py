@@ -14,9 +14,10 @@ from envs.config import EnvConfig
 from envs.core import REWARD_TERMS, wk_sos
 from envs.sb3 import SB3VecEnv
 from envs.vector import ActiveSuspensionVectorEnv
+from suspension.actuators import ACTUATORS as REGISTRY
 
 FAST = {"actuator": "reduced_valve", "episode_s": 2.0}
-ACTUATORS = ("ideal_force", "force_lag", "reduced_valve", "full_valve")
+ACTUATORS = tuple(REGISTRY)  # every registered actuator goes through the checkers
 
 
 def make(**kw):

@@ -208,7 +208,8 @@ class ForceLag(Actuator):
         first_use("compiling the RK4 kernels", 6, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels("force_lag", force_lag_rhs, force_lag_project, no_finish)
+        batch, one_thread = rk4_kernels("force_lag", force_lag_rhs, force_lag_project, no_finish,
+                                        tuple(range(len(FX))))  # fmt: skip
         (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
                                           status)  # fmt: skip
 

@@ -24,6 +24,7 @@ from suspension.numerics.first_use import first_use
 from suspension.numerics.kernel_status import empty_status
 from suspension.numerics.rk4 import rk4_kernels
 from suspension.reduced.plant import (
+    ADVANCED,
     NP,
     NV,
     PILOT_PLAY,
@@ -137,8 +138,10 @@ class ReducedValve(Actuator):
         first_use("compiling reduced_valve kernels", 8, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels("reduced_valve", reduced_model_rhs, reduced_model_project,
-                                        reduced_model_finish)  # fmt: skip
+        batch, one_thread = rk4_kernels(
+            "reduced_valve", reduced_model_rhs, reduced_model_project, reduced_model_finish,
+            tuple(int(i) for i in ADVANCED),
+        )  # fmt: skip
         (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
                                           status)  # fmt: skip
 

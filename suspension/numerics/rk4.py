@@ -7,8 +7,8 @@ called directly). A model is three ``@njit`` functions:
 
 - ``rhs(y, u, p, dy)``: ``dy <- dy/dt`` at state ``y``, inputs
   ``u = [command, road elevation (m), road rate (m/s), step h (s)]`` and the
-  model's packed parameters ``p``; a slot whose rate it leaves at 0 is held
-  (a state the model keeps by other means);
+  model's packed parameters ``p``, for the slots it declares advanced (the
+  others are the model's own to keep: an algebraic value, a hysteresis);
 - ``project(y, y_old, u, p)``: applied after every step, ``y_old`` the state
   at its start (an algebraic state set from the command, a bound kept, a
   hysteresis updated by what the step did);
@@ -58,41 +58,48 @@ def no_finish(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> tuple[int, int]:
 
 
 def _rollout_one(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
-    """Advance one car by ``(road_m.size - 1) / 2`` steps; its status row on failure."""
+    """Advance one car by ``(road_m.size - 1) / 2`` steps; its status row on failure.
+
+    Only the slots of ``ADVANCED`` (bound per model) are stepped and checked;
+    the others hold what the model's functions write into them.
+    """
     n = y.size
     k1 = np.zeros(n)
     k2 = np.zeros(n)
     k3 = np.zeros(n)
     k4 = np.zeros(n)
     ys = y.copy()
-    y_old = np.empty(n)
+    y_old = y.copy()
     u = np.empty(N_INPUTS)
     u[0] = command
     u[3] = h
-    for i in range(n):
+    adv = ADVANCED  # noqa: F821 (bound per model: kernel_template)
+    for i in adv:
         if not math.isfinite(y[i]):
             set_status(status, STATUS_NON_FINITE, i, t0)
             return
     n_steps = road_m.size // 2
     for k in range(n_steps):
         u[1], u[2] = road_m[2 * k], road_rate_m_s[2 * k]
-        rhs(y, u, p, k1)  # noqa: F821 (bound per model: kernel_template)
+        rhs(y, u, p, k1)  # noqa: F821
         u[1], u[2] = road_m[2 * k + 1], road_rate_m_s[2 * k + 1]
-        for i in range(n):
+        for i in adv:
             ys[i] = y[i] + 0.5 * h * k1[i]
         rhs(ys, u, p, k2)  # noqa: F821
-        for i in range(n):
+        for i in adv:
             ys[i] = y[i] + 0.5 * h * k2[i]
         rhs(ys, u, p, k3)  # noqa: F821
         u[1], u[2] = road_m[2 * k + 2], road_rate_m_s[2 * k + 2]
-        for i in range(n):
+        for i in adv:
             ys[i] = y[i] + h * k3[i]
         rhs(ys, u, p, k4)  # noqa: F821
-        for i in range(n):
+        for i in adv:
             y_old[i] = y[i]
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         project(y, y_old, u, p)  # noqa: F821
-        for i in range(n):
+        for i in range(n):  # the next stages see what the model keeps itself as it now is
+            ys[i] = y[i]
+        for i in adv:
             if not math.isfinite(y[i]):
                 set_status(status, STATUS_NON_FINITE, i, t0 + (k + 1) * h)
                 return
@@ -113,7 +120,8 @@ def _outputs_serial(y, command, road_m, road_rate_m_s, p, out) -> None:
 
 
 @functools.cache
-def rk4_kernels(tag: str, rhs: Callable, project: Callable, finish: Callable):
+def rk4_kernels(tag: str, rhs: Callable, project: Callable, finish: Callable,
+                advanced: tuple[int, ...]):  # fmt: skip
     """``(batch, serial)``: the RK4 rollout of one model, threaded and on the calling thread.
 
     Both ``f(y, command, road_m, road_rate_m_s, p, h, t0, status)`` with ``y``
@@ -121,11 +129,13 @@ def rk4_kernels(tag: str, rhs: Callable, project: Callable, finish: Callable):
     seconds, ``command`` (B,) held over the call, road samples (B, 2 n + 1) at
     every half step, ``p`` (B, n_p) each car's parameters, ``t0`` (B,) each
     car's time and ``status`` (B, 3). Cars with a nonzero status are skipped.
-    ``tag`` names the model (a Python identifier); compiled (or loaded from
-    numba's cache) on the first call.
+    ``tag`` names the model (a Python identifier), ``advanced`` the state
+    slots RK4 steps (the model's others are its own to write); compiled (or
+    loaded from numba's cache) on the first call.
     """
-    k = instantiate([_rollout_one, *ROLLOUT_LOOPS],
-                    {"rhs": rhs, "project": project, "finish": finish}, f"rk4_{tag}",
+    bindings = {"rhs": rhs, "project": project, "finish": finish,
+                "ADVANCED": np.array(advanced, dtype=np.int64)}  # fmt: skip
+    k = instantiate([_rollout_one, *ROLLOUT_LOOPS], bindings, f"rk4_{tag}",
                     parallel=PARALLEL_LOOP)  # fmt: skip
     return k["rollout_batch"], k["rollout_serial"]
 

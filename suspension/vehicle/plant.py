@@ -295,12 +295,6 @@ def car_rates(
 
 
 @njit(cache=True)
-def static_gas_volume(p_Pa: float, pp: np.ndarray) -> float:
-    """Gas volume at gauge pressure ``p_Pa``, m^3: the inverse of :func:`gas_pressure`."""
-    return pp[PP.V_ACC] * (pp[PP.P_PRE_ABS] / (p_Pa + P_ATM_PA)) ** (1.0 / pp[PP.N_GAS])
-
-
-@njit(cache=True)
 def damper_flow(p_cyl: float, v_gas: float, vp: np.ndarray, pp: np.ndarray) -> float:
     """Flow from the cylinder into the sphere through the damping orifice, m^3/s."""
     return orifice_flow(

@@ -2,8 +2,9 @@
 
 The reduced valve of :mod:`suspension.reduced.valve` (identified from the
 full valve's own equations and steady states, cached on disk) in the plant
-of :mod:`suspension.reduced.plant`, on the generic compiled RK4 stepper
-(:mod:`suspension.numerics.rk4`) with the spool's regulating mode stabilised. It
+of :mod:`suspension.reduced.plant`, on its own compiled RK4
+(:func:`~suspension.reduced.plant.reduced_rollout_one`) with the spool's
+regulating mode stabilised. It
 keeps the full plant's 19-slot layout (:class:`~suspension.vehicle.plant.X`),
 advancing only the coil current, the spool, the gas volume and the car; the
 pilot's stiction state lives in the poppet's friction slot. Command: the
@@ -22,17 +23,13 @@ from numba import njit, prange
 
 from suspension.numerics.first_use import first_use
 from suspension.numerics.kernel_status import empty_status
-from suspension.numerics.rk4 import rk4_kernels
 from suspension.reduced.plant import (
-    ADVANCED,
     NP,
     NV,
     PILOT_PLAY,
     SPOOL,
     pack_reduced_params,
-    reduced_model_finish,
-    reduced_model_project,
-    reduced_model_rhs,
+    reduced_kernels,
     reduced_outputs,
 )
 from suspension.reduced.valve import ReducedValveParams
@@ -138,10 +135,7 @@ class ReducedValve(Actuator):
         first_use("compiling reduced_valve kernels", 8, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels(
-            "reduced_valve", reduced_model_rhs, reduced_model_project, reduced_model_finish,
-            tuple(int(i) for i in ADVANCED),
-        )  # fmt: skip
+        batch, one_thread = reduced_kernels()
         (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
                                           status)  # fmt: skip
 

@@ -130,7 +130,7 @@ def rk4_kernels(tag: str, rhs: Callable, project: Callable, finish: Callable,
     every half step, ``p`` (B, n_p) each car's parameters, ``t0`` (B,) each
     car's time and ``status`` (B, 3). Cars with a nonzero status are skipped.
     ``tag`` names the model (a Python identifier), ``advanced`` the state
-    slots RK4 steps (the model's others are its own to write); compiled (or
+    slots RK4 steps (the model's others are its own to write). Compiled (or
     loaded from numba's cache) on the first call.
     """
     bindings = {"rhs": rhs, "project": project, "finish": finish,

@@ -201,7 +201,8 @@ def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
     chosen by :class:`~suspension.numerics.thread_policy.AdaptiveThreads`) and with one
     numba thread (``numba.set_num_threads(1)``), the two alternated ``rounds``
     times under the same load so that both meet the same machine; each rate is
-    the best of its rounds. ``*_ratio`` is the first over the second: at least
+    the best of its rounds, each case's thread policy kept across them (as in
+    a long run, where it has settled). ``*_ratio`` is the first over the second: at least
     0.5 means the threaded kernels degrade gracefully on a busy machine.
     """
     import numba
@@ -211,15 +212,18 @@ def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
     env, a, venv, actions = _env_cases()
     threads = numba.get_num_threads()
     best = {"default": [0.0, 0.0], "one_thread": [0.0, 0.0]}
+    # one thread policy per case, kept across rounds: it settles as in a long run
+    policies = {"default": AdaptiveThreads(), "one_thread": AdaptiveThreads()}
     procs = _busy_processes(n_load)
     try:
         time.sleep(0.5)
         for _ in range(rounds):
             for mode in ("default", "one_thread"):
                 numba.set_num_threads(1 if mode == "one_thread" else threads)
-                venv.unwrapped.core.sim.threads = AdaptiveThreads()
+                venv.unwrapped.core.sim.threads = policies[mode]
+                _batched_rate(venv, actions, 50)  # settle after the switch
                 scalar = _scalar_rate(env, a, 100)
-                batched = _batched_rate(venv, actions, 300)
+                batched = _batched_rate(venv, actions, 500)
                 b = best[mode]
                 b[0], b[1] = max(b[0], scalar), max(b[1], batched)
     finally:

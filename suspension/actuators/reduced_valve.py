@@ -116,7 +116,7 @@ class ReducedValve(Actuator):
         if key not in self._identified:
             self._identified[key] = first_use(
                 "identifying the reduced valve from the full one",
-                6,
+                5,
                 lambda: ReducedValveParams.from_full(params),
             )
         return self._identified[key]
@@ -132,7 +132,7 @@ class ReducedValve(Actuator):
         return reduced_equilibrium(params, self.reduced_valve(params))
 
     def prepare(self) -> None:
-        first_use("compiling reduced_valve kernels", 8, _warm_up)
+        first_use("compiling reduced_valve kernels", 4, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
         batch, one_thread = reduced_kernels()

@@ -9,11 +9,11 @@ functions are then called directly (numba inlines and optimises across them;
 nothing is converted per call), and numba's on-disk cache keeps each model's
 copy apart (its name is part of the cache entry's name).
 
-Why not first-class functions (``numba.types.FunctionType`` arguments): measured
-here, every call from Python then converts each function argument (10-30 us
-apiece) and every call inside goes through a C wrapper; the reduced valve's
-one-car call went from 5 us to 120 us. Why not closures: numba does not reuse
-their cached code across processes.
+Why not first-class functions (``numba.types.FunctionType`` arguments): every
+call from Python then converts each function argument and every call inside
+goes through a C wrapper, which cost more than a control period's work for one
+car (the README gives the measured figures). Why not closures: numba does not
+reuse their cached code across processes.
 """
 
 from __future__ import annotations

@@ -3,7 +3,9 @@
 The stepper knows nothing of the model. It is written once, as templates
 that call the model's functions by name, and compiled once per model with that
 model's functions bound in (:mod:`~suspension.numerics.kernel_template`: cached on disk,
-called directly). A model is three ``@njit`` functions:
+called directly). The force actuators use it; the reduced valve keeps its own RK4
+(:func:`~suspension.reduced.plant.reduced_rollout_one`), faster on its 7 of 19 slots.
+A model is three ``@njit`` functions:
 
 - ``rhs(y, u, p, dy)``: ``dy <- dy/dt`` at state ``y``, inputs
   ``u = [command, road elevation (m), road rate (m/s), step h (s)]`` and the

@@ -357,9 +357,10 @@ def reduced_rollout_one(
     :data:`ADVANCED` with the spool's rate filtered for the step (module
     docstring), the pilot's play updated after each step (:func:`pilot_play`),
     the strut pressure solved at every step's start and checked for its
-    range. Measured, it runs 1.4x faster than the generic RK4 stepper
-    (:mod:`~suspension.numerics.rk4`) on the same functions, which is why this
-    model keeps its own; the loops over cars are the shared ones
+    range. It runs faster than the generic RK4 stepper
+    (:mod:`~suspension.numerics.rk4`) on the same functions (scalar inputs,
+    stages over the advanced slots only; README), which is why this model
+    keeps its own; the loops over cars are the shared ones
     (:mod:`~suspension.numerics.kernel_template`).
     """
     rv, vp, pp = reduced_model_unpack(p)

@@ -216,7 +216,10 @@ def pack_plant_params(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
     return pack_valve_params(params.valve), p
 
 
-@njit(cache=True)
+# The physics every plant variant shares is inlined into each kernel (numba IR inlining:
+# ``inline="always"``): called as functions, they cost the reduced valve's kernel a third
+# of its speed (measured; README), the slot constants and tuples no longer folded away.
+@njit(cache=True, inline="always")
 def gas_pressure(v_gas_m3: float, pp: np.ndarray) -> float:
     """Gauge pressure of the sphere's gas, Pa: ``p_abs V^n = p_pre,abs V_acc^n``.
 
@@ -227,7 +230,7 @@ def gas_pressure(v_gas_m3: float, pp: np.ndarray) -> float:
     return pp[PP.P_PRE_ABS] * (pp[PP.V_ACC] / vg) ** pp[PP.N_GAS] - P_ATM_PA
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tyre_contact_force(
     z_wheel_m: float, v_wheel_m_s: float, road_m: float, road_rate_m_s: float, pp: np.ndarray
 ) -> float:
@@ -243,13 +246,13 @@ def tyre_contact_force(
     return max(f, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tyre_force(y: np.ndarray, road_m: float, road_rate_m_s: float, pp: np.ndarray) -> float:
     """:func:`tyre_contact_force` of a state in the plant's layout (:class:`X`), N."""
     return tyre_contact_force(y[X.Z_WHEEL], y[X.V_WHEEL], road_m, road_rate_m_s, pp)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def travel_stop_force(travel: float, rate: float, pp: np.ndarray) -> float:
     """Force of the bump and rebound stops on the body (upwards +), N.
 
@@ -261,13 +264,13 @@ def travel_stop_force(travel: float, rate: float, pp: np.ndarray) -> float:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def strut_force(p_cyl_Pa: float, travel_m: float, rate_m_s: float, pp: np.ndarray) -> float:
     """Force of the strut on the body (upwards +), N: ``A_p P_cyl + F_stop``."""
     return pp[PP.A_PISTON] * p_cyl_Pa + travel_stop_force(travel_m, rate_m_s, pp)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def car_accelerations(f_up_N: float, f_tyre_N: float, pp: np.ndarray) -> tuple[float, float]:
     """Body and wheel accelerations of the quarter car, m/s^2 (the one home of its equations).
 
@@ -278,7 +281,7 @@ def car_accelerations(f_up_N: float, f_tyre_N: float, pp: np.ndarray) -> tuple[f
     return f_up_N / pp[PP.M_S] - pp[PP.G], (f_tyre_N - f_up_N) / pp[PP.M_U] - pp[PP.G]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def car_rates(
     y: np.ndarray, f_up_N: float, f_tyre_N: float, pp: np.ndarray,
     z_body: int, v_body: int, z_wheel: int, v_wheel: int, dy: np.ndarray,
@@ -306,7 +309,7 @@ def damper_flow(p_cyl: float, v_gas: float, vp: np.ndarray, pp: np.ndarray) -> f
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def strut_pressure_from_flow(
     q_damper_m3_s: float, v_gas_m3: float, rho_kg_m3: float, pp: np.ndarray
 ) -> tuple[float, float]:

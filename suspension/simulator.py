@@ -10,9 +10,11 @@ roads can be pre-tabulated and interpolated in bulk.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
+from numba import njit
 
 from suspension.actuators import Actuator, make_actuator
 from suspension.numerics.kernel_status import describe_status, empty_status
@@ -34,6 +36,22 @@ def _as_array(a, shape: tuple[int, ...]) -> np.ndarray:
         except ValueError:
             raise ValueError(f"expected an array of shape {shape}, got {a.shape}") from None
     return a
+
+
+@njit(cache=True)
+def _first_bad_input(cmd, z, dz, low, high) -> int:
+    """0 if every input is fine; 1 a command out of [low, high] or NaN, 2 the road, 3 its rate."""
+    tol = 1e-9 * (high - low)
+    for b in range(cmd.size):
+        if not (low - tol <= cmd[b] <= high + tol):
+            return 1
+    for b in range(z.shape[0]):
+        for j in range(z.shape[1]):
+            if not math.isfinite(z[b, j]):
+                return 2
+            if not math.isfinite(dz[b, j]):
+                return 3
+    return 0
 
 
 class BatchSimulator:
@@ -147,6 +165,9 @@ class BatchSimulator:
         cmd = _as_array(command, (self.n_cars,))
         z = _as_array(road_m, (self.n_cars, self.n_road_samples))
         dz = _as_array(road_rate_m_s, (self.n_cars, self.n_road_samples))
+        bad = _first_bad_input(cmd, z, dz, self.command.low, self.command.high)
+        if bad:
+            self._raise_bad_input(bad, cmd)
         serial = self.n_cars < SERIAL_BELOW or self.threads.choose()
         t0 = time.perf_counter()
         self.model.advance(self.y, cmd, z, dz, self.packed, self.physics_step_s, self.t,
@@ -155,6 +176,15 @@ class BatchSimulator:
             self.threads.record(serial, time.perf_counter() - t0)
         self._serial = self.threads.serial or self.n_cars < SERIAL_BELOW
         self.t += self.control_period_s
+
+    def _raise_bad_input(self, bad: int, cmd: np.ndarray) -> None:
+        c = self.command
+        if bad == 1:
+            raise ValueError(
+                f"command must be finite and within [{c.low:g}, {c.high:g}] {c.unit} "
+                f"({c.name}), got {cmd}"
+            )
+        raise ValueError(f"{'road_m' if bad == 2 else 'road_rate_m_s'} must be finite")
 
     def outputs(self, command: np.ndarray, road_m: np.ndarray, road_rate_m_s: np.ndarray):
         """Outputs (B, N_OUTPUTS) now, slots :class:`~suspension.vehicle.plant.Y`."""

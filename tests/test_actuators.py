@@ -101,10 +101,33 @@ def test_force_commands_are_bounded_by_the_limit_and_the_ideal_one_acts_at_once(
     sim = BatchSimulator(model, 1, control_period_s=0.01)
     lim = sim.command.high
     tt = sim.road_sample_times()
-    sim.advance(np.array([5 * lim]), np.zeros_like(tt), np.zeros_like(tt))
+    with pytest.raises(
+        ValueError, match=r"command must be finite and within \[-3922.66, 3922.66\] N"
+    ):
+        sim.advance(np.array([5 * lim]), np.zeros_like(tt), np.zeros_like(tt))
+    sim.advance(np.array([lim]), np.zeros_like(tt), np.zeros_like(tt))
     assert sim.y[0, FX.F_ACT] == lim
     out = sim.outputs(np.array([5 * lim]), np.zeros(1), np.zeros(1))[0]
-    assert out[Y.ACTUATOR_STATE] == lim
+    assert out[Y.ACTUATOR_STATE] == lim  # the model's own bound, inside the kernel
+
+
+@pytest.mark.parametrize("name", sorted(ACTUATORS))
+@pytest.mark.parametrize(
+    ("slot", "value"), [("V_BODY", 25.0), ("V_WHEEL", -25.0), ("Z_BODY", 0.3), ("Z_BODY", -0.3)]
+)
+def test_every_kernel_flags_a_car_that_left_physics(name, slot, value):
+    """A runaway (travel past a stop by more than 0.1 m, or a speed over 20 m/s) is a failure.
+
+    Before, the reduced kernel stepped such a car on: travel reached 63 m and the
+    reward -3e139 on class G/H roads with random actions, neither flagged.
+    """
+    sim = BatchSimulator(name, 2, control_period_s=0.01)
+    sim.y[0, sim.model.slot(slot)] += value
+    tt = sim.road_sample_times()
+    sim.advance(np.full(2, sim.rest_command), np.zeros_like(tt), np.zeros_like(tt))
+    assert sim.failed().tolist() == [True, False]
+    ((car, why),) = sim.failures()
+    assert car == 0 and "left its travel or speed range" in why
 
 
 @pytest.mark.parametrize("name", sorted(ACTUATORS))

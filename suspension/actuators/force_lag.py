@@ -34,12 +34,13 @@ from numba import njit
 from suspension import _validate as v
 from suspension.numerics.first_use import first_use
 from suspension.numerics.kernel_status import empty_status
-from suspension.numerics.rk4 import no_finish, outputs_kernel, rk4_kernels
+from suspension.numerics.rk4 import outputs_kernel, rk4_kernels
 from suspension.vehicle.plant import (
     PP,
     PlantParams,
     Y,
     car_accelerations,
+    car_range_status,
     car_rates,
     pack_plant_params,
     strut_force,
@@ -109,6 +110,12 @@ def force_lag_project(y: np.ndarray, y_old: np.ndarray, u: np.ndarray, p: np.nda
     """Without a lag the force state is the (bounded) command itself."""
     if p[FP.TAU] <= 0.0:
         y[FX.F_ACT] = _actuator_force(y, u, p)
+
+
+@njit(cache=True)
+def force_lag_finish(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> tuple[int, int]:
+    """The end-of-call check: the car's range (:func:`~.vehicle.plant.car_range_status`)."""
+    return car_range_status(y, FX.Z_BODY, FX.V_BODY, FX.Z_WHEEL, FX.V_WHEEL, FX.V_GAS, p)
 
 
 @njit(cache=True)
@@ -208,8 +215,8 @@ class ForceLag(Actuator):
         first_use("compiling the RK4 kernels", 3, _warm_up)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels("force_lag", force_lag_rhs, force_lag_project, no_finish,
-                                        tuple(range(len(FX))))  # fmt: skip
+        batch, one_thread = rk4_kernels("force_lag", force_lag_rhs, force_lag_project,
+                                        force_lag_finish, tuple(range(len(FX))))  # fmt: skip
         (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
                                           status)  # fmt: skip
 

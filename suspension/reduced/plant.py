@@ -76,6 +76,7 @@ from suspension.numerics.kernel_status import (
     MAX_PRESSURE_PA,
     MIN_PRESSURE_PA,
     STATUS_NON_FINITE,
+    STATUS_OK,
     STATUS_PRESSURE_RANGE,
     set_status,
 )
@@ -86,6 +87,7 @@ from suspension.vehicle.plant import (
     X,
     Y,
     car_accelerations,
+    car_range_status,
     car_rates,
     strut_force,
     strut_pressure_from_flow,
@@ -343,7 +345,9 @@ def reduced_model_unpack(p: np.ndarray):
     return p[NV + NP :], p[:NV], p[NV : NV + NP]
 
 
-_P_CYL = int(X.P_CYL)  # a plain int for numba's status row
+_P_CYL = int(X.P_CYL)  # plain ints for numba's status row
+_Z_BODY, _V_BODY, _Z_WHEEL, _V_WHEEL, _V_GAS = (int(X.Z_BODY), int(X.V_BODY), int(X.Z_WHEEL),
+                                               int(X.V_WHEEL), int(X.V_GAS))  # fmt: skip
 
 
 @njit(cache=True)
@@ -404,6 +408,10 @@ def reduced_rollout_one(
     y[X.P_CYL] = strut_pressure(q, y[X.V_GAS], y[X.V_BODY] - y[X.V_WHEEL], vp, pp)
     if not (MIN_PRESSURE_PA <= y[X.P_CYL] <= MAX_PRESSURE_PA):
         set_status(status, STATUS_PRESSURE_RANGE, _P_CYL, t0 + n_steps * h)
+        return
+    code, slot = car_range_status(y, _Z_BODY, _V_BODY, _Z_WHEEL, _V_WHEEL, _V_GAS, pp)
+    if code != STATUS_OK:
+        set_status(status, code, slot, t0 + n_steps * h)
 
 
 @functools.cache

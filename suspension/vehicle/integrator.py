@@ -41,7 +41,7 @@ from suspension.numerics.kernel_status import (  # noqa: F401 (re-exported: the 
 from suspension.numerics.ros2 import GAMMA, lu_factor, lu_solve, ros2_kernels  # noqa: F401 (re-exported)
 from suspension.numerics.sparse_lu import EliminationPlan, plan_elimination
 from suspension.valve.model import N_VALVE_PARAMS, VP, VX
-from suspension.vehicle.plant import X, plant_rhs
+from suspension.vehicle.plant import X, car_range_status, plant_rhs
 from suspension.vehicle.plant_jacobian import jacobian_pattern, plant_jacobian
 from suspension.vehicle.plant_model import Plant
 
@@ -163,8 +163,11 @@ def full_project(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
 
 @njit(cache=True)
 def full_check(y: np.ndarray, p: np.ndarray) -> tuple[int, int]:
-    """The state check: :func:`_check_state`."""
-    return _check_state(y, p[:NV])
+    """The state check: :func:`_check_state`, then the car's (:func:`car_out_of_range`)."""
+    code, slot = _check_state(y, p[:NV])
+    if code != STATUS_OK:
+        return code, slot
+    return car_range_status(y, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL, X.V_GAS, p[NV:])
 
 
 @njit(cache=True)

@@ -26,6 +26,11 @@ from numba import njit
 from suspension import _validate as v
 from suspension._layout import ZeroBasedEnum
 from suspension.fluid import P_ATM_PA, effective_bulk_modulus, orifice_flow, orifice_pressure_drop
+from suspension.numerics.kernel_status import (
+    STATUS_MECHANICAL_RANGE,
+    STATUS_OK,
+    STATUS_PRESSURE_RANGE,
+)
 from suspension.rig.test_rig import rig_state_scale
 from suspension.valve.model import (
     N_VALVE_STATES,
@@ -228,6 +233,65 @@ def gas_pressure(v_gas_m3: float, pp: np.ndarray) -> float:
     """
     vg = max(v_gas_m3, 0.01 * pp[PP.V_ACC])
     return pp[PP.P_PRE_ABS] * (pp[PP.V_ACC] / vg) ** pp[PP.N_GAS] - P_ATM_PA
+
+
+#: A stop pushed in further than this, m, means the car has left physics (the stop's
+#: 2e5 N/m would then carry 20 kN, five times the corner's static load).
+MAX_STOP_OVERTRAVEL_M = 0.1
+#: Body or wheel faster than this, m/s, means the car has left physics (a 40 m/s drive
+#: over ISO 8608 class H stays below 5 m/s).
+MAX_CAR_SPEED_M_S = 20.0
+
+#: Which quantity :func:`car_out_of_range` found out of range.
+CAR_RANGE_OK, CAR_RANGE_TRAVEL, CAR_RANGE_BODY_SPEED, CAR_RANGE_WHEEL_SPEED, CAR_RANGE_GAS = (
+    -1, 0, 1, 2, 3)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def car_out_of_range(
+    travel_m: float, v_body_m_s: float, v_wheel_m_s: float, v_gas_m3: float, pp: np.ndarray
+) -> int:
+    """Which of the car's quantities has left physics (``CAR_RANGE_*``), or ``CAR_RANGE_OK``.
+
+    Travel beyond a stop by more than :data:`MAX_STOP_OVERTRAVEL_M`, a body or
+    wheel speed above :data:`MAX_CAR_SPEED_M_S`, or a gas volume outside
+    ``(0, V_acc]`` (pass ``v_gas_m3 = NaN`` for a model without one). Every
+    kernel calls it, so that a run-away car is flagged, never stepped on.
+    """
+    if travel_m < -pp[PP.BUMP] - MAX_STOP_OVERTRAVEL_M:
+        return CAR_RANGE_TRAVEL
+    if travel_m > pp[PP.REBOUND] + MAX_STOP_OVERTRAVEL_M:
+        return CAR_RANGE_TRAVEL
+    if abs(v_body_m_s) > MAX_CAR_SPEED_M_S:
+        return CAR_RANGE_BODY_SPEED
+    if abs(v_wheel_m_s) > MAX_CAR_SPEED_M_S:
+        return CAR_RANGE_WHEEL_SPEED
+    if not math.isnan(v_gas_m3) and not (0.0 < v_gas_m3 <= pp[PP.V_ACC]):
+        return CAR_RANGE_GAS
+    return CAR_RANGE_OK
+
+
+@njit(cache=True, inline="always")
+def car_range_status(
+    y: np.ndarray, z_body: int, v_body: int, z_wheel: int, v_wheel: int, v_gas: int,
+    pp: np.ndarray,
+) -> tuple[int, int]:  # fmt: skip
+    """``(status code, slot)`` of :func:`car_out_of_range` on a state with the given slots.
+
+    ``v_gas`` < 0 for a model without a gas volume. The code is
+    ``STATUS_MECHANICAL_RANGE`` (travel, speeds) or ``STATUS_PRESSURE_RANGE`` (gas).
+    """
+    gas = y[v_gas] if v_gas >= 0 else math.nan
+    which = car_out_of_range(y[z_body] - y[z_wheel], y[v_body], y[v_wheel], gas, pp)
+    if which == CAR_RANGE_OK:
+        return STATUS_OK, -1
+    if which == CAR_RANGE_TRAVEL:
+        return STATUS_MECHANICAL_RANGE, z_body
+    if which == CAR_RANGE_BODY_SPEED:
+        return STATUS_MECHANICAL_RANGE, v_body
+    if which == CAR_RANGE_WHEEL_SPEED:
+        return STATUS_MECHANICAL_RANGE, v_wheel
+    return STATUS_PRESSURE_RANGE, v_gas
 
 
 @njit(cache=True, inline="always")

@@ -7,8 +7,14 @@ their difference, and flags the differences that exceed the run-to-run spread:
 ``|mean_B - mean_A| > 2 sqrt(s_A^2 / n_A + s_B^2 / n_B)`` with ``s`` the spread over
 seeds (two standard errors); a scenario of one seed has no spread, and there any
 change beyond 1e-9 relative is flagged (the benchmark is deterministic). Writes
-``compare.md`` to ``--out`` (default: beside B) and prints the flagged lines.
-A results.json of another schema is refused with a message saying what is missing.
+``compare.md`` to ``--out`` (default: beside B; an existing one only with ``--force``)
+and prints the flagged lines.
+
+Refused, with a message and exit status 2, never a traceback: a results.json of
+another schema or with a metric that is not a finite number; two runs with no
+scenario in common; two runs with different settings (actuators, suite, seeds,
+car) unless ``--allow-different-settings``. Runs that ended early (``failed``)
+are left out of the means and counted in the report.
 """
 
 from __future__ import annotations
@@ -19,7 +25,12 @@ import math
 import sys
 from pathlib import Path
 
-from benchmarks.ride_comfort import BANDS, METRIC_KEYS, SCHEMA
+from benchmarks.ride_comfort import BANDS, READABLE_SCHEMAS
+
+#: Metrics compared (those of both runs' schemas; schema 1 lacks the score).
+METRIC_KEYS = ("accel_rms_m_s2", "accel_wk_rms_m_s2", "accel_band_rms_m_s2", "travel_rms_m",
+               "travel_max_m", "tyre_load_rms_ratio", "energy_J")  # fmt: skip
+SCORE_KEYS = ("ride_index", "handling_index", "travel_use")
 
 
 class SchemaError(ValueError):
@@ -30,31 +41,68 @@ def load_results(path: Path) -> dict:
     """Read and check a results.json; SchemaError saying what is wrong."""
     try:
         data = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as e:
         raise SchemaError(f"{path}: not a readable JSON file ({e})") from None
-    if not isinstance(data, dict) or data.get("schema") != SCHEMA:
+    if not isinstance(data, dict) or data.get("schema") not in READABLE_SCHEMAS:
         got = data.get("schema") if isinstance(data, dict) else type(data).__name__
-        raise SchemaError(f"{path}: schema {got!r} is not {SCHEMA!r} (benchmarks.ride_comfort)")
+        raise SchemaError(f"{path}: schema {got!r} is not one of {list(READABLE_SCHEMAS)} "
+                          "(benchmarks.ride_comfort)")  # fmt: skip
     for key in ("runs", "config", "versions"):
         if key not in data:
             raise SchemaError(f"{path}: missing top-level key {key!r}")
+    if not isinstance(data["runs"], list) or not data["runs"]:
+        raise SchemaError(f"{path}: 'runs' must be a non-empty list")
     for i, run in enumerate(data["runs"]):
+        if not isinstance(run, dict):
+            raise SchemaError(f"{path}: run {i} is not an object")
         for key in ("controller", "scenario", "seed", "metrics"):
             if key not in run:
                 raise SchemaError(f"{path}: run {i} lacks {key!r}")
+        if run["metrics"] is None:
+            if not run.get("failed"):
+                raise SchemaError(f"{path}: run {i} has no metrics and is not marked failed")
+            continue
         missing = [k for k in METRIC_KEYS if k not in run["metrics"]]
         if missing:
             raise SchemaError(f"{path}: run {i} lacks metric(s) {missing}")
+        for k, x in _flat(run["metrics"]).items():
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise SchemaError(f"{path}: run {i} ({run['controller']}, {run['scenario']}): "
+                                  f"metric {k} is {x!r}, not a finite number")  # fmt: skip
     return data
 
 
 def _flat(metrics: dict) -> dict[str, float]:
     out = {}
-    for k in METRIC_KEYS:
+    for k in (*SCORE_KEYS, *METRIC_KEYS):
+        if k not in metrics:
+            continue
         if k == "accel_band_rms_m_s2":
-            out.update({f"accel_band_rms_m_s2[{b}]": metrics[k][b] for b in BANDS})
+            out.update({f"accel_band_rms_m_s2[{b}]": metrics[k].get(b) for b in BANDS})
         else:
             out[k] = metrics[k]
+    return out
+
+
+def settings(data: dict) -> dict:
+    """What must match for two runs to be compared: actuators, suite, seeds, car."""
+    c = data["config"]
+    acts = c.get("actuators") or [_LEGACY_ACTUATOR.get(c.get("valve_model", "full"))]
+    seeds = {s["name"]: s.get("seeds") for s in c.get("scenarios", [])}
+    return {"actuators": sorted(acts), "suite": c.get("suite"), "seeds": seeds,
+            "car": c.get("car_params")}  # fmt: skip
+
+
+def setting_differences(a: dict, b: dict) -> list[str]:
+    """The settings that differ between two runs (on the scenarios they share)."""
+    sa, sb = settings(a), settings(b)
+    out = [f"{k}: {sa[k]} vs {sb[k]}" for k in ("actuators", "suite")
+           if sa[k] != sb[k]]  # fmt: skip
+    for name in sorted(set(sa["seeds"]) & set(sb["seeds"])):
+        if sa["seeds"][name] != sb["seeds"][name]:
+            out.append(f"seeds of {name}: {sa['seeds'][name]} vs {sb['seeds'][name]}")
+    if sa["car"] is not None and sb["car"] is not None and sa["car"] != sb["car"]:
+        out.append("car: the car parameters differ")
     return out
 
 
@@ -72,6 +120,8 @@ def _groups(data: dict) -> dict[tuple[str, str], list[dict[str, float]]]:
     """Runs by (controller, "scenario [actuator]")."""
     g: dict[tuple[str, str], list[dict[str, float]]] = {}
     for run in data["runs"]:
+        if run.get("failed") or run["metrics"] is None:
+            continue
         key = (run["controller"], f"{run['scenario']} [{_actuator(run, data['config'])}]")
         g.setdefault(key, []).append(_flat(run["metrics"]))
     return g
@@ -88,7 +138,7 @@ def compare(a: dict, b: dict) -> list[dict]:
     ga, gb = _groups(a), _groups(b)
     rows = []
     for key in sorted(set(ga) & set(gb)):
-        for metric in ga[key][0]:
+        for metric in [m for m in ga[key][0] if m in gb[key][0]]:
             xa = [m[metric] for m in ga[key]]
             xb = [m[metric] for m in gb[key]]
             ma, sa = _mean_sd(xa)
@@ -110,13 +160,39 @@ def main(argv: list[str] | None = None) -> list[dict]:
     ap.add_argument("a", type=Path, help="the earlier results.json")
     ap.add_argument("b", type=Path, help="the later results.json")
     ap.add_argument("--out", type=Path, default=None, help="folder of compare.md (beside B)")
+    ap.add_argument(
+        "--allow-different-settings",
+        action="store_true",
+        help="compare runs whose actuators, suite, seeds or car differ",
+    )
+    ap.add_argument("--force", action="store_true", help="overwrite an existing compare.md")
     args = ap.parse_args(argv)
+
+    def refuse(msg: str) -> None:
+        print(f"compare: {msg}", file=sys.stderr)
+        raise SystemExit(2)
+
     try:
         a, b = load_results(args.a), load_results(args.b)
     except SchemaError as e:
-        print(f"compare: {e}", file=sys.stderr)
-        raise SystemExit(2) from None
+        refuse(str(e))
+    scen_a = {r["scenario"] for r in a["runs"]}
+    scen_b = {r["scenario"] for r in b["runs"]}
+    if not scen_a & scen_b:
+        refuse(f"no scenario in common: {sorted(scen_a)} vs {sorted(scen_b)}")
+    diffs = setting_differences(a, b)
+    if diffs and not args.allow_different_settings:
+        refuse(
+            "the runs' settings differ ("
+            + "; ".join(diffs)
+            + "); give --allow-different-settings to compare them anyway"
+        )
+    out = args.out or args.b.parent
+    if (out / "compare.md").exists() and not args.force:
+        refuse(f"{out / 'compare.md'} exists: give --out elsewhere, or --force")
     rows = compare(a, b)
+    failed = {name: sum(bool(r.get("failed")) for r in d["runs"]) for name, d in
+              (("A", a), ("B", b))}  # fmt: skip
     only_a = sorted(set(_groups(a)) - set(_groups(b)))
     only_b = sorted(set(_groups(b)) - set(_groups(a)))
     flagged = [r for r in rows if r["flagged"]]
@@ -131,7 +207,11 @@ def main(argv: list[str] | None = None) -> list[dict]:
                      f"{'**yes**' if r['flagged'] else ''} |")  # fmt: skip
     if only_a or only_b:
         lines += ["", f"Only in A: {only_a}", f"Only in B: {only_b}"]
-    out = args.out or args.b.parent
+    if any(failed.values()):
+        lines += ["", f"Runs that ended early, left out of the means: A {failed['A']}, "
+                  f"B {failed['B']}."]  # fmt: skip
+    if diffs:
+        lines += ["", "Settings differ (compared on request): " + "; ".join(diffs)]
     out.mkdir(parents=True, exist_ok=True)
     (out / "compare.md").write_text("\n".join(lines) + "\n")
     for r in flagged:

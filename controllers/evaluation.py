@@ -13,7 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from envs.vector import ActiveSuspensionVectorEnv
-from suspension.metrics import SEED_BANDS_HZ, band_rms
+from suspension.metrics import SEED_BANDS_HZ, band_rms, comfort_label
+from suspension.score import handling_index, ride_index, travel_use
+from suspension.vehicle.plant import PlantParams
 
 from .base import Controller
 
@@ -34,6 +36,8 @@ class Traces:
     diverged: np.ndarray  # (n_cars,)
     #: control step at which each car's episode ended early (terminated), else n_steps
     ended_at: np.ndarray
+    #: why each car's episode ended early ("" if it ran to the end)
+    end_reason: list
 
 
 def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
@@ -44,12 +48,15 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
     env = ActiveSuspensionVectorEnv(n_c * n_s, **kw)
     obs, _ = env.reset(seed=[s for _ in controllers for s in seeds])
     for c in controllers:
-        c.reset()
+        if callable(getattr(c, "reset", None)):  # optional (controllers.registry)
+            c.reset()
     n = env.core.n_steps
     rec = {k: np.empty((n, n_c * n_s)) for k in
            ("a", "wk", "s", "f", "p", "zr", "zb", "i")}  # fmt: skip
     starts = np.ones(n_s, dtype=bool)
     ended_at = np.full(n_c * n_s, n)
+    reasons = [""] * (n_c * n_s)
+    bump = env.core.bump_m
     for k in range(n):
         actions = np.concatenate(
             [c.predict(obs[j * n_s : (j + 1) * n_s], episode_start=starts)[0]
@@ -57,7 +64,9 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
         )  # fmt: skip
         starts[:] = False
         obs, _, terminated, _, info = env.step(actions)
-        ended_at[terminated & (ended_at == n)] = k + 1
+        for b in np.flatnonzero(terminated & (ended_at == n)):
+            ended_at[b] = k + 1
+            reasons[b] = _end_reason(env, info, b, bump[b])
         rec["a"][k] = info["body_accel_m_s2"]
         rec["wk"][k] = info["reward_terms"]["comfort"]
         rec["s"][k] = info["travel_m"]
@@ -68,44 +77,88 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
         rec["i"][k] = info["command"]
     return Traces(
         (np.arange(n) + 1) * env.core.dt, rec["a"], rec["wk"], rec["s"], rec["f"], rec["p"],
-        rec["zr"], rec["zb"], rec["i"], env.core.sim.failed().copy(), ended_at,
+        rec["zr"], rec["zb"], rec["i"], env.core.sim.failed().copy(), ended_at, reasons,
     )  # fmt: skip
 
 
-def metrics(tr: Traces, car: int, static_load_N: float, skip_s: float = 1.0) -> dict:
+def _end_reason(env: ActiveSuspensionVectorEnv, info: dict, b: int, bump_m: float) -> str:
+    """Why car ``b``'s episode was terminated, in words."""
+    if info["diverged"][b]:
+        why = dict(env.core.sim.failures()).get(int(b), "left the physical range")
+        return f"diverged: {why}"
+    if info["travel_m"][b] <= -bump_m:
+        return (f"bump-stop strike at {abs(info['travel_rate_m_s'][b]):.2f} m/s "
+                f"(travel {1e3 * info['travel_m'][b]:.0f} mm)")  # fmt: skip
+    return f"tyre off the road for more than {env.config.max_lift_off_s:g} s"
+
+
+#: A run that ended early is scored only if this much of it is left after the lead-in, s.
+MIN_SCORED_S = 2.0
+
+
+def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> dict | None:
     """The ride-comfort report's metrics of one car, after ``skip_s`` of lead-in.
 
-    A car whose episode ended early (a bump-stop strike, the tyre off the road)
-    is scored up to that step only; :func:`run` records when.
+    Only the car's own episode is scored: a car whose episode ended early (a
+    bump-stop strike, the tyre off the road, divergence) is scored up to that
+    step, never on the samples of the episode that the autoreset started after
+    it; None if less than :data:`MIN_SCORED_S` of it is left after the lead-in.
+    The score (:mod:`suspension.score`: ``ride_index``, ``handling_index``,
+    ``travel_use``) is among the keys, with the ISO 2631-1 Wk RMS (from the env's
+    online filter, :func:`envs.core.wk_sos`), the VDV and the comfort label.
+    Travel is measured from the static position, positive in rebound.
     """
     dt = tr.time_s[1] - tr.time_s[0]
     fs = 1.0 / dt
     k0 = round(skip_s / dt)
-    k1 = max(int(tr.ended_at[car]), k0 + 2)
+    k1 = int(tr.ended_at[car])
+    if (k1 - k0) * dt < MIN_SCORED_S - 1e-9:
+        return None
     a = tr.body_accel_m_s2[k0:k1, car]
     s = tr.travel_m[k0:k1, car]
     f = tr.tyre_load_N[k0:k1, car]
+    wk_sq = tr.accel_wk_sq[k0:k1, car]
+    load = params.car.static_tyre_load_N
     bands = {name: float(band_rms(a, fs, lo, hi)) for name, (lo, hi) in SEED_BANDS_HZ.items()}
+    wk = float(np.sqrt(np.mean(wk_sq)))
+    travel = float(np.sqrt(np.mean(s**2)))
+    tyre = float(np.sqrt(np.mean((f - load) ** 2)))
     return {
+        "ride_index": ride_index(bands),
+        "handling_index": handling_index(tyre, load),
+        "travel_use": travel_use(travel, params.strut.bump_travel_m, params.strut.rebound_travel_m),
         "accel_rms_m_s2": float(np.sqrt(np.mean(a**2))),
-        "accel_wk_rms_m_s2": float(np.sqrt(np.mean(tr.accel_wk_sq[k0:k1, car]))),
+        "accel_wk_rms_m_s2": wk,
+        "vdv_m_s1_75": float((np.sum(wk_sq**2) * dt) ** 0.25),
+        "comfort_label": comfort_label(wk),
         "accel_band_rms_m_s2": bands,
-        "travel_rms_m": float(np.sqrt(np.mean(s**2))),
+        "travel_rms_m": travel,
         "travel_max_m": float(np.max(np.abs(s))),
-        "tyre_load_rms_ratio": float(np.sqrt(np.mean((f - static_load_N) ** 2)) / static_load_N),
+        "tyre_load_rms_ratio": tyre / load,
         "energy_J": float(np.sum(tr.power_W[k0:k1, car]) * dt),
     }
 
 
 def score(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
           duration_s: float) -> list[dict]:  # fmt: skip
-    """Mean metrics of each controller over the seeds (the keys of :func:`metrics`)."""
+    """Mean metrics of each controller over the seeds (the numeric keys of :func:`metrics`).
+
+    A controller with a run that ended early is given the worst score:
+    ``ride_index``, ``handling_index`` and ``travel_use`` are ``inf`` for it
+    (it never wins a tuning by ending early).
+    """
     tr = run(controllers, env_kwargs, seeds, duration_s)
-    load = controllers[0].car.car.static_tyre_load_N
+    params = controllers[0].car
     out = []
     for j in range(len(controllers)):
-        ms = [metrics(tr, j * len(seeds) + s, load) for s in range(len(seeds))]
-        mean = {k: float(np.mean([m[k] for m in ms])) for k in ms[0] if k != "accel_band_rms_m_s2"}
+        cars = [j * len(seeds) + s for s in range(len(seeds))]
+        if any(tr.ended_at[c] < tr.time_s.size for c in cars):
+            out.append({"ride_index": np.inf, "handling_index": np.inf, "travel_use": np.inf,
+                        "failed": True})  # fmt: skip
+            continue
+        ms = [metrics(tr, c, params) for c in cars]
+        mean = {k: float(np.mean([m[k] for m in ms])) for k in ms[0]
+                if k not in ("accel_band_rms_m_s2", "comfort_label")}  # fmt: skip
         mean["accel_band_rms_m_s2"] = {
             b: float(np.mean([m["accel_band_rms_m_s2"][b] for m in ms])) for b in SEED_BANDS_HZ
         }

@@ -2,9 +2,10 @@
 
 The tuning roads: ISO 8608 class C at 20 m/s, seeds 1000-1003 (not the
 benchmark's), 10 s each, the full valve, the first second left out.
-The criterion is the benchmark's: the lowest 0-2 Hz band RMS of body
-acceleration such that RMS travel and RMS dynamic tyre load stay within
-+15 % of the passive car's (a margin inside the report's +20 %).
+The criterion is the benchmark's score (:mod:`suspension.score`): the lowest
+ride index such that RMS travel and the handling index (RMS dynamic tyre load)
+stay within +15 % of the passive car's (a margin inside the report's +20 %),
+with no run ended early.
 The tuning functions live beside their controllers (``tune_skyhook`` and
 friends in ``classical.py``, ``tune_lqr`` in ``lqr.py``); this module holds the
 criterion they share. Run ``python -m controllers.tuning`` to redo them all;
@@ -24,8 +25,9 @@ MARGIN = 1.15
 
 
 def _admissible(m: dict, passive: dict) -> bool:
-    return (m["travel_rms_m"] <= MARGIN * passive["travel_rms_m"]
-            and m["tyre_load_rms_ratio"] <= MARGIN * passive["tyre_load_rms_ratio"])  # fmt: skip
+    return (not m.get("failed", False)
+            and m["travel_rms_m"] <= MARGIN * passive["travel_rms_m"]
+            and m["handling_index"] <= MARGIN * passive["handling_index"])  # fmt: skip
 
 
 def best(candidates: list, key) -> tuple:
@@ -40,7 +42,8 @@ def best(candidates: list, key) -> tuple:
 
 
 def comfort(m: dict) -> float:
-    return m["accel_band_rms_m_s2"]["0-2Hz"]
+    """The tuning's objective: the ride index (:func:`suspension.score.ride_index`)."""
+    return m["ride_index"]
 
 
 def main() -> None:

@@ -62,8 +62,12 @@ ROAD_MARGIN_S = 0.1
 def wk_sos(fs_Hz: float) -> np.ndarray:
     """Second-order sections of the Wk weighting at sample rate ``fs_Hz`` (bilinear).
 
-    Below 250 Hz the 100 Hz band-limiting low-pass, above the Nyquist
-    frequency, is left out.
+    The bilinear transform without prewarping, as :func:`suspension.metrics.wk_filter`.
+    Below 250 Hz the 100 Hz band-limiting low-pass, above the Nyquist frequency, is
+    left out. At the 100 Hz control rate the gain is within 1.1 % of the standard's up
+    to 10 Hz, -2.9 % at 12.5 Hz, -6.9 % at 16 Hz and -12.8 % at 20 Hz (the transform's
+    frequency warping; prewarping at any one frequency moves the error, it does not
+    remove it: ``tests/test_metrics.py``).
     """
     num, den = _wk_analog()
     if fs_Hz < 250.0:

@@ -60,9 +60,13 @@ def wk_gain(frequency_Hz: np.ndarray | float) -> np.ndarray | float:
 
 
 def wk_filter(accel_m_s2: np.ndarray, fs_Hz: float) -> np.ndarray:
-    """Apply the Wk weighting to an acceleration record (bilinear transform, prewarped
-    at 10 Hz, the sample rate must exceed 250 Hz so that the 100 Hz band limit is
-    represented)."""
+    """Apply the Wk weighting to an acceleration record.
+
+    The analog Wk of ISO 2631-1 Annex A by the bilinear transform, not prewarped
+    (the env's online filter, :func:`envs.core.wk_sos`, is designed the same way);
+    at 1 kHz its gain is within 0.12 % of the standard's up to 20 Hz. The sample
+    rate must be at least 250 Hz so that the 100 Hz band limit is represented.
+    """
     a = v.signal("accel_m_s2", accel_m_s2)
     fs = v.positive("fs_Hz", fs_Hz)
     if fs < 250.0:

@@ -112,3 +112,25 @@ def test_band_rms_refuses_bad_bands():
         band_rms(np.ones(10), 100.0, 5.0, 2.0)
     with pytest.raises(ValueError, match="fs_Hz must be >= 250"):
         iso2631_wk_rms(np.ones(100), 100.0)
+
+
+def test_the_online_wk_filter_at_the_control_rate_has_its_documented_gain_error():
+    """Both Wk filters are the bilinear transform without prewarping; the docstrings say so."""
+    import scipy.signal as sps
+
+    from envs.core import wk_sos
+    from suspension.metrics import wk_gain
+
+    f = np.array([1.0, 4.0, 10.0, 16.0, 20.0])
+    _, h = sps.sosfreqz(wk_sos(100.0), worN=2 * np.pi * f / 100.0)
+    err = np.abs(h) / wk_gain(f) - 1.0
+    assert np.all(np.abs(err[:3]) < 0.012)
+    assert err[3] == pytest.approx(-0.069, abs=0.003)
+    assert err[4] == pytest.approx(-0.128, abs=0.003)
+    from suspension.metrics import wk_filter
+
+    fs = 1000.0
+    t = np.arange(0, 20.0, 1 / fs)
+    for fk in (1.0, 10.0, 20.0):  # the offline filter: tones through it, after its transient
+        y = wk_filter(np.sin(2 * np.pi * fk * t), fs)[t >= 10.0]
+        assert np.sqrt(2 * np.mean(y**2)) / wk_gain(fk) == pytest.approx(1.0, abs=0.002)

@@ -122,3 +122,120 @@ def test_the_old_valve_model_option_names_its_replacement(capsys):
     with pytest.raises(SystemExit):
         ride_comfort.main(["--actuator", "magic"])
     assert "ideal_force" in capsys.readouterr().err
+
+
+def _readme_controller() -> str:
+    """The Python block of the README's "Add your controller" section."""
+    from pathlib import Path
+
+    text = (Path(__file__).parent.parent / "README.md").read_text()
+    section = text.split("### Add your controller", 1)[1]
+    return section.split("```python\n", 1)[1].split("```", 1)[0]
+
+
+def test_the_readme_controller_runs_through_the_benchmark_by_module_and_class(
+    tmp_path, monkeypatch
+):
+    (tmp_path / "my_controller.py").write_text(_readme_controller())
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "mine"
+    ride_comfort.main(["--controllers", "passive", "my_controller:MySkyhook", "--scenarios",
+                       "bump", "--actuator", "reduced_valve", "--out", str(out)])  # fmt: skip
+    data = json.loads((out / "results.json").read_text())
+    mine = [r for r in data["runs"] if r["controller"] == "my_controller:MySkyhook"]
+    passive = [r for r in data["runs"] if r["controller"] == "passive"]
+    assert len(mine) == 1 and not mine[0]["failed"]
+    # it acted: its travel differs from passive's on the same bump
+    assert mine[0]["metrics"]["travel_rms_m"] != passive[0]["metrics"]["travel_rms_m"]
+    assert "my_controller:MySkyhook" in (out / "report.md").read_text()
+
+
+class DropToZero:
+    """Duck-typed controller (predict only): the lowest command, so the car sinks onto its stop."""
+
+    def __init__(self, config) -> None:
+        pass
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        import numpy as np
+
+        return -np.ones((np.atleast_2d(obs).shape[0], 1), dtype=np.float32), state
+
+
+def test_a_run_that_ends_early_fails_and_borrows_no_samples(tmp_path):
+    from benchmarks import ride_report
+    from controllers.evaluation import MIN_SCORED_S, metrics, run
+    from controllers.registry import build
+    from envs.config import EnvConfig
+    from suspension.vehicle.plant import PlantParams
+
+    sc = Scenario("iso_D_15", {"road_classes": ("D",), "speed_range_m_s": (15.0, 15.0)}, (1, 2),
+                  6.0)  # fmt: skip
+    names = ["passive", "test_ride_comfort:DropToZero"]
+    runs, traces = run_suite([sc], names, "reduced_valve")
+    drop = [r for r in runs if r["controller"] == names[1]]
+    assert all(r["failed"] and "bump-stop strike" in r["end_reason"] for r in drop)
+    assert not any(r["failed"] for r in runs if r["controller"] == "passive")
+    t_end = drop[0]["ended_early_at_s"]
+    assert 0 < t_end < 6.0
+    # scored on its own samples only: equal to the metrics of the record cut at its end
+    tr = traces["iso_D_15"]
+    k_end = int(tr.ended_at[2])
+    assert k_end < tr.time_s.size
+    m = metrics(tr, 2, PlantParams())
+    if (k_end - 100) * 0.01 < MIN_SCORED_S:
+        assert m is None and drop[0]["metrics"] is None
+    else:
+        cfg = EnvConfig.from_kwargs(actuator="reduced_valve", episode_s=6.0, **sc.env)
+        ctrls = [build(n, cfg)[1] for n in names]
+        again = run(ctrls, sc.env | {"actuator": "reduced_valve"}, [1, 2], 6.0)
+        again.body_accel_m_s2[k_end:, 2] = 1e6  # what followed the end must not matter
+        assert metrics(again, 2, PlantParams()) == m
+    # the report flags it and never names it best
+    assert ride_report.best_controller(runs, names, "iso_D_15")[0] != names[1]
+    row = ride_report.summary_rows(runs, names, "iso_D_15")[1]
+    assert "2/2 FAILED" in row[-1] and "bump-stop strike" in row[-1]
+
+
+def test_the_output_folder_is_made_after_the_checks_and_never_overwritten(tmp_path, capsys):
+    out = tmp_path / "never"
+    with pytest.raises(SystemExit):
+        ride_comfort.main(["--controllers", "magic", "--out", str(out)])
+    assert not out.exists()
+    out.mkdir()
+    (out / "results.json").write_text("{}")
+    with pytest.raises(SystemExit):
+        ride_comfort.main(["--scenarios", "bump", "--out", str(out)])
+    assert "--force" in capsys.readouterr().err
+    assert (out / "results.json").read_text() == "{}"
+
+
+def test_compare_refuses_what_it_cannot_compare(report, tmp_path, capsys):
+    data = json.loads((report / "results.json").read_text())
+
+    def refused(b: dict, *extra: str) -> str:
+        pa, pb = tmp_path / "a.json", tmp_path / "b.json"
+        pa.write_text(json.dumps(data))
+        pb.write_text(json.dumps(b))
+        with pytest.raises(SystemExit) as e:
+            compare.main([str(pa), str(pb), "--out", str(tmp_path / "c"), *extra])
+        assert e.value.code == 2
+        return capsys.readouterr().err
+
+    other = json.loads(json.dumps(data))
+    for r in other["runs"]:
+        r["scenario"] = "elsewhere"
+    assert "no scenario in common" in refused(other)
+    other = json.loads(json.dumps(data))
+    other["config"]["actuators"] = ["full_valve"]
+    assert "--allow-different-settings" in refused(other)
+    other = json.loads(json.dumps(data))
+    other["runs"][0]["metrics"]["travel_rms_m"] = float("nan")
+    assert "travel_rms_m is nan, not a finite number" in refused(other)
+    other["runs"][0]["metrics"]["travel_rms_m"] = "0.01"
+    assert "not a finite number" in refused(other)
+    # compare.md is not overwritten silently
+    (tmp_path / "c").mkdir()
+    (tmp_path / "c" / "compare.md").write_text("mine")
+    assert "--force" in refused(data)
+    assert (tmp_path / "c" / "compare.md").read_text() == "mine"

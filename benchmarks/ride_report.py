@@ -1,0 +1,377 @@
+"""The ride-comfort report: statistics over seeds, the summary, the tables and the figures.
+
+:mod:`benchmarks.ride_comfort` runs the controllers and hands its runs here. A run
+is a dict with ``controller``, ``scenario``, ``seed``, ``actuator``, ``failed``,
+``ended_early_at_s``, ``end_reason`` and ``metrics`` (None for a run that ended
+before enough of it could be scored; :func:`controllers.evaluation.metrics`).
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import math
+
+import numpy as np
+
+from suspension.metrics import SEED_BANDS_HZ
+from suspension.score import REFERENCE_BAND_RMS_M_S2
+
+BANDS = tuple(SEED_BANDS_HZ)
+#: A controller is admissible for "best" if its RMS travel and handling index are
+#: at most this multiple of passive's on the same scenario and no run of it ended early.
+CONSTRAINT_FACTOR = 1.2
+
+BASELINES = (
+    "**passive** on a valve actuator (full_valve, reduced_valve): the pressure-control valve "
+    "held at the static current that carries the car at its ride height, plus the slow height "
+    "hold every controller here has (4 kN/m on the travel and 2 kN/(m s) on its integral, a "
+    "corner well below the body mode). It is not a conventional car: the valve's spool still "
+    "regulates the strut pressure by itself in 2-6 Hz. On a force actuator (ideal_force, "
+    "force_lag), passive is the sealed strut (ports blocked: gas spring and damping orifice) "
+    "with the same height hold and otherwise zero force."
+)
+COLUMNS = (
+    ("ride index", "-", "body-acceleration RMS in 0-2 Hz and 2-6 Hz, each over its reference "
+     f"(passive on ISO 8608 class C at 20 m/s: {REFERENCE_BAND_RMS_M_S2['0-2Hz']} and "
+     f"{REFERENCE_BAND_RMS_M_S2['2-6Hz']} m/s^2), root mean square of the two; lower is better, "
+     "1.0 = passive on the reference road (suspension/score.py)"),
+    ("handling index", "-", "RMS dynamic tyre load over the static load; lower is better"),
+    ("Wk RMS", "m/s^2", "ISO 2631-1 Wk-weighted RMS body acceleration (seated, vertical), from "
+     "the env's online filter at the 100 Hz control rate (bilinear, gain within 1 % of the "
+     "standard's to 10 Hz, -7 % at 16 Hz, -13 % at 20 Hz). About three quarters of it comes "
+     "from 6-20 Hz, where no controller of this slow-active system acts: a comfort controller "
+     "that halves 0-2 Hz moves it by a few per cent"),
+    ("VDV", "m/s^1.75", "vibration dose value of the Wk-weighted acceleration (ISO 2631-1 6.3.2)"),
+    ("comfort", "", "ISO 2631-1 Annex C reaction to the Wk RMS"),
+    ("RMS travel", "mm", "suspension travel from the static position (positive in rebound), RMS"),
+    ("travel use", "-", "RMS travel over the travel to the nearer stop (70 mm bump, 80 mm rebound "
+     "on the default car)"),
+    ("band columns", "m/s^2", "body-acceleration RMS in 0-2 Hz (the valve follows the current), "
+     "2-6 Hz (the spool regulates), 6-20 Hz (wheel hop; no controller acts)"),
+    ("energy", "J", "hydraulic energy delivered to the strut (valve) or the actuator's work"),
+    ("ended early", "", "runs whose episode was terminated (bump-stop strike, tyre off the road "
+     "for 0.2 s, divergence): the run counts as failed for its controller and scenario, is "
+     "scored on its own samples up to the end only (none if under 2 s are left after the "
+     "1 s lead-in), and the controller cannot be the scenario's best"),
+)  # fmt: skip
+
+
+# --- statistics ----------------------------------------------------------------------
+
+
+def _flat(m: dict) -> dict[str, float]:
+    out = {k: float(x) for k, x in m.items() if isinstance(x, (int, float))}
+    for b, x in m.get("accel_band_rms_m_s2", {}).items():
+        out[f"band_{b}"] = float(x)
+    return out
+
+
+def select(runs: list[dict], controller: str, scenario: str) -> list[dict]:
+    return [r for r in runs if r["controller"] == controller and r["scenario"] == scenario]
+
+
+def stats(runs: list[dict], controller: str, scenario: str) -> dict:
+    """Mean and spread (sample standard deviation) over seeds of each metric, and the failures.
+
+    ``{"n": runs, "failed": [run, ...], "mean": {key: x}, "sd": {key: x}, "label": str}``:
+    means over the runs that have metrics (a failed run has them up to its end).
+    """
+    rs = select(runs, controller, scenario)
+    scored = [_flat(r["metrics"]) for r in rs if r["metrics"] is not None]
+    mean, sd = {}, {}
+    if scored:
+        for k in scored[0]:
+            xs = np.array([m[k] for m in scored])
+            mean[k] = float(xs.mean())
+            sd[k] = float(xs.std(ddof=1)) if xs.size > 1 else 0.0
+    labels = [r["metrics"]["comfort_label"] for r in rs if r["metrics"] is not None]
+    label = max(set(labels), key=labels.count) if labels else ""
+    return {"n": len(rs), "failed": [r for r in rs if r["failed"]], "mean": mean, "sd": sd,
+            "label": label}  # fmt: skip
+
+
+def mean_metrics(runs: list[dict], controller: str, scenario: str) -> dict:
+    """Seed means of each metric (bands flattened as ``band_<name>``)."""
+    return stats(runs, controller, scenario)["mean"]
+
+
+def best_controller(runs: list[dict], names: list[str], scenario: str) -> tuple[str, str]:
+    """``(name, why)``: the lowest mean ride index under the travel and tyre-load constraint."""
+    ref = stats(runs, "passive", scenario)
+    if not ref["mean"]:
+        return "", "passive has no scored run here"
+    ok = []
+    for n in names:
+        s = stats(runs, n, scenario)
+        if s["failed"] or not s["mean"]:
+            continue
+        if (s["mean"]["travel_rms_m"] <= CONSTRAINT_FACTOR * ref["mean"]["travel_rms_m"]
+                and s["mean"]["handling_index"]
+                <= CONSTRAINT_FACTOR * ref["mean"]["handling_index"]):  # fmt: skip
+            ok.append((s["mean"]["ride_index"], n))
+    if not ok:
+        return "", "no controller meets the constraint"
+    ri, n = min(ok)
+    return n, f"ride index {ri:.3f}"
+
+
+def _pm(s: dict, key: str, scale: float = 1.0, fmt: str = ".3f") -> str:
+    if key not in s["mean"]:
+        return "n/a"
+    m, d = scale * s["mean"][key], scale * s["sd"][key]
+    return f"{m:{fmt}} +- {d:{fmt}}" if s["n"] > 1 else f"{m:{fmt}}"
+
+
+def ended_early_cell(s: dict) -> str:
+    if not s["failed"]:
+        return ""
+    parts = [f"seed {r['seed']} at {r['ended_early_at_s']:.2f} s: {r['end_reason']}"
+             for r in s["failed"]]  # fmt: skip
+    return f"**{len(s['failed'])}/{s['n']} FAILED** (" + "; ".join(parts) + ")"
+
+
+SUMMARY_HEADER = ["controller", "ride index", "handling index", "Wk RMS m/s^2", "RMS travel mm",
+                  "travel use", "comfort (ISO 2631)", "ended early"]  # fmt: skip
+
+
+def summary_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[str]]:
+    """Per controller: ride and handling index, Wk RMS, travel: mean +- spread over seeds."""
+    rows = []
+    for n in names:
+        s = stats(runs, n, scenario)
+        rows.append([n, _pm(s, "ride_index"), _pm(s, "handling_index"),
+                     _pm(s, "accel_wk_rms_m_s2"), _pm(s, "travel_rms_m", 1e3, ".1f"),
+                     _pm(s, "travel_use"), s["label"], ended_early_cell(s)])  # fmt: skip
+    return rows
+
+
+def _pct(x: float, ref: float) -> str:
+    return "" if ref == 0 or not math.isfinite(ref) else f"{100 * (x / ref - 1):+.1f} %"
+
+
+DETAIL_COLS = ["band_0-2Hz", "band_2-6Hz", "band_6-20Hz", "accel_wk_rms_m_s2", "vdv_m_s1_75",
+               "travel_rms_m", "travel_max_m", "tyre_load_rms_ratio", "energy_J"]  # fmt: skip
+DETAIL_HEADER = ["controller", "0-2 Hz accel m/s^2", "2-6 Hz accel m/s^2", "6-20 Hz accel m/s^2",
+                 "Wk RMS m/s^2 (mostly 6-20 Hz)", "VDV m/s^1.75", "RMS travel m",
+                 "max travel m", "handling index", "energy J", "ended early"]  # fmt: skip
+
+
+def table_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[str]]:
+    """The detailed table: each metric's seed mean and its change against passive."""
+    ref = stats(runs, "passive", scenario)["mean"]
+    rows = []
+    for n in names:
+        s = stats(runs, n, scenario)
+        cells = [n]
+        for c in DETAIL_COLS:
+            if c not in s["mean"]:
+                cells.append("n/a")
+                continue
+            txt = f"{s['mean'][c]:.4g}"
+            if n != "passive" and c in ref:
+                txt += f" ({_pct(s['mean'][c], ref[c])})"
+            cells.append(txt)
+        cells.append(ended_early_cell(s))
+        rows.append(cells)
+    return rows
+
+
+#: The fidelity table's metrics: (key of the flattened metrics, label).
+FIDELITY_METRICS = (
+    ("ride_index", "ride index"), ("band_0-2Hz", "0-2 Hz accel"), ("band_2-6Hz", "2-6 Hz accel"),
+    ("accel_wk_rms_m_s2", "Wk accel RMS"), ("travel_rms_m", "travel RMS"),
+    ("handling_index", "handling index"),
+)  # fmt: skip
+
+
+def fidelity_rows(runs, names, suite, actuators) -> tuple[list[str], list[list[str]]]:
+    """Each controller's change against passive on each actuator, side by side."""
+    header = ["scenario", "controller", "metric", *actuators]
+    rows = []
+    for sc in suite:
+        for n in names:
+            if n == "passive":
+                continue
+            for key, label in FIDELITY_METRICS:
+                cells = [sc.name, n, label]
+                for a in actuators:
+                    ra = [r for r in runs if r["actuator"] == a]
+                    ref = mean_metrics(ra, "passive", sc.name).get(key, math.nan)
+                    s = stats(ra, n, sc.name)
+                    x = s["mean"].get(key, math.nan)
+                    cells.append(_pct(x, ref) + (" (failed)" if s["failed"] else ""))
+                rows.append(cells)
+    return header, rows
+
+
+# --- figures -------------------------------------------------------------------------
+
+
+def _png(fig) -> str:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def _ended(tr, car: int) -> int:
+    return int(tr.ended_at[car])
+
+
+def tradeoff_figure(suite, names, runs) -> str | None:
+    """Ride index against RMS travel, one point per controller (spread as bars), per road."""
+    import matplotlib.pyplot as plt
+
+    rand = [sc for sc in suite if sc.kind == "random"]
+    if not rand:
+        return None
+    fig, axes = plt.subplots(
+        1, len(rand), figsize=(4.4 * len(rand), 3.4), squeeze=False, layout="constrained"
+    )
+    for ax, sc in zip(axes[0], rand, strict=True):
+        for n in names:
+            s = stats(runs, n, sc.name)
+            if not s["mean"]:
+                continue
+            x, y = 1e3 * s["mean"]["travel_rms_m"], s["mean"]["ride_index"]
+            ax.errorbar(x, y, xerr=1e3 * s["sd"]["travel_rms_m"], yerr=s["sd"]["ride_index"],
+                        fmt="x" if s["failed"] else "o", capsize=3,
+                        label=n + (" (failed runs)" if s["failed"] else ""))  # fmt: skip
+            ax.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        ax.set_xlabel("RMS travel, mm")
+        ax.set_ylabel("ride index (lower is better)")
+        ax.set_title(sc.description, fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    return _png(fig)
+
+
+def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
+            linear_body=None) -> dict[str, str]:  # fmt: skip
+    """Base64 PNGs: trade-off, band bars, PSDs, bump traces, transmissibility.
+
+    ``linear_body`` (optional): a function of frequency (Hz) giving the
+    linearised plant's complex z_body / z_road, drawn beside the sweep's estimate.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from scipy.signal import welch
+
+    from suspension.spectral import h1_estimate, invariant_frequencies_Hz
+
+    figs = {}
+    t = tradeoff_figure(suite, names, runs)
+    if t:
+        figs["tradeoff"] = t
+    rand = [sc for sc in suite if sc.kind == "random"]
+    if rand:
+        fig, axes = plt.subplots(1, len(rand), figsize=(4.2 * len(rand), 3.2), squeeze=False)
+        for ax, sc in zip(axes[0], rand, strict=True):
+            x = np.arange(len(BANDS))
+            for j, n in enumerate(names):
+                m = mean_metrics(runs, n, sc.name)
+                ax.bar(x + (j - len(names) / 2 + 0.5) * 0.8 / len(names),
+                       [m.get(f"band_{b}", np.nan) for b in BANDS], 0.8 / len(names),
+                       label=n)  # fmt: skip
+            ax.set_xticks(x, BANDS)
+            ax.set_ylabel("body accel. RMS, m/s^2")
+            ax.set_title(sc.description)
+        axes[0][0].legend(fontsize=8)
+        figs["bands"] = _png(fig)
+        sc = rand[0]
+        tr = traces[sc.name]
+        fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
+        fig, ax = plt.subplots(figsize=(7, 3.6))
+        for j, n in enumerate(names):
+            psd = []
+            for s in range(len(sc.seeds)):
+                car_k = j * len(sc.seeds) + s
+                k1 = _ended(tr, car_k)
+                if k1 - 100 >= 256:
+                    f, p = welch(tr.body_accel_m_s2[100:k1, car_k], fs, nperseg=256)
+                    psd.append(p)
+            if psd:
+                ax.loglog(f[1:], np.mean(psd, axis=0)[1:], label=n)
+        ax.axvspan(0.1, 2.0, color="tab:blue", alpha=0.08)
+        ax.axvspan(2.0, 6.0, color="tab:orange", alpha=0.12)
+        ax.text(0.5, 0.02, "0-2 Hz: valve follows current", transform=ax.get_xaxis_transform())
+        ax.text(2.1, 0.1, "2-6 Hz: spool regulates", transform=ax.get_xaxis_transform())
+        ax.set_xlim(0.2, 50)
+        ax.set_xlabel("frequency, Hz")
+        ax.set_ylabel("body accel. PSD, (m/s^2)^2/Hz")
+        ax.set_title(f"{sc.description}, mean over {len(sc.seeds)} seeds")
+        ax.legend(fontsize=8)
+        figs["psd"] = _png(fig)
+    for sc in (s for s in suite if s.kind == "bump"):
+        tr = traces[sc.name]
+        fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+        for j, n in enumerate(names):
+            k1 = _ended(tr, j)
+            axes[0].plot(tr.time_s[:k1], tr.body_accel_m_s2[:k1, j], label=n)
+            axes[1].plot(tr.time_s[:k1], 1e3 * tr.travel_m[:k1, j])
+            axes[2].plot(tr.time_s[:k1], tr.command[:k1, j])
+        axes[0].set_ylabel("body accel., m/s^2")
+        axes[1].set_ylabel("travel, mm (+ rebound)")
+        axes[2].set_ylabel(f"command, {command_unit}")
+        axes[2].set_xlabel("time, s")
+        axes[0].set_title(sc.description)
+        axes[0].legend(fontsize=8)
+        figs[f"trace_{sc.name}"] = _png(fig)
+    for sc in (s for s in suite if s.kind == "sweep"):
+        tr = traces[sc.name]
+        fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+        outputs = (("body", "|z_body / z_road|", "body_accel", "sqrt(kt/mu)"),
+                   ("travel", "|travel / z_road|", "travel", "sqrt(kt/(ms+mu))"))  # fmt: skip
+        for ax, (what, ylabel, inv_key, inv_txt) in zip(axes, outputs, strict=True):
+            for j, n in enumerate(names):
+                k1 = _ended(tr, j)
+                if k1 < tr.time_s.size:
+                    continue  # an ended run has no whole sweep
+                y = tr.body_m[:k1, j] if what == "body" else tr.travel_m[:k1, j]
+                est = h1_estimate(tr.road_m[:k1, j], y, fs)
+                keep = (est.frequency_Hz >= 0.5) & (est.frequency_Hz <= 20.0)
+                h = np.where(est.trusted(0.9), np.abs(est.response), np.nan)
+                ax.loglog(est.frequency_Hz[keep], h[keep], label=n)
+            if linear_body is not None and what == "body":
+                f_lin = np.geomspace(0.5, 20.0, 200)
+                ax.loglog(f_lin, np.abs(linear_body(f_lin)), "k--", lw=1,
+                          label="linearised (spool centred)")  # fmt: skip
+            if car is not None:
+                f_inv = invariant_frequencies_Hz(car.car)[inv_key]
+                ax.axvline(f_inv, color="grey", lw=0.8, ls=":")
+                ax.text(f_inv, 0.03, f" invariant point\n {inv_txt}", fontsize=7,
+                        transform=ax.get_xaxis_transform())  # fmt: skip
+            ax.axvspan(0.5, 2.0, color="tab:blue", alpha=0.08)
+            ax.axvspan(2.0, 6.0, color="tab:orange", alpha=0.12)
+            ax.set_xlabel("frequency, Hz")
+            ax.set_ylabel(ylabel)
+            ax.legend(fontsize=7)
+        axes[0].set_title(f"H1 (multitaper), coherence >= 0.9 shown; {sc.description}",
+                          fontsize=9)  # fmt: skip
+        figs["transmissibility"] = _png(fig)
+    return figs
+
+
+FIGURE_TITLES = (("tradeoff", "Trade-off: ride index against RMS travel"),
+                 ("bands", "Body acceleration in the seed's bands"),
+                 ("psd", "Body acceleration PSD"),
+                 ("transmissibility", "Transmissibility from the sine sweep"))  # fmt: skip
+
+TRANSMISSIBILITY_NOTE = (
+    "The sweep's transmissibility is an H1 estimate over the whole record (multitaper, "
+    "suspension/spectral.py); points whose coherence is below 0.9 are not drawn. The dashed "
+    "line is the plant linearised about its rest point, where the spool sits centred in its "
+    "overlap: it describes a sweep small enough to keep the spool inside the overlap (a 0.2 mm "
+    "sweep agrees with it within 5 % from 0.5 to 15 Hz, tests/test_spectral.py). The "
+    "benchmark's 5 mm sweep opens the spool's lands: the valve then regulates and passes "
+    "flow, which the linearisation about the centred spool does not have, so the two differ "
+    "most around the body mode and in 2-6 Hz. The dotted lines are the invariant points "
+    "(Hedrick and Butsuen 1990) of the body (sqrt(kt/mu)) and of the travel and tyre load "
+    "(sqrt(kt/(ms+mu))): no force between body and wheel changes the transmissibility there."
+)

@@ -1,0 +1,99 @@
+"""Controllers by name: the built-in ones, installed packages' and any importable one.
+
+A *controller factory* is a callable of an :class:`envs.config.EnvConfig` (the
+env's actuator, car and timing: ``config.car`` is the plant) that returns an
+object with stable-baselines3's ``predict(observation, state=None,
+episode_start=None, deterministic=True) -> (action, state)`` and, optionally,
+``reset()``. A controller class of :class:`controllers.base.Controller` is one.
+
+Three ways to name one (:func:`resolve`):
+
+- a built-in name (:data:`controllers.CONTROLLERS`: passive, skyhook, groundhook,
+  hybrid, lqr);
+- an entry point of an installed package in the group
+  ``suspension_testbed.controllers`` (``[project.entry-points."suspension_testbed.controllers"]
+  my_ctrl = "my_pkg.my_module:MyController"`` in its pyproject.toml);
+- ``module:attribute``, any importable class or factory
+  (``my_pkg.my_module:MyController``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from importlib.metadata import entry_points
+from typing import Any
+
+ENTRY_POINT_GROUP = "suspension_testbed.controllers"
+
+Factory = Callable[[Any], Any]
+
+
+def controller_factories() -> dict[str, Factory]:
+    """Every named controller: the built-in ones, then installed packages' entry points."""
+    from . import CONTROLLERS
+
+    out: dict[str, Factory] = dict(CONTROLLERS)
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name not in out:
+            out[ep.name] = _LazyEntryPoint(ep)
+    return out
+
+
+class _LazyEntryPoint:
+    """An entry point loaded when first called (listing names imports nothing)."""
+
+    def __init__(self, ep) -> None:
+        self.ep = ep
+
+    def __call__(self, config):
+        return self.ep.load()(config)
+
+
+def resolve(spec: str) -> tuple[str, Factory]:
+    """``(name, factory)`` of a controller named by ``spec`` (module docstring's three ways).
+
+    Raises
+    ------
+    ValueError
+        Naming ``spec``, what was tried and the names known, if it resolves to
+        nothing callable.
+    """
+    if not isinstance(spec, str) or not spec:
+        raise ValueError(f"a controller must be named by a non-empty string, got {spec!r}")
+    known = controller_factories()
+    if spec in known:
+        return spec, known[spec]
+    if ":" not in spec:
+        raise ValueError(
+            f"unknown controller {spec!r}: controllers are {sorted(known)}, or give "
+            "module:Class for one of your own"
+        )
+    module_name, _, attr = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise ValueError(f"controller {spec!r}: cannot import module {module_name!r} ({e})") from e
+    obj = module
+    for part in attr.split("."):
+        obj = getattr(obj, part, None)
+        if obj is None:
+            raise ValueError(f"controller {spec!r}: module {module_name!r} has no {attr!r}")
+    if not callable(obj):
+        raise ValueError(f"controller {spec!r} is not a class or a factory (not callable)")
+    return spec, obj
+
+
+def build(spec: str, config) -> tuple[str, Any]:
+    """``(name, controller)``: :func:`resolve` ``spec`` and build it for ``config``.
+
+    The controller must have a ``predict`` method; ValueError naming it otherwise.
+    """
+    name, factory = resolve(spec)
+    ctrl = factory(config)
+    if not callable(getattr(ctrl, "predict", None)):
+        raise ValueError(
+            f"controller {name!r} built a {type(ctrl).__name__} without a predict(observation, "
+            "state=None, episode_start=None, deterministic=True) method"
+        )
+    return name, ctrl

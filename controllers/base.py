@@ -75,6 +75,10 @@ class Controller(ABC):
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Actions for observations, as ``stable_baselines3`` policies give them."""
         obs = np.asarray(observation, dtype=float)
+        if obs.ndim not in (1, 2) or obs.size == 0:
+            raise ValueError(f"observation must be (d,) or (N, d), got shape {obs.shape}")
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation must be finite (the env never gives NaN or inf)")
         single = obs.ndim == 1
         o = np.atleast_2d(obs)
         starts = (

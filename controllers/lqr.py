@@ -66,8 +66,17 @@ class LQR(Controller):
                           ("current_ref_A", current_ref_A),
                           ("comfort_cutoff_Hz", comfort_cutoff_Hz),
                           ("height_ref_m_s", height_ref_m_s)):  # fmt: skip
-            if not (np.isfinite(val) and val > 0):
-                raise ValueError(f"{name} must be finite and > 0, got {val}")
+            if isinstance(val, (bool, str)) or not (np.isfinite(val) and val > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {val!r}")
+        nyquist = 0.5 / self.dt
+        if comfort_cutoff_Hz >= nyquist:
+            raise ValueError(f"comfort_cutoff_Hz must lie below the control rate's Nyquist "
+                             f"frequency ({nyquist:g} Hz), got {comfort_cutoff_Hz}")  # fmt: skip
+        sig = np.asarray(sensor_sigma, dtype=float) if not isinstance(sensor_sigma, str) else None
+        if sig is None or sig.shape != (5,) or not np.all(np.isfinite(sig)) or np.any(sig <= 0):
+            raise ValueError("sensor_sigma must be 5 finite values > 0 (body acceleration m/s^2, "
+                             f"travel m, travel rate m/s, pressure Pa, current A), got "
+                             f"{sensor_sigma!r}")  # fmt: skip
         m = design_model_for(self.actuator, self.car, self.dt)
         self.model = m
         n = m.A.shape[0]

@@ -8,14 +8,13 @@ parameter and the allowed range.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from suspension import _validate as v
 from suspension.actuators import ACTUATORS, Actuator, make_actuator
-from suspension.road import ISO8608_CLASSES, ROADS, Road
+from suspension.road import ISO8608_CLASSES, ROADS, Road, make_road
 from suspension.vehicle.car_file import load_car
 from suspension.vehicle.plant import PlantParams
 
@@ -128,7 +127,11 @@ class EnvConfig:
                 f"road_classes must be a non-empty tuple of {ISO8608_CLASSES}, got {classes}"
             )
         object.__setattr__(self, "road_classes", classes)
-        lo, hi = (float(x) for x in self.speed_range_m_s)
+        sr = self.speed_range_m_s
+        if isinstance(sr, (str, bytes)) or not hasattr(sr, "__len__") or len(sr) != 2:
+            raise ValueError(f"speed_range_m_s must be a (low, high) pair in m/s, got {sr!r}")
+        lo = v.finite("speed_range_m_s[0]", sr[0])
+        hi = v.finite("speed_range_m_s[1]", sr[1])
         if not (0 < lo <= hi <= 60.0):
             raise ValueError(f"speed_range_m_s must satisfy 0 < low <= high <= 60, got {(lo, hi)}")
         object.__setattr__(self, "speed_range_m_s", (lo, hi))
@@ -146,20 +149,46 @@ class EnvConfig:
             )
         if not isinstance(self.full_state, bool):
             raise ValueError(f"full_state must be a bool, got {self.full_state!r}")
+        if not isinstance(self.reward_weights, dict):
+            raise ValueError(
+                f"reward_weights must be a dict of term -> weight, got {self.reward_weights!r}"
+            )
         unknown = sorted(set(self.reward_weights) - set(DEFAULT_REWARD_WEIGHTS))
         if unknown:
             raise ValueError(
                 f"reward_weights has unknown term(s) {unknown}; "
                 f"terms are {sorted(DEFAULT_REWARD_WEIGHTS)}"
             )
-        weights = DEFAULT_REWARD_WEIGHTS | {k: float(x) for k, x in self.reward_weights.items()}
-        for k, x in weights.items():
-            if not (math.isfinite(x) and x >= 0):
-                raise ValueError(f"reward_weights[{k!r}] must be finite and >= 0, got {x}")
+        weights = DEFAULT_REWARD_WEIGHTS | {
+            k: v.non_negative(f"reward_weights[{k!r}]", x) for k, x in self.reward_weights.items()
+        }
         object.__setattr__(self, "reward_weights", weights)
         v.positive("comfort_band_m", self.comfort_band_m)
         v.positive("stop_impact_speed_m_s", self.stop_impact_speed_m_s)
         v.positive("max_lift_off_s", self.max_lift_off_s)
+        if not isinstance(self.road_kwargs, dict):
+            raise ValueError(f"road_kwargs must be a dict, got {self.road_kwargs!r}")
+        if self.road_kwargs and not (isinstance(self.road, str) and self.road in ROADS):
+            raise ValueError(
+                "road_kwargs are the keywords of a named road; with road="
+                f"{self.road!r} they would be ignored: got {sorted(self.road_kwargs)} (the "
+                "random road is set by road_classes and speed_range_m_s)"
+            )
+        if isinstance(self.road, str) and self.road in ROADS:
+            make_road(self.road, **self.road_kwargs)  # unknown or bad keywords: named errors
+        if self.physics_step_s is not None and self.physics_step_s > self.control_period_s:
+            raise ValueError(
+                f"physics_step_s must be at most control_period_s ({self.control_period_s} s), "
+                f"got {self.physics_step_s}"
+            )
+        if self.fade_in_s > self.episode_s:
+            raise ValueError(
+                f"fade_in_s must be at most episode_s ({self.episode_s} s), got {self.fade_in_s}"
+            )
+        if isinstance(self.preview_points, bool):
+            raise ValueError(
+                f"preview_points must be an integer in [1, 50], got {self.preview_points!r}"
+            )
         n_steps = self.episode_s / self.control_period_s
         if abs(n_steps - round(n_steps)) > 1e-9 * n_steps:
             raise ValueError(

@@ -45,9 +45,7 @@ class ActiveSuspensionVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         if seed is not None:
-            seeds = [seed + k for k in range(self.num_envs)] if isinstance(seed, int) else seed
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed must be an int or {self.num_envs} ints, got {seed!r}")
+            seeds = _seeds(seed, self.num_envs)
             for k, s in enumerate(seeds):
                 self.core.seed(k, s)
         elif not self._started:
@@ -82,6 +80,19 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         self.core.load_state_dict(state["core"])
         self._autoreset = state["autoreset"]
         self._started = state["started"]
+
+
+def _seeds(seed: Any, n: int) -> list[int]:
+    """The ``n`` sub-env seeds of ``reset(seed=...)``: an int ``s`` gives ``s, s+1, ...``."""
+
+    def ok(x: Any) -> bool:
+        return isinstance(x, (int, np.integer)) and not isinstance(x, bool) and x >= 0
+
+    if ok(seed):
+        return [int(seed) + k for k in range(n)]
+    if isinstance(seed, (list, tuple, np.ndarray)) and len(seed) == n and all(map(ok, seed)):
+        return [int(x) for x in seed]
+    raise ValueError(f"seed must be an int >= 0 or a list of {n} such ints, got {seed!r}")
 
 
 def make_vec(num_envs: int, **kwargs: Any) -> ActiveSuspensionVectorEnv:

@@ -15,7 +15,12 @@ import numpy as np
 
 
 def finite(name: str, value: float) -> float:
-    """Return ``value`` as float if it is finite, else raise naming ``name``."""
+    """Return ``value`` as float if it is a finite real number, else raise naming ``name``.
+
+    A bool or a string is not taken for a number (``"400"`` and ``True`` are refused).
+    """
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):

@@ -139,6 +139,11 @@ def band_rms(signal: np.ndarray, fs_Hz: float, f_lo_Hz: float, f_hi_Hz: float) -
     hi = v.positive("f_hi_Hz", f_hi_Hz)
     if hi <= lo:
         raise ValueError(f"f_hi_Hz must exceed f_lo_Hz ({lo}), got {hi}")
+    if hi > 0.5 * fs:
+        raise ValueError(
+            f"f_hi_Hz must be at most the Nyquist frequency ({0.5 * fs:g} Hz at fs_Hz = {fs:g}), "
+            f"got {hi}"
+        )
     n = x.size
     spec = np.fft.rfft(x)
     f = np.fft.rfftfreq(n, 1.0 / fs)

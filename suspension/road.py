@@ -14,6 +14,7 @@ names and keywords.
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -80,12 +81,17 @@ def iso8608(
     gd0 = iso8608_gd0(road_class)
     length_m = v.positive("length_m", length_m)
     dx_m = v.positive("dx_m", dx_m)
-    if dx_m >= length_m:
-        raise ValueError(f"dx_m must be below length_m ({length_m}), got {dx_m}")
+    if 2.0 * dx_m > length_m:
+        raise ValueError(
+            f"dx_m must be at most half of length_m ({length_m}) for a profile of at least "
+            f"two samples, got {dx_m}"
+        )
     n_lo = v.positive("n_range[0]", n_range[0])
     n_hi = v.positive("n_range[1]", n_range[1])
     if n_hi <= n_lo:
         raise ValueError(f"n_range must be increasing, got {n_range}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
     n_samples = round(length_m / dx_m)
     rng = np.random.default_rng(seed)
     n = np.fft.rfftfreq(n_samples, dx_m)
@@ -99,8 +105,30 @@ def iso8608(
     return np.fft.irfft(spectrum, n_samples)
 
 
+def _checked_time(method):
+    """``method(self, t_s)`` that refuses a NaN or infinite time with a ValueError."""
+
+    @functools.wraps(method)
+    def checked(self, t_s):
+        t = np.asarray(t_s, dtype=float)
+        if not np.all(np.isfinite(t)):
+            raise ValueError(f"{type(self).__name__}.{method.__name__}: t_s must be finite")
+        return method(self, t_s)
+
+    return checked
+
+
 class Road(ABC):
-    """A road under the tyre, as a function of time."""
+    """A road under the tyre, as a function of time.
+
+    Every subclass's ``elevation`` and ``rate`` refuse a NaN or infinite time.
+    """
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        for name in ("elevation", "rate"):
+            if name in cls.__dict__ and not getattr(cls.__dict__[name], "__isabstractmethod__", 0):
+                setattr(cls, name, _checked_time(cls.__dict__[name]))
 
     @abstractmethod
     def elevation(self, t_s: np.ndarray | float) -> np.ndarray | float:

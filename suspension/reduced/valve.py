@@ -228,10 +228,13 @@ def identify_reduced_valve(params) -> ReducedValveParams:
     key = hashlib.sha1(repr(params).encode()).hexdigest()[:16]
     path = cache_dir("reduced_valve") / f"{key}.json"
     if path.exists():
-        d = json.loads(path.read_text())
-        for k in ("table_currents_A", "table_set_pressures_Pa"):
-            d[k] = tuple(d[k])
-        return ReducedValveParams(**d)
+        try:
+            d = json.loads(path.read_text())
+            for k in ("table_currents_A", "table_set_pressures_Pa"):
+                d[k] = tuple(d[k])
+            return ReducedValveParams(**d)
+        except (ValueError, TypeError, KeyError, OSError, UnicodeDecodeError):
+            pass  # a corrupt or stale cache file: identify again and replace it
     rv = _identify(params)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".{os.getpid()}.tmp")

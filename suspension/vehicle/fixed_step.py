@@ -77,7 +77,13 @@ def rollout(
     n_sub = substeps(control_period_s, physics_step_s)
     h = control_period_s / n_sub
     n_periods = round(v.positive("duration_s", duration_s) / control_period_s)
-    y = (eq.state if y0 is None else np.asarray(y0, dtype=float)).copy()[None, :]
+    if y0 is not None:
+        y0 = np.asarray(y0, dtype=float)
+        if y0.shape != (N_PLANT_STATES,) or not np.all(np.isfinite(y0)):
+            raise ValueError(
+                f"y0 must be {N_PLANT_STATES} finite values (the plant state), got shape {y0.shape}"
+            )
+    y = (eq.state if y0 is None else y0).copy()[None, :]
     status = empty_status(1)
     out = np.empty((n_periods, N_PLANT_STATES))
     vp, pp = plant.vp[None, :], plant.pp[None, :]

@@ -39,9 +39,12 @@ SOAK_ENV = {
 REWARD_RUNAWAY = 1e6
 
 
-def soak(n_steps: int, n_cars: int, actuator: str, seed: int = 0) -> dict:
-    """Drive ``n_cars`` cars for at least ``n_steps`` env steps in all; the counts."""
-    env = ActiveSuspensionVectorEnv(n_cars, actuator=actuator, **SOAK_ENV)
+def soak(n_steps: int, n_cars: int, actuator: str, seed: int = 0, **env_kwargs) -> dict:
+    """Drive ``n_cars`` cars for at least ``n_steps`` env steps in all; the counts.
+
+    ``env_kwargs`` override :data:`SOAK_ENV`.
+    """
+    env = ActiveSuspensionVectorEnv(n_cars, actuator=actuator, **(SOAK_ENV | env_kwargs))
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     bump = env.config.car.strut.bump_travel_m + MAX_STOP_OVERTRAVEL_M

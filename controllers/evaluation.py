@@ -102,7 +102,8 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
     Only the car's own episode is scored: a car whose episode ended early (a
     bump-stop strike, the tyre off the road, divergence) is scored up to that
     step, never on the samples of the episode that the autoreset started after
-    it; None if less than :data:`MIN_SCORED_S` of it is left after the lead-in.
+    it; None if less than :data:`MIN_SCORED_S` of it is left after the lead-in
+    (or, for a whole run, fewer than two samples).
     The score (:mod:`suspension.score`: ``ride_index``, ``handling_index``,
     ``travel_use``) is among the keys, with the ISO 2631-1 Wk RMS (from the env's
     online filter, :func:`envs.core.wk_sos`), the VDV and the comfort label.
@@ -112,7 +113,8 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
     fs = 1.0 / dt
     k0 = round(skip_s / dt)
     k1 = int(tr.ended_at[car])
-    if (k1 - k0) * dt < MIN_SCORED_S - 1e-9:
+    ended_early = k1 < tr.time_s.size
+    if k1 - k0 < 2 or (ended_early and (k1 - k0) * dt < MIN_SCORED_S - 1e-9):
         return None
     a = tr.body_accel_m_s2[k0:k1, car]
     s = tr.travel_m[k0:k1, car]

@@ -344,3 +344,24 @@ def test_a_diverging_car_is_reported_and_the_others_go_on(plant):
     assert sim.status[1, 0] == STATUS_NON_FINITE
     ((car, text),) = sim.failures()
     assert car == 1 and "V_BODY" in text
+
+
+def test_a_corrupt_identification_cache_is_rebuilt_not_fatal(tmp_path, monkeypatch):
+    import hashlib
+    import json
+
+    import suspension.reduced.valve as rvm
+    from suspension.vehicle.plant import PlantParams
+
+    params = PlantParams()
+    good = rvm.identify_reduced_valve(params)
+    monkeypatch.setattr(rvm, "cache_dir", lambda name: tmp_path / name)
+    key = hashlib.sha1(repr(params).encode()).hexdigest()[:16]
+    path = tmp_path / "reduced_valve" / f"{key}.json"
+    path.parent.mkdir(parents=True)
+    for garbage in ("{not json", '{"table_currents_A": [1, 2]}', "\x00\xff"):
+        path.write_text(garbage)
+        rvm.identify_reduced_valve.cache_clear()
+        assert rvm.identify_reduced_valve(params) == good
+        assert "table_currents_A" in json.loads(path.read_text())  # replaced by a good one
+    rvm.identify_reduced_valve.cache_clear()

@@ -29,13 +29,15 @@ def test_the_suite_is_deterministic():
     b, _ = run_suite(MINI, names, "full_valve")
     assert [r["metrics"] for r in a] == [r["metrics"] for r in b]
     assert not any(r["diverged"] for r in a)
+    assert all(r["metrics"] is not None and not r["failed"] for r in a)
+    assert all(r["metrics"]["ride_index"] > 0 for r in a)
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    ride_comfort.main(["--controllers", "passive,skyhook", "--scenarios", "bump", "sine_sweep",
-                       "--actuator", "reduced_valve", "--out", str(out)])  # fmt: skip
+    ride_comfort.main(["--controllers", "passive,skyhook", "--scenarios", "iso_B_30", "bump",
+                       "sine_sweep", "--actuator", "reduced_valve", "--out", str(out)])  # fmt: skip
     return out
 
 
@@ -45,9 +47,18 @@ def test_report_is_written_with_its_schema_and_figures(report):
     run = data["runs"][0]
     assert set(ride_comfort.METRIC_KEYS) <= set(run["metrics"])
     assert set(run["metrics"]["accel_band_rms_m_s2"]) == {"0-2Hz", "2-6Hz", "6-20Hz"}
+    assert {"ride_index", "handling_index", "travel_use"} <= set(run["metrics"])
     html = (report / "report.html").read_text()
-    assert html.count("data:image/png;base64,") >= 2  # self-contained
-    assert "2-6 Hz" in (report / "report.md").read_text()
+    assert html.count("data:image/png;base64,") >= 4  # self-contained: trade-off and the rest
+    md = (report / "report.md").read_text()
+    assert md.index("## Summary") < md.index("## Definitions") < md.index("## Details")
+    for words in ("Best under the constraint", "mean", "+-", "passive** on a valve actuator",
+                  "positive in rebound", "three quarters of it comes from 6-20 Hz",
+                  "ended early", "tradeoff.png", "invariant point"):  # fmt: skip
+        assert words in md, words
+    summary = md[md.index("### reduced_valve: iso_B_30") :].splitlines()
+    row = next(line for line in summary if line.startswith("| skyhook |"))
+    assert row.count("+-") == 5  # ride, handling, Wk, travel, travel use: mean +- spread
 
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium not installed")

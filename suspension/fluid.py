@@ -38,14 +38,14 @@ def orifice_flow(cd: float, area_m2: float, dp_Pa: float, rho: float, dp_cr_Pa: 
     """Flow through a sharp-edged orifice, turbulent with a laminar core.
 
     Implements the orifice equations (1)-(9) of the seed paper, corrected as in
-    ERRATA item 1: the sign of the pressure drop multiplies the root instead of
+    departure 1 of docs/model.md: the sign of the pressure drop multiplies the root instead of
     standing inside it, so that reverse flow is reverse and never imaginary,
 
     ``Q = Cd A sqrt(2/rho) dp / (dp^2 + dp_cr^2)^(1/4)``.
 
     For ``|dp| >> dp_cr`` this is ``Cd A sign(dp) sqrt(2 |dp| / rho)``; below
     ``dp_cr`` it is linear in ``dp`` (laminar), so ``dQ/d(dp)`` stays finite at
-    zero pressure drop (the Simscape form, see DESIGN.md).
+    zero pressure drop (the form of Simscape Fluids' orifice blocks).
 
     Parameters
     ----------
@@ -76,10 +76,9 @@ def effective_bulk_modulus(
 ) -> float:
     """Bulk modulus of oil with entrained air, Pa.
 
-    This is the project's rule for pressures below tank (DESIGN.md,
-    "Numerics worth knowing"): free air entrained in the oil, a volume
-    fraction ``air_fraction`` at atmospheric pressure, is compressed
-    polytropically. With ``theta = a (p_atm / p_abs)^(1/n)`` the effective
+    This is the project's rule for pressures below tank (docs/model.md): free
+    air entrained in the oil, a volume fraction ``air_fraction`` at atmospheric
+    pressure, is compressed polytropically. With ``theta = a (p_atm / p_abs)^(1/n)`` the effective
     bulk modulus is
 
     ``beta_eff = beta_oil (1 + theta) / (1 + theta beta_oil / (n p_abs))``.

@@ -1,4 +1,4 @@
-"""The orifice law and the compressibility rule (DESIGN.md, ERRATA item 1)."""
+"""The orifice law and the compressibility rule (docs/model.md, departure 1)."""
 
 import math
 
@@ -21,7 +21,7 @@ DP_CR = 1.5e3
 
 @pytest.mark.parametrize("dp", [1e5, 1e6, 5e6, 1e7])
 def test_orifice_turbulent_limit_matches_square_root_law_on_both_sides(dp):
-    # ERRATA 1: Q = Cd A sign(dp) sqrt(2 |dp| / rho); the regularisation is
+    # departure 1: Q = Cd A sign(dp) sqrt(2 |dp| / rho); the regularisation is
     # (1 + (dp_cr/dp)^2)^(-1/4) away from it.
     expected = CD * AREA * math.sqrt(2.0 * dp / RHO)
     rel = 0.26 * (DP_CR / dp) ** 2  # first-order size of the laminar correction

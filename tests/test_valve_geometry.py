@@ -1,4 +1,4 @@
-"""Flow areas of eqs. (10)-(13), with ERRATA item 7."""
+"""Flow areas of eqs. (10)-(13), with departure 7 of docs/model.md."""
 
 import math
 
@@ -18,7 +18,7 @@ def test_land_closed_in_the_overlap():
 
 
 def test_land_area_is_continuous_at_both_zone_edges():
-    # ERRATA 7: measured from the end of the overlap, continuous at s = 0 and s = x.
+    # departure 7: measured from the end of the overlap, continuous at s = 0 and s = x.
     eps = 1e-12
     assert land_area(eps, D, THETA, CHAMFER) == pytest.approx(0.0, abs=1e-13)
     below = land_area(CHAMFER - eps, D, THETA, CHAMFER)

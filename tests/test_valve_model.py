@@ -1,4 +1,4 @@
-"""The valve's right-hand side: each ERRATA decision, conservation, stops, equilibrium."""
+"""The valve's right-hand side: each departure from the paper, conservation, stops, rest."""
 
 import numpy as np
 import pytest
@@ -54,7 +54,7 @@ def flows(x, p_load=None):
     return q
 
 
-# --- ERRATA pins -------------------------------------------------------------------------
+# --- departures from the printed paper (docs/model.md) ------------------------------
 
 
 def test_errata2_land2_drains_the_control_port_to_tank():

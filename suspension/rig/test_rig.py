@@ -6,7 +6,7 @@ port feeds a hose to a variable throttle to tank (the paper's P7 node with
 eqs. (9) and (20)). The rig state is the valve state followed by P7.
 
 What makes the rig slow. A rigid, oil-filled load of a few hundred cm^3 would
-let the valve settle in milliseconds (ERRATA, "what the paper does not
+let the valve settle in milliseconds (docs/model.md, "what the paper does not
 give"). Here the load line is a flexible hose whose effective bulk modulus
 (wall expansion in series with oil and entrained air) is far below the oil's,
 charged by a pump limited to 12 L/min: that alone takes about 35 ms to charge
@@ -145,7 +145,7 @@ def line_bulk_modulus(p7_Pa: float, vp: np.ndarray, rp: np.ndarray) -> float:
 def rig_rhs(y: np.ndarray, i_cmd_A: float, vp: np.ndarray, rp: np.ndarray, dy: np.ndarray) -> None:
     """Time derivative of the rig state ``[valve state, P7]``.
 
-    Eq. (14) closed with the pump and relief flows (ERRATA item 9), eq. (20)
+    Eq. (14) closed with the pump and relief flows (departure 9 of docs/model.md), eq. (20)
     with the throttle of eq. (9):
     ``dP7/dt = beta_line(P7) / V_line (Q_c - Q_th)``.
     """

@@ -1,6 +1,6 @@
 """Flow areas of the spool's metering lands and of the poppet seat.
 
-Eqs. (10)-(13) of the seed paper, with the correction of ERRATA item 7.
+Eqs. (10)-(13) of the seed paper, with the correction of departure 7 of docs/model.md.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def rounded_opening_slope(s: float, eps: float) -> float:
 def land_area(opening_m: float, diameter_m: float, angle_rad: float, chamfer_m: float) -> float:
     """Flow area of a chamfered spool metering land, m^2.
 
-    Eqs. (10)-(12) corrected (ERRATA item 7). The opening ``s`` is measured
+    Eqs. (10)-(12) corrected (departure 7 of docs/model.md). The opening ``s`` is measured
     from the end of the overlap (``s = x_s - x_n`` for land 1). Closed for
     ``s <= 0`` (eq. 10). Across the chamfer, ``0 < s <= x``, the gap is the
     conical surface of eq. (11) written in ``s`` rather than in the negative

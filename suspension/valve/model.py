@@ -9,7 +9,7 @@ connected to it. The test rig (``suspension.rig.test_rig``) and the strut close
 its ports.
 
 Topology, following the continuity equations (14)-(20) with the corrections
-of ``shared/seed/ERRATA.md``:
+of ``docs/model.md``:
 
 ====  ===============================  =======================================
 node  chamber                          flows
@@ -92,9 +92,9 @@ class QF(ZeroBasedEnum):
 
     Q_I = auto()  #: land 1, P1 -> P3, eq. (1)
     Q_O = auto()  #: land 2, P3 -> tank, eq. (2)
-    Q_PO = auto()  #: poppet seat, P2 -> P6, eq. (3) (ERRATA 4)
+    Q_PO = auto()  #: poppet seat, P2 -> P6, eq. (3) (departure 4)
     Q_S = auto()  #: supply orifice, P1 -> P2, eq. (4)
-    Q_P = auto()  #: pilot orifice, P2 -> P5, eq. (5) (ERRATA 3)
+    Q_P = auto()  #: pilot orifice, P2 -> P5, eq. (5) (departure 3)
     Q_F = auto()  #: feedback orifice, P3 -> P4, eq. (6)
     Q_R = auto()  #: return orifice, P6 -> tank, eq. (7)
     Q_C = auto()  #: control orifice, P3 -> load, eq. (8)
@@ -361,7 +361,7 @@ def poppet_flow_area_slope(xp: float, prm: np.ndarray) -> float:
 def flows(x: np.ndarray, p_load_Pa: float, prm: np.ndarray):
     """The valve's orifice flows, m^3/s, as a tuple in the order of :class:`QF`.
 
-    Eqs. (1)-(9) with ERRATA items 1, 3 and 4: the sign multiplies the root;
+    Eqs. (1)-(9) with departures 1, 3 and 4 of docs/model.md: the sign multiplies the root;
     the pilot orifice feeds the spool end chamber P5; the poppet discharges
     into P6, not to tank. A tuple, so that the hot loop allocates nothing.
     """
@@ -407,7 +407,7 @@ def volumes(x: np.ndarray, prm: np.ndarray):
     """Volumes of chambers 1-6 at this state, m^3, as a tuple.
 
     Chamber 2 grows and chamber 6 shrinks by the seat area times the poppet
-    lift (ERRATA item 6: the seat area, not the flow area A_po); chamber 4
+    lift (departure 6 of docs/model.md: the seat area, not the flow area A_po); chamber 4
     shrinks and chamber 5 grows by the spool area times its displacement.
     """
     a_seat = prm[VP.PO_SEAT_AREA]
@@ -466,19 +466,19 @@ def valve_rhs(
     Solenoid: ``di/dt = (i_cmd - i) / tau`` (the coil's L/R lag), force as
     :func:`solenoid_force`.
 
-    Poppet, eq. (25) with ERRATA item 8 (the solenoid closes, the pilot
+    Poppet, eq. (25) with departure 8 of docs/model.md (the solenoid closes, the pilot
     pressure opens; C_p here is the poppet's damping) and item 4 (the poppet
     sees ``P2 - P6``, on its seat area):
     ``m_p a_p = A_seat (P2 - P6) - F_flp - F_sol - c_p v_p - F_fr + F_stop``
     with the flow force ``F_flp = 2 cos(delta) C_po C_v A_po (P2 - P6)``,
     eqs. (26)-(27), acting to close.
 
-    Spool, eq. (21) with ERRATA item 5 (the driving force is the pilot
+    Spool, eq. (21) with departure 5 of docs/model.md (the driving force is the pilot
     pressure against the outlet pressure on the spool's end area):
     ``m_s a_s = A_spool (P5 - P4) - K_s x_s - F_fls - c_s v_s - F_fr + F_stop``
     with the flow force of eqs. (22)-(24), acting to close the open land.
 
-    Chambers, eqs. (14)-(19) with ERRATA item 2 (Q_o leaves P3) and item 6:
+    Chambers, eqs. (14)-(19) with departure 2 of docs/model.md (Q_o leaves P3) and 6:
     ``dP_k/dt = beta(P_k) / V_k (sum of inflows - dV_k/dt)``. The bulk modulus
     falls towards zero absolute pressure (:func:`bulk_modulus`): the rule for
     pressures below tank.

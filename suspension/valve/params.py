@@ -302,7 +302,7 @@ class ChamberParams:
     """Dead volumes of the valve's chambers at the spool and poppet's zero, m^3.
 
     Not given by the paper; sized from a 10 mm spool valve body (Fig. 7).
-    The pilot chambers are "a fraction of a cubic centimetre" (DESIGN.md).
+    The pilot chambers are a fraction of a cubic centimetre each.
     """
 
     supply_m3: float = 3.0e-6  # V1: supply gallery around land 1

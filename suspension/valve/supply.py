@@ -3,7 +3,7 @@
 The seed paper's rig (Fig. 9) supplies the valve with 12 L/min, limited to
 10.5 MPa by a relief valve; the car's circuit (Fig. 1) is fed the same way
 here. The net flow into the valve's supply chamber is the pump's flow less
-what the relief valve spills (ERRATA item 9: eq. (14)'s Q_pp and Q_rif).
+what the relief valve spills (departure 9 of docs/model.md: eq. (14)'s Q_pp and Q_rif).
 """
 
 from __future__ import annotations

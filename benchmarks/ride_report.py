@@ -370,8 +370,11 @@ TRANSMISSIBILITY_NOTE = (
     "overlap: it describes a sweep small enough to keep the spool inside the overlap (a 0.2 mm "
     "sweep agrees with it within 5 % from 0.5 to 15 Hz, tests/test_spectral.py). The "
     "benchmark's 5 mm sweep opens the spool's lands: the valve then regulates and passes "
-    "flow, which the linearisation about the centred spool does not have, so the two differ "
-    "most around the body mode and in 2-6 Hz. The dotted lines are the invariant points "
+    "flow, which the linearisation about the centred spool does not have: the body mode is "
+    "gone from it, and its coherence falls below 0.9 over much of the band (the regulation is "
+    "nonlinear: harmonics, and a ride height that the height hold must chase), so those "
+    "points are not drawn (python -m benchmarks.frequency_response plots both sweeps with "
+    "their coherence). The dotted lines are the invariant points "
     "(Hedrick and Butsuen 1990) of the body (sqrt(kt/mu)) and of the travel and tyre load "
     "(sqrt(kt/(ms+mu))): no force between body and wheel changes the transmissibility there."
 )

@@ -61,7 +61,7 @@ def test_a_force_actuator_takes_the_force_demand_itself_within_its_limit():
 def test_every_controller_runs_on_every_actuator(actuator):
     from controllers import CONTROLLERS
 
-    kw = {"actuator": actuator, "episode_s": 0.3, "road_classes": ("C",)}
+    kw = {"actuator": actuator, "episode_s": 0.3, "fade_in_s": 0.3, "road_classes": ("C",)}
     env = gym.make("ActiveSuspension-v0", **kw)
     for name, make in CONTROLLERS.items():
         ctrl = make(EnvConfig(**kw))
@@ -140,3 +140,23 @@ def test_default_gains_are_what_the_tuning_functions_produce():
     assert c_ground == classical.GROUNDHOOK_C_GROUND
     assert classical.tune_hybrid(c_sky, c_ground, height) == classical.HYBRID_ALPHA
     assert lqr.tune_lqr() == (lqr.LQR_HEIGHT_REF_M_S, lqr.LQR_CURRENT_REF_A)
+
+
+def test_an_installed_packages_entry_point_names_a_controller(monkeypatch):
+    from importlib.metadata import EntryPoint
+
+    from controllers import registry
+    from controllers.classical import Skyhook
+
+    ep = EntryPoint(name="their_skyhook", value="controllers.classical:Skyhook",
+                    group=registry.ENTRY_POINT_GROUP)  # fmt: skip
+    monkeypatch.setattr(
+        registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else []
+    )
+    assert "their_skyhook" in registry.controller_factories()
+    name, ctrl = registry.build("their_skyhook", EnvConfig())
+    assert name == "their_skyhook" and isinstance(ctrl, Skyhook)
+    name, ctrl = registry.build("controllers.classical:Hybrid", EnvConfig())
+    assert type(ctrl).__name__ == "Hybrid"
+    with pytest.raises(ValueError, match="without a predict"):
+        registry.build("copy:copy", EnvConfig())  # returns the config itself

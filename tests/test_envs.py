@@ -230,7 +230,7 @@ def test_online_wk_filter_matches_the_weighting_gain():
 
 
 def test_sb3_adapter_resets_ended_envs_and_reports_terminal_observations():
-    venv = SB3VecEnv(4, actuator="reduced_valve", episode_s=0.1)
+    venv = SB3VecEnv(4, actuator="reduced_valve", episode_s=0.1, fade_in_s=0.1)
     venv.seed(7)
     obs = venv.reset()
     for _k in range(10):

@@ -131,7 +131,13 @@ def test_a_diverging_car_is_reported_and_the_others_go_on(plant):
 def test_single_car_rollout_raises_a_clear_error(plant):
     y0 = plant.equilibrium().state.copy()
     y0[X.P_CYL] = np.inf
-    with pytest.raises(SimulationDivergedError, match="is not finite at t ="):
+    with pytest.raises(ValueError, match=r"y0 must be finite; not finite: \['P_CYL'\]"):
+        rollout(plant, None, 0.01, y0=y0)
+    with pytest.raises(ValueError, match=r"y0 must be 19 values .* got shape \(5,\)"):
+        rollout(plant, None, 0.01, y0=np.zeros(5))  # it used to corrupt the heap
+    y0 = plant.equilibrium().state.copy()
+    y0[X.P_CYL] = 80e6  # finite, but outside physics: the kernel says which and when
+    with pytest.raises(SimulationDivergedError, match="P_CYL left the physical pressure range"):
         rollout(plant, None, 0.01, y0=y0)
 
 

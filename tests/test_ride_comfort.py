@@ -87,7 +87,8 @@ def test_compare_flags_changes_and_refuses_other_schemas(report, tmp_path, capsy
     data = json.loads((report / "results.json").read_text())
     a = tmp_path / "a.json"
     a.write_text(json.dumps(data))
-    data["runs"][0]["metrics"]["travel_rms_m"] *= 1.5
+    bump = next(r for r in data["runs"] if r["scenario"] == "bump")  # one seed: no spread
+    bump["metrics"]["travel_rms_m"] *= 1.5
     b = tmp_path / "b.json"
     b.write_text(json.dumps(data))
     rows = compare.main([str(a), str(b), "--out", str(tmp_path)])

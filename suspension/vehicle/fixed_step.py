@@ -79,10 +79,13 @@ def rollout(
     n_periods = round(v.positive("duration_s", duration_s) / control_period_s)
     if y0 is not None:
         y0 = np.asarray(y0, dtype=float)
-        if y0.shape != (N_PLANT_STATES,) or not np.all(np.isfinite(y0)):
+        if y0.shape != (N_PLANT_STATES,):
             raise ValueError(
-                f"y0 must be {N_PLANT_STATES} finite values (the plant state), got shape {y0.shape}"
+                f"y0 must be {N_PLANT_STATES} values (the plant state), got shape {y0.shape}"
             )
+        if not np.all(np.isfinite(y0)):
+            bad = [state_names()[i] for i in np.flatnonzero(~np.isfinite(y0))]
+            raise ValueError(f"y0 must be finite; not finite: {bad}")
     y = (eq.state if y0 is None else y0).copy()[None, :]
     status = empty_status(1)
     out = np.empty((n_periods, N_PLANT_STATES))

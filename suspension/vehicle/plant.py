@@ -27,6 +27,7 @@ from suspension import _validate as v
 from suspension._layout import ZeroBasedEnum
 from suspension.fluid import P_ATM_PA, effective_bulk_modulus, orifice_flow, orifice_pressure_drop
 from suspension.numerics.kernel_status import (
+    MIN_PRESSURE_PA,
     STATUS_MECHANICAL_RANGE,
     STATUS_OK,
     STATUS_PRESSURE_RANGE,
@@ -254,9 +255,12 @@ def car_out_of_range(
     """Which of the car's quantities has left physics (``CAR_RANGE_*``), or ``CAR_RANGE_OK``.
 
     Travel beyond a stop by more than :data:`MAX_STOP_OVERTRAVEL_M`, a body or
-    wheel speed above :data:`MAX_CAR_SPEED_M_S`, or a gas volume outside
-    ``(0, V_acc]`` (pass ``v_gas_m3 = NaN`` for a model without one). Every
-    kernel calls it, so that a run-away car is flagged, never stepped on.
+    wheel speed above :data:`MAX_CAR_SPEED_M_S`, or a gas volume that is not
+    positive or so large that the gas law gives a pressure below the physical
+    range (``MIN_PRESSURE_PA``, as for every pressure); pass ``v_gas_m3 = NaN``
+    for a model without one. A sphere emptied of oil (``V_gas > V_acc``, the gas
+    law extrapolated past the membrane) is not flagged. Every kernel calls it, so
+    that a run-away car is flagged, never stepped on.
     """
     if travel_m < -pp[PP.BUMP] - MAX_STOP_OVERTRAVEL_M:
         return CAR_RANGE_TRAVEL
@@ -266,8 +270,12 @@ def car_out_of_range(
         return CAR_RANGE_BODY_SPEED
     if abs(v_wheel_m_s) > MAX_CAR_SPEED_M_S:
         return CAR_RANGE_WHEEL_SPEED
-    if not math.isnan(v_gas_m3) and not (0.0 < v_gas_m3 <= pp[PP.V_ACC]):
-        return CAR_RANGE_GAS
+    if not math.isnan(v_gas_m3):
+        if v_gas_m3 <= 0.0:
+            return CAR_RANGE_GAS
+        p_gas = pp[PP.P_PRE_ABS] * (pp[PP.V_ACC] / v_gas_m3) ** pp[PP.N_GAS] - P_ATM_PA
+        if p_gas < MIN_PRESSURE_PA:
+            return CAR_RANGE_GAS
     return CAR_RANGE_OK
 
 

@@ -179,6 +179,7 @@ def _md_table(header, rows) -> list[str]:
 
 def _shade(cell: str) -> str:
     """A change's cell coloured (lower is better): green below -5 %, red above +5 %."""
+    cell = _md_bold(cell)
     try:
         x = float(cell.replace("%", "").replace("(failed)", "").strip())
     except ValueError:
@@ -192,7 +193,7 @@ def _html_table(header, rows, shade: bool = False) -> str:
     def cell(c: str) -> str:
         if shade or "FAILED" in c:
             return _shade(c)
-        return f"<td>{c}</td>"
+        return f"<td>{_md_bold(c)}</td>"
 
     return ("<table><tr>" + "".join(f"<th>{h}</th>" for h in header) + "</tr>"
             + "".join("<tr>" + "".join(cell(c) for c in r) + "</tr>" for r in rows)

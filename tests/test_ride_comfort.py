@@ -50,6 +50,7 @@ def test_report_is_written_with_its_schema_and_figures(report):
     assert {"ride_index", "handling_index", "travel_use"} <= set(run["metrics"])
     html = (report / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 4  # self-contained: trade-off and the rest
+    assert "**" not in html and "<b>passive</b> on a valve actuator" in html  # bold rendered
     md = (report / "report.md").read_text()
     assert md.index("## Summary") < md.index("## Definitions") < md.index("## Details")
     for words in ("Best under the constraint", "mean", "+-", "passive** on a valve actuator",

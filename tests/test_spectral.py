@@ -31,21 +31,13 @@ def test_a_small_sweep_agrees_with_the_linearised_plant():
     static current; its H1 estimate is within 5 % of the linearisation from 0.5 to
     15 Hz wherever the coherence is at least 0.9, with at least 10 points below 2 Hz.
     """
-    from envs.vector import ActiveSuspensionVectorEnv
+    from benchmarks.frequency_response import SWEEP_KW, SWEEP_TAIL_S, sweep_response
     from suspension.vehicle.linearize import linearize
     from suspension.vehicle.plant import Y
     from suspension.vehicle.plant_model import Plant
 
-    kw = {"amplitude_m": 2e-4, "f_start_Hz": 0.3, "f_end_Hz": 20.0, "duration_s": 20.0}
-    env = ActiveSuspensionVectorEnv(1, road="sine_sweep", road_kwargs=kw, episode_s=22.0)
-    env.reset(seed=0)
-    action = np.array([[env.core.command.to_action(env.core.rest_command[0])]])
-    n = env.core.n_steps
-    zr, zb = np.empty(n), np.empty(n)
-    for k in range(n):
-        info = env.step(action)[4]
-        zr[k], zb[k] = env.core.road_ctrl[0, k + 1, 0], info["body_position_m"][0]
-    est = h1_estimate(zr, zb, 1.0 / env.core.dt)
+    assert SWEEP_KW["f_start_Hz"] < 0.5 and SWEEP_KW["f_end_Hz"] > 15.0 and SWEEP_TAIL_S >= 2.0
+    est = sweep_response(2e-4)
     f = est.frequency_Hz
     sel = (f >= 0.5) & (f <= 15.0) & est.trusted(0.9)
     assert np.sum(sel & (f < 2.0)) >= 10

@@ -53,8 +53,10 @@ def test_coefficients_outside_their_range_are_refused():
 
 
 def test_inconsistent_geometry_is_refused():
-    with pytest.raises(ValueError, match="stroke_m must exceed overlap_m"):
+    with pytest.raises(ValueError, match="stroke_m must exceed the larger overlap"):
         SpoolParams(stroke_m=0.25e-3)
+    with pytest.raises(ValueError, match="stroke_m must exceed the larger overlap"):
+        SpoolParams(land2_overlap_m=0.95e-3)
     with pytest.raises(ValueError, match="feedback_end_m3 must exceed"):
         ValveParams(chambers=ChamberParams(feedback_end_m3=1e-8))
     with pytest.raises(ValueError, match="friction must be a FrictionParams"):

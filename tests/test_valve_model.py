@@ -269,3 +269,29 @@ def test_end_chamber_cannot_be_pulled_below_vacuum():
     # near vacuum the air takes it and the rate is over a thousand times smaller.
     stiff_rate = 1.8e9 / PRM[VP.V4] * PRM[VP.SP_AREA] * 0.5
     assert -stiff_rate * 1e-3 < dx[VX.P4] < 0
+
+
+def test_the_spring_preload_offsets_the_balance_and_each_land_has_its_own_overlap():
+    """A preload F0 shifts the spool's force balance by F0 (closed form, not a fit);
+    land 2's overlap moves only land 2's opening."""
+    import dataclasses
+
+    from suspension.valve.model import metering_areas, pack_valve_params
+
+    base = ValveParams.seed_paper()
+    f0 = 2.0
+    pre = dataclasses.replace(base, spool=dataclasses.replace(base.spool, spring_preload_N=f0))
+    x = np.zeros(len(VX))
+    x[VX.X_S] = 0.1e-3
+    x[VX.P4], x[VX.P5] = 3e6, 3.1e6
+    dx0, dx1 = np.zeros(len(VX)), np.zeros(len(VX))
+    for params, dx in ((base, dx0), (pre, dx1)):
+        valve_rhs(x, 0.3, 0.0, 0.0, pack_valve_params(params), dx)
+    assert (dx0[VX.V_S] - dx1[VX.V_S]) * base.spool.mass_kg == pytest.approx(f0, rel=1e-9)
+    wide = dataclasses.replace(base, spool=dataclasses.replace(base.spool, land2_overlap_m=0.3e-3))
+    pb, pw = pack_valve_params(base), pack_valve_params(wide)
+    for xs in (0.25e-3, 0.5e-3):  # land 1 open: unchanged
+        assert metering_areas(xs, pw)[0] == metering_areas(xs, pb)[0]
+    a2_base, a2_wide = metering_areas(-0.25e-3, pb)[1], metering_areas(-0.25e-3, pw)[1]
+    assert a2_base > 0.0 and a2_wide == pytest.approx(0.0, abs=1e-12)  # still overlapped
+    assert metering_areas(-0.45e-3, pw)[1] == pytest.approx(metering_areas(-0.35e-3, pb)[1])

@@ -197,8 +197,9 @@ def spool_stage(x_m: float, p_set_Pa: float, rv: np.ndarray, vp: np.ndarray):
     Pa/m) and the flow drawn through land 1 from the supply (m^3/s).
     """
     c_ff, a_s, k_s = vp[VP.SP_FLOW_FORCE], vp[VP.SP_AREA], vp[VP.SP_SPRING]
-    if abs(x_m) <= vp[VP.SP_OVERLAP]:  # both lands closed: the spring alone
-        return 0.0, k_s * x_m / a_s, 0.0, k_s / a_s, 0.0
+    f0 = vp[VP.SP_PRELOAD]
+    if -vp[VP.SP_OVERLAP2] <= x_m <= vp[VP.SP_OVERLAP]:  # both lands closed: the spring alone
+        return 0.0, (k_s * x_m + f0) / a_s, 0.0, k_s / a_s, 0.0
     p3 = p_set_Pa
     dp1 = rv[RV.P_SUPPLY] - p3
     a1, a2 = metering_areas(x_m, vp)
@@ -217,7 +218,7 @@ def spool_stage(x_m: float, p_set_Pa: float, rv: np.ndarray, vp: np.ndarray):
         q_out, dq_out = u2 * a2, u2 * da2
     q = q_in - q_out
     dq = dq_in - dq_out
-    droop = (k_s * x_m + c_ff * (a1 * dp1 - a2 * p3)) / a_s
+    droop = (k_s * x_m + f0 + c_ff * (a1 * dp1 - a2 * p3)) / a_s
     d_droop = (k_s + c_ff * (da1 * dp1 - da2 * p3)) / a_s
     k_c = vp[VP.OR_CD] * vp[VP.A_CONTROL] * math.sqrt(2.0 / rho)
     dp_c, dp_c_slope = orifice_pressure_drop(q, k_c, vp[VP.DPCR_CONTROL])

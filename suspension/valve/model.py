@@ -130,9 +130,11 @@ class VP(ZeroBasedEnum):
     SP_MASS = auto()
     SP_DAMP = auto()
     SP_SPRING = auto()
+    SP_PRELOAD = auto()  #: spring preload at the centred spool, N
     SP_AREA = auto()
     SP_D = auto()
-    SP_OVERLAP = auto()
+    SP_OVERLAP = auto()  #: land 1's overlap, m
+    SP_OVERLAP2 = auto()  #: land 2's overlap, m
     SP_CHAMFER = auto()
     SP_SIN_T1 = auto()  #: sin of land 1's chamfer angle
     SP_SIN_2T1 = auto()  #: sin of twice land 1's chamfer angle
@@ -211,9 +213,11 @@ def pack_valve_params(params: ValveParams) -> np.ndarray:
     p[VP.SP_MASS] = sp.mass_kg
     p[VP.SP_DAMP] = sp.damping_N_s_m
     p[VP.SP_SPRING] = sp.spring_N_m
+    p[VP.SP_PRELOAD] = sp.spring_preload_N
     p[VP.SP_AREA] = sp.area_m2
     p[VP.SP_D] = sp.diameter_m
     p[VP.SP_OVERLAP] = sp.overlap_m
+    p[VP.SP_OVERLAP2] = sp.land2_overlap_m
     p[VP.SP_CHAMFER] = sp.chamfer_m
     for slot, slot2, deg in ((VP.SP_SIN_T1, VP.SP_SIN_2T1, sp.land1_angle_deg),
                              (VP.SP_SIN_T2, VP.SP_SIN_2T2, sp.land2_angle_deg)):  # fmt: skip
@@ -316,9 +320,9 @@ def metering_areas(xs: float, prm: np.ndarray) -> tuple[float, float]:
     :func:`~suspension.valve.geometry.land_area` of the opening past the
     overlap, its corner rounded over ``EDGE_ROUNDING_M``.
     """
-    ov, d, ch = prm[VP.SP_OVERLAP], prm[VP.SP_D], prm[VP.SP_CHAMFER]
-    s1 = rounded_opening(xs - ov, EDGE_ROUNDING_M)
-    s2 = rounded_opening(-xs - ov, EDGE_ROUNDING_M)
+    ov1, ov2, d, ch = prm[VP.SP_OVERLAP], prm[VP.SP_OVERLAP2], prm[VP.SP_D], prm[VP.SP_CHAMFER]
+    s1 = rounded_opening(xs - ov1, EDGE_ROUNDING_M)
+    s2 = rounded_opening(-xs - ov2, EDGE_ROUNDING_M)
     return (
         chamfered_land_area(s1, d, prm[VP.SP_SIN_T1], prm[VP.SP_SIN_2T1], ch),
         chamfered_land_area(s2, d, prm[VP.SP_SIN_T2], prm[VP.SP_SIN_2T2], ch),
@@ -328,8 +332,8 @@ def metering_areas(xs: float, prm: np.ndarray) -> tuple[float, float]:
 @njit(cache=True)
 def metering_area_slopes(xs: float, prm: np.ndarray) -> tuple[float, float]:
     """``d/dx_s`` of :func:`metering_areas`, m."""
-    ov, d, ch = prm[VP.SP_OVERLAP], prm[VP.SP_D], prm[VP.SP_CHAMFER]
-    r1, r2 = xs - ov, -xs - ov
+    ov1, ov2, d, ch = prm[VP.SP_OVERLAP], prm[VP.SP_OVERLAP2], prm[VP.SP_D], prm[VP.SP_CHAMFER]
+    r1, r2 = xs - ov1, -xs - ov2
     s1 = rounded_opening(r1, EDGE_ROUNDING_M)
     s2 = rounded_opening(r2, EDGE_ROUNDING_M)
     return (
@@ -475,7 +479,8 @@ def valve_rhs(
 
     Spool, eq. (21) with departure 5 of docs/model.md (the driving force is the pilot
     pressure against the outlet pressure on the spool's end area):
-    ``m_s a_s = A_spool (P5 - P4) - K_s x_s - F_fls - c_s v_s - F_fr + F_stop``
+    ``m_s a_s = A_spool (P5 - P4) - K_s x_s - F_0 - F_fls - c_s v_s - F_fr + F_stop``
+    (``F_0`` the spring's preload, 0 for the seed valve)
     with the flow force of eqs. (22)-(24), acting to close the open land.
 
     Chambers, eqs. (14)-(19) with departure 2 of docs/model.md (Q_o leaves P3) and 6:
@@ -541,6 +546,7 @@ def valve_rhs(
     f_sp = (
         prm[VP.SP_AREA] * (x[VX.P5] - x[VX.P4])
         - prm[VP.SP_SPRING] * xs
+        - prm[VP.SP_PRELOAD]
         - f_flow_s
         - prm[VP.SP_DAMP] * vs
         - f_fr_s

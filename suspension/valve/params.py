@@ -212,7 +212,7 @@ class SpoolParams:
 
     mass_kg: float = 1.2e-3  # Table 1
     diameter_m: float = 10e-3  # Table 1
-    overlap_m: float = 0.2e-3  # Table 1
+    overlap_m: float = 0.2e-3  # Table 1 ("overlap of spool"); land 1's (land2_overlap_m below)
     land1_angle_deg: float = 50.0  # Table 1, theta (supply land)
     land2_angle_deg: float = 40.0  # Table 1, gamma (tank land)
     spring_N_m: float = 6.47e3  # Table 1, feedback spring
@@ -229,6 +229,12 @@ class SpoolParams:
     # Stroke each side of centre to the end stops.
     stroke_m: float = 1.0e-3
     friction: FrictionParams = field(default_factory=lambda: FrictionParams(0.5))
+    # Overlap of land 2 (control to tank); Table 1 gives one overlap for the spool, so
+    # by default the same as land 1's ``overlap_m``.
+    land2_overlap_m: float = 0.2e-3
+    # Preload of the feedback spring at the centred spool, N (+ pushes the spool towards
+    # land 2, as the spring's K x_s does for x_s > 0); Table 1 gives none: 0.
+    spring_preload_N: float = 0.0
 
     def __post_init__(self) -> None:
         v.check_dataclass(
@@ -247,12 +253,15 @@ class SpoolParams:
                 "jet_angle_deg": (v.in_range, 0.0, 90.0),
                 "stroke_m": (v.positive,),
                 "friction": (_is(FrictionParams),),
+                "land2_overlap_m": (v.non_negative,),
+                "spring_preload_N": (v.finite,),
             },
         )
-        if self.stroke_m <= self.overlap_m + self.chamfer_m:
+        widest = max(self.overlap_m, self.land2_overlap_m)
+        if self.stroke_m <= widest + self.chamfer_m:
             raise ValueError(
-                "SpoolParams.stroke_m must exceed overlap_m + chamfer_m "
-                f"({self.overlap_m + self.chamfer_m}), got {self.stroke_m}"
+                "SpoolParams.stroke_m must exceed the larger overlap + chamfer_m "
+                f"({widest + self.chamfer_m}), got {self.stroke_m}"
             )
 
     @property

@@ -93,18 +93,21 @@ class Plant:
 
     # --- equilibrium -----------------------------------------------------------------
 
-    def equilibrium(self) -> Equilibrium:
+    def equilibrium(self, rig_state: np.ndarray | None = None) -> Equilibrium:
         """Static equilibrium on a level road, car levelled (zero travel), spool centred.
 
         The strut pressure carries the sprung weight; the unknown current is
         the one whose pilot pressure holds it. Newton's method on the full
         right-hand side with the spool position fixed at its centre and the
-        current as the unknown in its place. Cached.
+        current as the unknown in its place. The valve's part of the first
+        guess is its steady state on the test rig near the static pressure,
+        solved here unless ``rig_state`` (a rig state of this valve, e.g. at
+        5 MPa) is given. Cached.
         """
         if self._equilibrium is not None:
             return self._equilibrium
         p_static = self.params.static_pressure_Pa
-        y = self._equilibrium_guess(p_static)
+        y = self._equilibrium_guess(p_static, rig_state)
         w = self._residual_weights(y)
 
         def unpack(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -127,14 +130,14 @@ class Plant:
         self._equilibrium = Equilibrium(yy, float(u[U.CURRENT]), float(yy[X.P_CYL]))
         return self._equilibrium
 
-    def _equilibrium_guess(self, p_static: float) -> np.ndarray:
-
-        sol = self.params.valve.solenoid
-        rig = ValveTestRig(RigParams(valve=self.params.valve, supply=self.params.supply))
-        i_guess = sol.dead_zone_current_A + p_static * self.params.valve.poppet.seat_area_m2 / (
-            sol.force_gain_N_A
-        )
-        y_rig = steady_state(rig, min(i_guess, sol.rated_current_A))
+    def _equilibrium_guess(self, p_static: float, y_rig: np.ndarray | None = None) -> np.ndarray:
+        if y_rig is None:
+            sol = self.params.valve.solenoid
+            rig = ValveTestRig(RigParams(valve=self.params.valve, supply=self.params.supply))
+            i_guess = sol.dead_zone_current_A + p_static * self.params.valve.poppet.seat_area_m2 / (
+                sol.force_gain_N_A
+            )
+            y_rig = steady_state(rig, min(i_guess, sol.rated_current_A))
         y = np.zeros(N_PLANT_STATES)
         y[: VX.P6 + 1] = y_rig[: VX.P6 + 1]
         y[VX.X_S] = 0.0

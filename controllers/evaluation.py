@@ -33,6 +33,7 @@ class Traces:
     road_m: np.ndarray
     body_m: np.ndarray
     command: np.ndarray  # the actuator's command (A or N)
+    reward: np.ndarray  # the env's reward at each step (its default weights unless told)
     diverged: np.ndarray  # (n_cars,)
     #: control step at which each car's episode ended early (terminated), else n_steps
     ended_at: np.ndarray
@@ -52,7 +53,7 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
             c.reset()
     n = env.core.n_steps
     rec = {k: np.empty((n, n_c * n_s)) for k in
-           ("a", "wk", "s", "f", "p", "zr", "zb", "i")}  # fmt: skip
+           ("a", "wk", "s", "f", "p", "zr", "zb", "i", "r")}  # fmt: skip
     starts = np.ones(n_s, dtype=bool)
     ended_at = np.full(n_c * n_s, n)
     reasons = [""] * (n_c * n_s)
@@ -63,12 +64,13 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
              for j, c in enumerate(controllers)]
         )  # fmt: skip
         starts[:] = False
-        obs, _, terminated, _, info = env.step(actions)
+        obs, reward, terminated, _, info = env.step(actions)
+        rec["r"][k] = reward
         for b in np.flatnonzero(terminated & (ended_at == n)):
             ended_at[b] = k + 1
             reasons[b] = _end_reason(env, info, b, bump[b])
         rec["a"][k] = info["body_accel_m_s2"]
-        rec["wk"][k] = info["reward_terms"]["comfort"]
+        rec["wk"][k] = info["accel_wk_m_s2"] ** 2
         rec["s"][k] = info["travel_m"]
         rec["f"][k] = info["tyre_load_N"]
         rec["p"][k] = info["hydraulic_power_W"]
@@ -77,7 +79,7 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
         rec["i"][k] = info["command"]
     return Traces(
         (np.arange(n) + 1) * env.core.dt, rec["a"], rec["wk"], rec["s"], rec["f"], rec["p"],
-        rec["zr"], rec["zb"], rec["i"], env.core.sim.failed().copy(), ended_at, reasons,
+        rec["zr"], rec["zb"], rec["i"], rec["r"], env.core.sim.failed().copy(), ended_at, reasons,
     )  # fmt: skip
 
 

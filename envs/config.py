@@ -18,11 +18,11 @@ from suspension.road import ISO8608_CLASSES, ROADS, Road, make_road
 from suspension.vehicle.car_file import load_car
 from suspension.vehicle.plant import PlantParams
 
-#: Default reward weights: each term is dimensionless (see envs/core.py).
+#: Default reward weights: each term is dimensionless and near 1 for passive (envs/core.py).
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
-    "comfort": 1.0,
-    "travel": 1.0,
-    "tyre_load": 0.5,
+    "ride": 1.0,
+    "handling": 0.2,
+    "travel": 0.1,
     "power": 0.05,
 }
 
@@ -74,10 +74,11 @@ class EnvConfig:
     full_state : bool
         Append the full, normalised physical state to the observation.
     reward_weights : dict
-        Weights of the reward terms (``comfort``, ``travel``, ``tyre_load``,
-        ``power``); missing ones take the defaults.
+        Weights of the reward terms (``ride``, ``handling``, ``travel``, ``power``:
+        :mod:`envs.core`); missing ones take the defaults.
     comfort_band_m : float
-        Suspension travel beyond which the travel term grows, m.
+        Suspension travel beyond which the travel term's steep part begins (the
+        stops' margin), m.
     stop_impact_speed_m_s : float
         Terminate when the travel reaches a bump stop at more than this speed, m/s.
     max_lift_off_s : float

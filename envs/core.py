@@ -13,13 +13,33 @@ action carry its slow state (the valve's 78 ms coil lag, the force lag),
 which keeps the sensor observation close to Markov; ``full_state`` makes it
 exactly so.
 
-Reward: ``-sum_k w_k c_k`` over the terms (each dimensionless):
-``comfort = (a_wk / 1 m/s^2)^2`` with the Wk-weighted body acceleration
-(ISO 2631-1, filtered online at the control rate; the weighting's 100 Hz band
-limit lies above the Nyquist frequency and is left out);
-``travel = (max(|travel| - band, 0) / 0.02 m)^2``;
-``tyre_load = ((F_tyre - F_static) / F_static)^2``;
-``power = P_hydraulic / 1 kW``.
+Reward: ``-sum_k w_k c_k`` over the named terms (``info["reward_terms"]``), each
+dimensionless and of order one for passive on every road class and speed, each capped at
+:data:`TERM_CAP`, so that no step's reward can blow up a return's normalisation:
+
+- ``ride``: the per-step form of the benchmark's ``ride_index``
+  (:mod:`suspension.score`): the body acceleration through an online 0-2 Hz low-pass and
+  a 2-6 Hz band-pass (4th-order Butterworth each), each over its reference, squared and
+  averaged, ``0.5 ((a_0-2 / r_0-2)^2 + (a_2-6 / r_2-6)^2) / severity``; its episode mean
+  is close to ``ride_index^2 / severity``;
+- ``handling``: ``((F_tyre - F_static) / F_static / h_ref)^2 / severity``, the per-step
+  form of the ``handling_index`` over passive's on the reference road (:data:`HANDLING_REF`);
+- ``travel``: ``(travel / t_ref)^2 / severity`` (quadratic from zero: hold the ride
+  height; :data:`TRAVEL_REF_M`) plus ``((|travel| - comfort_band_m) / 1 cm)^2`` beyond
+  the band (the stops' margin, much costlier);
+- ``power``: ``P_hydraulic / 1 kW``.
+
+``severity`` is the random road's ``(Gd(n0) / Gd_C(n0)) (speed / 20 m/s)``: body
+accelerations grow with the square root of both, so it keeps passive's cost near one from
+class A to H (1 on fixed roads).
+
+Termination never pays: the step on which an episode is terminated (a stop strike, the
+tyre off the road, divergence) costs :data:`TERMINATION_STEP_COST` for every step the
+episode had left, a bad but finite per-step level several times passive's; so ending an
+episode early always costs more than playing it out at that level.
+
+The ISO 2631 Wk-weighted acceleration (online, bilinear) is in ``info["accel_wk_m_s2"]``
+for the benchmark's Wk column; it is no longer a reward term.
 """
 
 from __future__ import annotations
@@ -33,7 +53,8 @@ from numba import njit
 
 from suspension.actuators import make_actuator
 from suspension.metrics import WK_PARAMS, _wk_analog
-from suspension.road import FadeIn, RandomRoad, Road, make_road
+from suspension.road import FadeIn, RandomRoad, Road, iso8608_gd0, make_road
+from suspension.score import REFERENCE_BAND_RMS_M_S2, RIDE_BANDS
 from suspension.simulator import BatchSimulator
 from suspension.vehicle.plant import PlantParams, Y
 
@@ -53,7 +74,18 @@ from .observation import (  # noqa: F401 (re-exported: the engine's observation 
     VELOCITY_SCALE_M_S,
 )
 
-REWARD_TERMS = ("comfort", "travel", "tyre_load", "power")
+REWARD_TERMS = ("ride", "handling", "travel", "power")
+#: Every reward term is capped at this (a per-step bound, several hundred times passive's).
+TERM_CAP = 100.0
+#: Cost per remaining step of an episode that is terminated (passive's is about 1-2).
+TERMINATION_STEP_COST = 10.0
+#: Passive's handling index and RMS travel (m) on the reference road (class C, 20 m/s, full
+#: valve, seeds 1-8: ``tests/test_score.py`` measures the ride references the same way).
+HANDLING_REF = 0.1966
+TRAVEL_REF_M = 0.0111
+#: The reference road's Gd(n0) (ISO 8608 class C), m^3, and speed, m/s.
+SEVERITY_REF_GD0_M3 = 256e-6
+SEVERITY_REF_SPEED_M_S = 20.0
 ROAD_DX_M = 0.05
 #: A random road's profile covers the episode plus this much, s, whatever the preview.
 ROAD_MARGIN_S = 0.1
@@ -78,6 +110,14 @@ def wk_sos(fs_Hz: float) -> np.ndarray:
     return sps.zpk2sos(*sps.bilinear_zpk(z, p, k, fs_Hz))
 
 
+def ride_band_sos(fs_Hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """The ride term's online filters at ``fs_Hz``: a 0-2 Hz low-pass and a 2-6 Hz
+    band-pass, 4th-order Butterworth each (bilinear, prewarped at their corners)."""
+    lo = sps.butter(4, 2.0, btype="lowpass", output="sos", fs=fs_Hz)
+    band = sps.butter(2, (2.0, 6.0), btype="bandpass", output="sos", fs=fs_Hz)
+    return lo, band
+
+
 @njit(cache=True)
 def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
     """One sample through second-order sections (transposed direct form II), state in ``zi``."""
@@ -99,6 +139,14 @@ def _post_step(
     step,
     sos,
     wk_zi,
+    sos_lo,
+    lo_zi,
+    sos_band,
+    band_zi,
+    ride_ref,
+    severity,
+    remaining,
+    wk_out,
     v_est,
     lift_off_s,
     failed,
@@ -124,10 +172,11 @@ def _post_step(
             continue
         k = step[b]
         if failed[b]:
-            reward[b] = 0.0
+            reward[b] = -TERMINATION_STEP_COST * remaining[b]
             terminated[b] = True
             for j in range(4):
                 terms[b, j] = 0.0
+            wk_out[b] = 0.0
             continue
         a = out[b, Y.BODY_ACCEL]
         travel = out[b, Y.TRAVEL]
@@ -141,23 +190,29 @@ def _post_step(
         obs[b, 4] = 2.0 * (out[b, Y.ACTUATOR_STATE] - cmd_low) / (cmd_high - cmd_low) - 1.0
         obs[b, 5] = action[b]
         obs[b, 6] = v_est[b] / VELOCITY_SCALE_M_S
-        a_wk = _sos_step(sos, wk_zi[b], a)
-        over = max(abs(travel) - band_m, 0.0) / 0.02
-        dtyre = (out[b, Y.TYRE_LOAD] - f_static[b]) / f_static[b]
-        terms[b, 0] = a_wk * a_wk
-        terms[b, 1] = over * over
-        terms[b, 2] = dtyre * dtyre
-        terms[b, 3] = max(out[b, Y.HYDRAULIC_POWER], 0.0) / 1000.0
+        wk_out[b] = _sos_step(sos, wk_zi[b], a)
+        a_lo = _sos_step(sos_lo, lo_zi[b], a) / ride_ref[0]
+        a_band = _sos_step(sos_band, band_zi[b], a) / ride_ref[1]
+        sev = severity[b]
+        over = max(abs(travel) - band_m, 0.0) / 0.01
+        dtyre = (out[b, Y.TYRE_LOAD] - f_static[b]) / f_static[b] / HANDLING_REF
+        t_rel = travel / TRAVEL_REF_M
+        terms[b, 0] = min(0.5 * (a_lo * a_lo + a_band * a_band) / sev, TERM_CAP)
+        terms[b, 1] = min(dtyre * dtyre / sev, TERM_CAP)
+        terms[b, 2] = min(t_rel * t_rel / sev + over * over, TERM_CAP)
+        terms[b, 3] = min(max(out[b, Y.HYDRAULIC_POWER], 0.0) / 1000.0, TERM_CAP)
         r = 0.0
         for j in range(4):
             r -= weights[j] * terms[b, j]
-        reward[b] = r
         if out[b, Y.TYRE_LOAD] <= 0.0:
             lift_off_s[b] += dt
         else:
             lift_off_s[b] = 0.0
         hit = travel <= -bump_m[b] and rate < -stop_speed
         terminated[b] = hit or lift_off_s[b] > max_lift_s
+        if terminated[b]:
+            r -= TERMINATION_STEP_COST * remaining[b]
+        reward[b] = r
     for b in range(obs.shape[0]):
         if not mask[b]:
             continue
@@ -223,6 +278,12 @@ class SuspensionBatch:
         self.lift_off_s = np.zeros(n_cars)
         self.sos = wk_sos(1.0 / self.dt)
         self.wk_zi = np.zeros((n_cars, self.sos.shape[0], 2))
+        self.sos_lo, self.sos_band = ride_band_sos(1.0 / self.dt)
+        self.lo_zi = np.zeros((n_cars, self.sos_lo.shape[0], 2))
+        self.band_zi = np.zeros((n_cars, self.sos_band.shape[0], 2))
+        self._ride_ref = np.array([REFERENCE_BAND_RMS_M_S2[b] for b in RIDE_BANDS])
+        self.severity = np.ones(n_cars)
+        self.accel_wk = np.zeros(n_cars)
         self.p_static = np.zeros(n_cars)
         self.f_static = np.zeros(n_cars)
         self.rest = np.tile(self.sim.rest_state, (n_cars, 1))
@@ -285,7 +346,8 @@ class SuspensionBatch:
         if c.fade_in_s > 0:
             road = FadeIn(road, c.fade_in_s)
         info = f"ISO 8608 class {cls} at {speed:.1f} m/s (profile seed {seed})"
-        return self._tabulate(road), info
+        severity = iso8608_gd0(cls) / SEVERITY_REF_GD0_M3 * speed / SEVERITY_REF_SPEED_M_S
+        return self._tabulate(road), info, severity
 
     def reset_cars(self, cars: np.ndarray) -> None:
         """Start a new episode for each of ``cars`` (indices), drawing from its generator."""
@@ -293,9 +355,10 @@ class SuspensionBatch:
         for b in np.atleast_1d(cars):
             rng = self.rngs[b]
             if self._fixed_road is None:
-                (z, dz, ctrl, prev), info = self._random_road_tables(rng)
+                (z, dz, ctrl, prev), info, self.severity[b] = self._random_road_tables(rng)
             else:
                 (z, dz, ctrl, prev), info = self._fixed_road
+                self.severity[b] = 1.0
             self.road_z[b], self.road_dz[b], self.road_ctrl[b] = z, dz, ctrl
             if self.n_preview:
                 self.road_preview[b] = prev
@@ -309,6 +372,8 @@ class SuspensionBatch:
             self.v_est[b] = 0.0
             self.lift_off_s[b] = 0.0
             self.wk_zi[b] = 0.0
+            self.lo_zi[b] = 0.0
+            self.band_zi[b] = 0.0
             self.action[b] = float(self.command.to_action(self.rest_command[b]))
             self.command_now[b] = self.rest_command[b]
             self.terminated[b] = self.truncated[b] = False
@@ -376,8 +441,11 @@ class SuspensionBatch:
         failed = self.sim.failed()
         mask = np.ones(self.n_cars, dtype=bool) if cars is None else np.isin(rows, cars)
         obs = np.zeros((self.n_cars, N_SENSOR_OBS))
+        remaining = (self.n_steps - self.step_count).astype(float)
         _post_step(
             mask, out, self.action, self.noise, k, self.sos, self.wk_zi,
+            self.sos_lo, self.lo_zi, self.sos_band, self.band_zi, self._ride_ref,
+            self.severity, remaining, self.accel_wk,
             self.v_est, self.lift_off_s, failed, self.p_static, self.f_static,
             self.command.low, self.command.high,
             self.dt, self.config.comfort_band_m, self.config.stop_impact_speed_m_s,
@@ -408,7 +476,7 @@ class SuspensionBatch:
         "road_z", "road_dz", "road_ctrl", "road_preview", "rngs", "noise", "step_count",
         "command_now", "action", "v_est", "lift_off_s", "wk_zi", "p_static", "f_static", "rest",
         "rest_command", "bump_m", "obs", "terms", "reward", "terminated", "truncated", "road_info",
-        "_out",
+        "_out", "lo_zi", "band_zi", "severity", "accel_wk",
     )  # fmt: skip
     _SIM_STATE = ("y", "t", "status")
 
@@ -456,5 +524,7 @@ class SuspensionBatch:
             "hydraulic_power_W": out[:, Y.HYDRAULIC_POWER],
             "body_velocity_m_s": out[:, Y.BODY_VELOCITY],
             "reward_terms": {k: terms[:, j] for j, k in enumerate(REWARD_TERMS)},
+            "accel_wk_m_s2": self.accel_wk.copy(),
+            "road_severity": self.severity.copy(),
             "diverged": self.sim.failed().copy(),
         }

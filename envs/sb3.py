@@ -4,7 +4,9 @@ stable-baselines3 trains on its own ``VecEnv`` API, not on Gymnasium's
 ``VectorEnv``: it wants ``dones`` (terminated or truncated), a list of info
 dicts, and a sub-env that ends to be reset at once, with its last
 observation in ``infos[i]["terminal_observation"]`` and
-``infos[i]["TimeLimit.truncated"]`` set when the time limit ended it. This
+``infos[i]["TimeLimit.truncated"]`` set when the time limit ended it. Every
+step's info carries the physical signals (:data:`STEP_SIGNALS`) and the reward
+terms; the step that ends an episode carries the whole scalar info. This
 adapter gives that on top of :class:`~envs.core.SuspensionBatch`, so a PPO run
 steps N cars with one batched kernel call, not N Python environments.
 
@@ -22,6 +24,18 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from .active_suspension import ACTION_SPACE, observation_space, scalar_info
 from .config import EnvConfig
 from .core import SuspensionBatch
+
+#: The physical signals every step's info carries (the whole info when an episode ends).
+STEP_SIGNALS = ("body_accel_m_s2", "travel_m", "tyre_load_N", "strut_pressure_Pa", "command",
+                "accel_wk_m_s2", "hydraulic_power_W")  # fmt: skip
+
+
+def _step_infos(batch: dict, n: int) -> list[dict]:
+    """Per car: the physical signals of :data:`STEP_SIGNALS` and the reward terms, as floats."""
+    cols = {k: batch[k].tolist() for k in STEP_SIGNALS}
+    terms = {t: x.tolist() for t, x in batch["reward_terms"].items()}
+    return [{**{k: v[b] for k, v in cols.items()},
+             "reward_terms": {t: x[b] for t, x in terms.items()}} for b in range(n)]  # fmt: skip
 
 
 class SB3VecEnv(VecEnv):
@@ -58,10 +72,10 @@ class SB3VecEnv(VecEnv):
         terminated = c.terminated.copy()
         truncated = c.truncated & ~terminated
         dones = terminated | truncated
-        infos: list[dict] = [{} for _ in range(self.num_envs)]
+        batch_info = c.infos()
+        infos = _step_infos(batch_info, self.num_envs)
         ended = np.flatnonzero(dones)
         if ended.size:
-            batch_info = c.infos()
             for k in ended:
                 infos[k] = scalar_info(batch_info, k)
                 infos[k]["terminal_observation"] = obs[k].copy()

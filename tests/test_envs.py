@@ -138,7 +138,7 @@ def test_actions_are_clipped_and_nan_is_refused():
 
 
 def test_info_carries_state_signals_and_every_reward_term():
-    env = make(reward_weights={"comfort": 2.0, "power": 0.0})
+    env = make(reward_weights={"ride": 2.0, "power": 0.0})
     env.reset(seed=1)
     _, r, _, _, info = env.step(np.array([0.3]))
     assert info["state"].shape == (19,)

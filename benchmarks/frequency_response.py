@@ -73,7 +73,9 @@ def sweep_response(amplitude_m: float):
         episode_s=SWEEP_KW["duration_s"] + SWEEP_TAIL_S,
     )  # fmt: skip
     env.reset(seed=0)
-    action = np.array([[env.core.command.to_action(env.core.rest_command[0])]])
+    action = np.array(
+        [[env.core.action_map.to_action(env.core.rest_command[0], env.core.rest_command[0])]]
+    )
     n = env.core.n_steps
     zr, zb = np.empty(n), np.empty(n)
     for k in range(n):

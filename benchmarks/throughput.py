@@ -136,7 +136,8 @@ def _env_cases(n: int = 256):
 
     env = gym.make("ActiveSuspension-v0", actuator="full_valve").unwrapped
     env.reset(seed=0)
-    a = env.core.command.to_action(env.core.rest_command[:1]).astype(np.float32)
+    rest = env.core.rest_command[:1]
+    a = env.core.action_map.to_action(rest, rest).astype(np.float32)
     venv = gym.make_vec(
         "ActiveSuspension-v0", num_envs=n, vectorization_mode="vector_entry_point",
         actuator="reduced_valve",

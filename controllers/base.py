@@ -19,9 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from envs.action import ActionMap
 from envs.config import EnvConfig
 from envs.observation import OBS_SLOT, PRESSURE_SCALE_PA, SENSOR_SCALES
-from suspension.actuators import Command, ForceMap, make_actuator
+from suspension.actuators import ForceMap, make_actuator
 from suspension.vehicle.plant import PlantParams
 
 
@@ -38,7 +39,8 @@ class Sensors:
     body_velocity_m_s: np.ndarray
 
     @classmethod
-    def from_obs(cls, obs: np.ndarray, command: Command) -> Sensors:
+    def from_obs(cls, obs: np.ndarray, action_map: ActionMap, rest_command: float) -> Sensors:
+        """Decode observations; the actuator state as :mod:`envs.action` normalises it."""
         o = np.atleast_2d(np.asarray(obs, dtype=float))
 
         def get(name: str) -> np.ndarray:
@@ -49,7 +51,7 @@ class Sensors:
             travel_m=get("travel"),
             travel_rate_m_s=get("travel_rate"),
             pressure_dev_Pa=o[:, OBS_SLOT["strut_pressure"]] * PRESSURE_SCALE_PA,
-            actuator_state=command.from_action(o[:, OBS_SLOT["actuator_state"]]),
+            actuator_state=action_map.to_command(o[:, OBS_SLOT["actuator_state"]], rest_command),
             body_velocity_m_s=get("body_velocity_est"),
         )
 
@@ -64,6 +66,10 @@ class Controller(ABC):
         self.force_map: ForceMap = self.actuator.force_map(self.car)
         self.command = self.force_map.command
         self.dt = self.config.control_period_s
+        c = self.config
+        self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range)
+        #: the env's rest command of this car (what a delta action is an offset from)
+        self.rest_command = float(self.actuator.rest(self.car)[1])
 
     @abstractmethod
     def act(self, sensors: Sensors, episode_start: np.ndarray) -> np.ndarray:
@@ -86,9 +92,10 @@ class Controller(ABC):
             if episode_start is None
             else np.broadcast_to(np.asarray(episode_start, dtype=bool), (o.shape[0],))
         )
-        sensors = Sensors.from_obs(o, self.command)
+        sensors = Sensors.from_obs(o, self.action_map, self.rest_command)
         command = self.act(sensors, starts)
-        action = self.force_map.action(command).astype(np.float32).reshape(-1, 1)
+        action = self.action_map.to_action(command, self.rest_command)
+        action = action.astype(np.float32).reshape(-1, 1)
         return (action[0] if single else action), state
 
 

@@ -18,6 +18,8 @@ from suspension.road import ISO8608_CLASSES, ROADS, Road, make_road
 from suspension.vehicle.car_file import load_car
 from suspension.vehicle.plant import PlantParams
 
+from .action import ACTION_MODES
+
 #: Default reward weights: each term is dimensionless and near 1 for passive (envs/core.py).
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "ride": 1.0,
@@ -83,6 +85,13 @@ class EnvConfig:
         Terminate when the travel reaches a bump stop at more than this speed, m/s.
     max_lift_off_s : float
         Terminate when the tyre has been off the road longer than this, s.
+    action_mode : str
+        ``"delta"`` (default): the action is the command's offset from the car's rest
+        command, ``delta_range`` per unit; ``"absolute"``: the command's whole range
+        (:mod:`envs.action`).
+    delta_range : float or None
+        Half-range of the delta action in the command's unit (A or N); None for the
+        default (0.25 A for the valves, the whole force limit for the force actuators).
     """
 
     actuator: Any = "full_valve"
@@ -104,6 +113,8 @@ class EnvConfig:
     comfort_band_m: float = 0.03
     stop_impact_speed_m_s: float = 0.5
     max_lift_off_s: float = 0.2
+    action_mode: str = "delta"
+    delta_range: float | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.actuator, Actuator) or self.actuator in ACTUATORS):
@@ -190,6 +201,10 @@ class EnvConfig:
             raise ValueError(
                 f"preview_points must be an integer in [1, 50], got {self.preview_points!r}"
             )
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
+        if self.delta_range is not None:
+            v.positive("delta_range", self.delta_range)
         n_steps = self.episode_s / self.control_period_s
         if abs(n_steps - round(n_steps)) > 1e-9 * n_steps:
             raise ValueError(

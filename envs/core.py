@@ -8,10 +8,10 @@ pre-drawn sensor noise, the ISO 2631 Wk filter of the reward, the body
 velocity estimate and the episode clocks.
 
 Observation: :mod:`envs.observation` (the contract controllers read). The
-actuator's own state (the coil current, or the actuator force) and the last
-action carry its slow state (the valve's 78 ms coil lag, the force lag),
-which keeps the sensor observation close to Markov; ``full_state`` makes it
-exactly so.
+actuator's own state (the coil current, or the actuator force, normalised as the
+action: :mod:`envs.action`) and the last action carry its slow state (the valve's
+78 ms coil lag, the force lag), which keeps the sensor observation close to Markov;
+``full_state`` makes it exactly so.
 
 Reward: ``-sum_k w_k c_k`` over the named terms (``info["reward_terms"]``), each
 dimensionless and of order one for passive on every road class and speed, each capped at
@@ -58,6 +58,7 @@ from suspension.score import REFERENCE_BAND_RMS_M_S2, RIDE_BANDS
 from suspension.simulator import BatchSimulator
 from suspension.vehicle.plant import PlantParams, Y
 
+from .action import ActionMap
 from .config import EnvConfig
 from .observation import (  # noqa: F401 (re-exported: the engine's observation contract)
     ACCEL_SCALE_M_S2,
@@ -152,8 +153,9 @@ def _post_step(
     failed,
     p_static,
     f_static,
-    cmd_low,
-    cmd_high,
+    state_offset,
+    state_gain,
+    state_shift,
     dt,
     band_m,
     stop_speed,
@@ -187,7 +189,7 @@ def _post_step(
         obs[b, 1] = (travel + noise[b, k, 1]) / TRAVEL_SCALE_M
         obs[b, 2] = (rate + noise[b, k, 2]) / TRAVEL_RATE_SCALE_M_S
         obs[b, 3] = (out[b, Y.STRUT_PRESSURE] - p_static[b] + noise[b, k, 3]) / PRESSURE_SCALE_PA
-        obs[b, 4] = 2.0 * (out[b, Y.ACTUATOR_STATE] - cmd_low) / (cmd_high - cmd_low) - 1.0
+        obs[b, 4] = (out[b, Y.ACTUATOR_STATE] - state_offset[b]) * state_gain - state_shift
         obs[b, 5] = action[b]
         obs[b, 6] = v_est[b] / VELOCITY_SCALE_M_S
         wk_out[b] = _sos_step(sos, wk_zi[b], a)
@@ -247,6 +249,7 @@ class SuspensionBatch:
             control_period_s=c.control_period_s, physics_step_s=c.physics_step_s,
         )  # fmt: skip
         self.command = self.sim.command
+        self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range)
         self.n_steps = c.episode_steps
         self.dt = c.control_period_s
         n_preview = c.preview_points if c.preview_s > 0 else 0
@@ -374,7 +377,8 @@ class SuspensionBatch:
             self.wk_zi[b] = 0.0
             self.lo_zi[b] = 0.0
             self.band_zi[b] = 0.0
-            self.action[b] = float(self.command.to_action(self.rest_command[b]))
+            self.action[b] = float(self.action_map.to_action(self.rest_command[b],
+                                                             self.rest_command[b]))  # fmt: skip
             self.command_now[b] = self.rest_command[b]
             self.terminated[b] = self.truncated[b] = False
         self.sim.reset(np.atleast_1d(cars), self.rest[np.atleast_1d(cars)])
@@ -424,7 +428,7 @@ class SuspensionBatch:
             raise ValueError(f"action must be finite, got {a}")
         a = np.clip(a, -1.0, 1.0)
         self.action[:] = a
-        self.command_now[:] = self.command.from_action(a)
+        self.command_now[:] = self.action_map.to_command(a, self.rest_command)
         k = np.minimum(self.step_count, self.n_steps - 1)
         _gather_windows(self.road_z, self.road_dz, k * self._stride, self._z_win, self._dz_win)
         self.sim.advance(self.command_now, self._z_win, self._dz_win)
@@ -447,7 +451,7 @@ class SuspensionBatch:
             self.sos_lo, self.lo_zi, self.sos_band, self.band_zi, self._ride_ref,
             self.severity, remaining, self.accel_wk,
             self.v_est, self.lift_off_s, failed, self.p_static, self.f_static,
-            self.command.low, self.command.high,
+            *self.action_map.state_normalisation(self.rest_command),
             self.dt, self.config.comfort_band_m, self.config.stop_impact_speed_m_s,
             self.config.max_lift_off_s, self.bump_m, self.weights,
             obs, self.terms, self.reward, self.terminated,

@@ -121,7 +121,9 @@ def test_predict_takes_single_and_batched_observations(cfg):
     assert a.shape == (1,) and state is None
     a, _ = c.predict(np.zeros((5, 7)), episode_start=np.ones(5, dtype=bool))
     assert a.shape == (5, 1)
-    np.testing.assert_allclose(a, c.command.to_action(c.force_map.rest_command), atol=1e-6)
+    want = c.action_map.to_action(c.force_map.rest_command, c.rest_command)
+    np.testing.assert_allclose(a, want, atol=1e-6)
+    assert abs(want) < 1e-4  # delta actions: passive at rest is (nearly) action 0
 
 
 def test_skyhook_and_lqr_lower_the_0_2_hz_band_on_the_reduced_car():

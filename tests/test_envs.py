@@ -12,6 +12,7 @@ import envs  # noqa: F401  (registers ActiveSuspension-v0)
 from envs.active_suspension import ActiveSuspensionEnv
 from envs.config import EnvConfig
 from envs.core import REWARD_TERMS, wk_sos
+from envs.observation import OBS_SLOT
 from envs.sb3 import SB3VecEnv
 from envs.vector import ActiveSuspensionVectorEnv
 from suspension.actuators import ACTUATORS as REGISTRY
@@ -125,12 +126,17 @@ def test_full_valve_env_runs_a_rough_episode_without_diverging():
 
 
 def test_actions_are_clipped_and_nan_is_refused():
-    env = make()
+    env = make(action_mode="absolute")
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([5.0]))
     assert info["command"] == pytest.approx(0.8)
     _, _, _, _, info = env.step(np.array([-5.0]))
     assert info["command"] == 0.0
+    env = make()  # delta: +-1 is the rest current +- 0.25 A
+    env.reset(seed=0)
+    rest = env.unwrapped.core.rest_command[0]
+    _, _, _, _, info = env.step(np.array([5.0]))
+    assert info["command"] == pytest.approx(rest + 0.25)
     with pytest.raises(ValueError, match="finite"):
         env.step(np.array([np.nan]))
     with pytest.raises(ValueError, match="finite"):
@@ -313,8 +319,18 @@ def test_the_action_spans_each_actuators_command_range(actuator):
     from suspension.vehicle.plant import PlantParams
 
     cmd = make_actuator(actuator).command(PlantParams())
-    env = make(actuator=actuator, episode_s=0.5)
+    env = make(actuator=actuator, episode_s=0.5, action_mode="absolute")
     env.reset(seed=0)
     for a, want in ((1.0, cmd.high), (-1.0, cmd.low), (0.0, 0.5 * (cmd.low + cmd.high))):
+        _, _, _, _, info = env.step(np.array([a]))
+        assert info["command"] == pytest.approx(want)
+    env = make(actuator=actuator, episode_s=0.5)  # delta: 0 is the rest command
+    env.reset(seed=0)
+    rest = env.unwrapped.core.rest_command[0]
+    delta = 0.25 if cmd.unit == "A" else cmd.high
+    obs0 = env.unwrapped.core.observations()[0]
+    assert obs0[OBS_SLOT["actuator_state"]] == pytest.approx(0.0, abs=1e-6)  # at rest
+    for a, want in ((1.0, min(rest + delta, cmd.high)), (-1.0, max(rest - delta, cmd.low)),
+                    (0.0, rest)):  # fmt: skip
         _, _, _, _, info = env.step(np.array([a]))
         assert info["command"] == pytest.approx(want)

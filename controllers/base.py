@@ -37,6 +37,9 @@ class Sensors:
     #: the actuator's own state in its command's unit (coil current A, or force N)
     actuator_state: np.ndarray
     body_velocity_m_s: np.ndarray
+    #: the measured travel low-passed (1 s) and its leaky integral (5 s), m and m s
+    travel_lowpass_m: np.ndarray
+    travel_integral_m_s: np.ndarray
 
     @classmethod
     def from_obs(cls, obs: np.ndarray, action_map: ActionMap, rest_command: float) -> Sensors:
@@ -53,6 +56,8 @@ class Sensors:
             pressure_dev_Pa=o[:, OBS_SLOT["strut_pressure"]] * PRESSURE_SCALE_PA,
             actuator_state=action_map.to_command(o[:, OBS_SLOT["actuator_state"]], rest_command),
             body_velocity_m_s=get("body_velocity_est"),
+            travel_lowpass_m=get("travel_lowpass"),
+            travel_integral_m_s=get("travel_integral"),
         )
 
 

@@ -69,6 +69,9 @@ from .observation import (  # noqa: F401 (re-exported: the engine's observation 
     PRESSURE_SCALE_PA,
     PREVIEW_SCALE_M,
     SENSOR_SCALES,
+    TRAVEL_INTEGRAL_SCALE_M_S,
+    TRAVEL_INTEGRAL_TAU_S,
+    TRAVEL_LOWPASS_TAU_S,
     TRAVEL_RATE_SCALE_M_S,
     TRAVEL_SCALE_M,
     VELOCITY_ESTIMATE_TAU_S,
@@ -149,6 +152,7 @@ def _post_step(
     remaining,
     wk_out,
     v_est,
+    memory,
     lift_off_s,
     failed,
     p_static,
@@ -169,6 +173,8 @@ def _post_step(
 ):
     """Observation, reward terms and termination of every car after a step (compiled)."""
     alpha = math.exp(-dt / VELOCITY_ESTIMATE_TAU_S)
+    beta = math.exp(-dt / TRAVEL_LOWPASS_TAU_S)
+    gamma = math.exp(-dt / TRAVEL_INTEGRAL_TAU_S)
     for b in range(out.shape[0]):
         if not mask[b]:
             continue
@@ -192,6 +198,11 @@ def _post_step(
         obs[b, 4] = (out[b, Y.ACTUATOR_STATE] - state_offset[b]) * state_gain - state_shift
         obs[b, 5] = action[b]
         obs[b, 6] = v_est[b] / VELOCITY_SCALE_M_S
+        t_m = travel + noise[b, k, 1]
+        memory[b, 0] = beta * memory[b, 0] + (1.0 - beta) * t_m
+        memory[b, 1] = gamma * memory[b, 1] + dt * t_m
+        obs[b, 7] = memory[b, 0] / TRAVEL_SCALE_M
+        obs[b, 8] = memory[b, 1] / TRAVEL_INTEGRAL_SCALE_M_S
         wk_out[b] = _sos_step(sos, wk_zi[b], a)
         a_lo = _sos_step(sos_lo, lo_zi[b], a) / ride_ref[0]
         a_band = _sos_step(sos_band, band_zi[b], a) / ride_ref[1]
@@ -278,6 +289,7 @@ class SuspensionBatch:
         self.command_now = np.zeros(n_cars)
         self.action = np.zeros(n_cars)
         self.v_est = np.zeros(n_cars)
+        self.memory = np.zeros((n_cars, 2))  # travel low-pass and leaky integral, m and m s
         self.lift_off_s = np.zeros(n_cars)
         self.sos = wk_sos(1.0 / self.dt)
         self.wk_zi = np.zeros((n_cars, self.sos.shape[0], 2))
@@ -373,6 +385,7 @@ class SuspensionBatch:
                 )
             self.step_count[b] = 0
             self.v_est[b] = 0.0
+            self.memory[b] = 0.0
             self.lift_off_s[b] = 0.0
             self.wk_zi[b] = 0.0
             self.lo_zi[b] = 0.0
@@ -450,7 +463,7 @@ class SuspensionBatch:
             mask, out, self.action, self.noise, k, self.sos, self.wk_zi,
             self.sos_lo, self.lo_zi, self.sos_band, self.band_zi, self._ride_ref,
             self.severity, remaining, self.accel_wk,
-            self.v_est, self.lift_off_s, failed, self.p_static, self.f_static,
+            self.v_est, self.memory, self.lift_off_s, failed, self.p_static, self.f_static,
             *self.action_map.state_normalisation(self.rest_command),
             self.dt, self.config.comfort_band_m, self.config.stop_impact_speed_m_s,
             self.config.max_lift_off_s, self.bump_m, self.weights,
@@ -478,9 +491,9 @@ class SuspensionBatch:
 
     _STATE = (
         "road_z", "road_dz", "road_ctrl", "road_preview", "rngs", "noise", "step_count",
-        "command_now", "action", "v_est", "lift_off_s", "wk_zi", "p_static", "f_static", "rest",
-        "rest_command", "bump_m", "obs", "terms", "reward", "terminated", "truncated", "road_info",
-        "_out", "lo_zi", "band_zi", "severity", "accel_wk",
+        "command_now", "action", "v_est", "memory", "lift_off_s", "wk_zi", "p_static", "f_static",
+        "rest", "rest_command", "bump_m", "obs", "terms", "reward", "terminated", "truncated",
+        "road_info", "_out", "lo_zi", "band_zi", "severity", "accel_wk",
     )  # fmt: skip
     _SIM_STATE = ("y", "t", "status")
 

@@ -15,7 +15,12 @@ slot                     signal                                         scale
                          actuator force), normalised as the action
 ``last_action``          the action held over the last period           1
 ``body_velocity_est``    leaky integral of the measured accel           0.5 m/s
+``travel_lowpass``       measured travel, first-order low-pass (1 s)    0.08 m
+``travel_integral``      leaky integral of the measured travel (5 s)    0.4 m s
 =======================  =============================================  ============
+
+The last two are what a controller's memory holds (the height hold's integral, the
+ECU's ride-height error): with them a memoryless policy can hold the ride height.
 
 then ``preview_points`` road elevations ahead (less the one under the tyre,
 over :data:`PREVIEW_SCALE_M`) if ``preview_s > 0``, then the full state less
@@ -34,6 +39,8 @@ OBS_NAMES = (
     "actuator_state",
     "last_action",
     "body_velocity_est",
+    "travel_lowpass",
+    "travel_integral",
 )
 N_SENSOR_OBS = len(OBS_NAMES)
 #: Slot of each named sensor observation.
@@ -44,6 +51,10 @@ TRAVEL_SCALE_M = 0.08
 TRAVEL_RATE_SCALE_M_S = 1.0
 PRESSURE_SCALE_PA = 3e6
 VELOCITY_SCALE_M_S = 0.5
+TRAVEL_INTEGRAL_SCALE_M_S = 0.4
+#: Time constants of the travel's low-pass and of its leaky integral, s.
+TRAVEL_LOWPASS_TAU_S = 1.0
+TRAVEL_INTEGRAL_TAU_S = 5.0
 #: Physical value of one unit of each normalised sensor observation.
 SENSOR_SCALES = {
     "body_accel": ACCEL_SCALE_M_S2,
@@ -51,6 +62,8 @@ SENSOR_SCALES = {
     "travel_rate": TRAVEL_RATE_SCALE_M_S,
     "strut_pressure": PRESSURE_SCALE_PA,
     "body_velocity_est": VELOCITY_SCALE_M_S,
+    "travel_lowpass": TRAVEL_SCALE_M,
+    "travel_integral": TRAVEL_INTEGRAL_SCALE_M_S,
 }
 #: Sensors that carry noise: accelerometer, travel, travel rate, pressure (their scales).
 NOISY_SCALES = np.array(

@@ -9,6 +9,7 @@ from controllers import LQR, Groundhook, Hybrid, Passive, Skyhook
 from controllers.base import Sensors
 from controllers.evaluation import score
 from envs.config import EnvConfig
+from envs.observation import N_SENSOR_OBS
 from suspension.actuators import ACTUATORS
 from suspension.actuators.valve_force_map import ValveForceMap
 from suspension.reduced.valve import ReducedValveParams
@@ -75,7 +76,7 @@ def test_every_controller_runs_on_every_actuator(actuator):
 
 def _sensors(v_body=0.0, rate=0.0):
     one = np.array([0.0])
-    return Sensors(one, one, np.array([rate]), one, one, np.array([v_body]))
+    return Sensors(one, one, np.array([rate]), one, one, np.array([v_body]), one, one)
 
 
 def test_skyhook_and_groundhook_push_the_right_way(cfg):
@@ -116,10 +117,10 @@ def test_lqr_closed_loop_is_stable_and_its_design_model_has_the_car_modes(actuat
 
 def test_predict_takes_single_and_batched_observations(cfg):
     c = Passive(cfg)
-    obs = np.zeros(7, dtype=np.float32)
+    obs = np.zeros(N_SENSOR_OBS, dtype=np.float32)
     a, state = c.predict(obs)
     assert a.shape == (1,) and state is None
-    a, _ = c.predict(np.zeros((5, 7)), episode_start=np.ones(5, dtype=bool))
+    a, _ = c.predict(np.zeros((5, N_SENSOR_OBS)), episode_start=np.ones(5, dtype=bool))
     assert a.shape == (5, 1)
     want = c.action_map.to_action(c.force_map.rest_command, c.rest_command)
     np.testing.assert_allclose(a, want, atol=1e-6)

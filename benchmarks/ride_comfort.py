@@ -387,6 +387,8 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument("--car", type=Path, default=None,
                     help="a car file (.json or .toml: see suspension.vehicle.car_file); "
                          "default corner")  # fmt: skip
+    ap.add_argument("--agent", nargs="+", type=Path, default=[],
+                    help="folders of agents saved by python -m controllers.rl.train")  # fmt: skip
     ap.add_argument("--valve-model", default=None, help=argparse.SUPPRESS)
     ap.add_argument(
         "--out",
@@ -416,6 +418,7 @@ def main(argv: list[str] | None = None) -> Path:
     from controllers.registry import controller_factories, resolve
 
     names = list(dict.fromkeys(_split(args.controllers) or list(controller_factories())))
+    names += [f"agent:{a}" for a in args.agent]
     if "hinf" in names:
         from controllers.hinf import skip_message
 

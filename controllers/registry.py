@@ -14,7 +14,9 @@ Three ways to name one (:func:`resolve`):
   ``suspension_testbed.controllers`` (``[project.entry-points."suspension_testbed.controllers"]
   my_ctrl = "my_pkg.my_module:MyController"`` in its pyproject.toml);
 - ``module:attribute``, any importable class or factory
-  (``my_pkg.my_module:MyController``).
+  (``my_pkg.my_module:MyController``);
+- ``agent:PATH``, an agent saved by ``python -m controllers.rl.train``
+  (:class:`controllers.rl.SB3Policy`).
 """
 
 from __future__ import annotations
@@ -64,6 +66,10 @@ def resolve(spec: str) -> tuple[str, Factory]:
     known = controller_factories()
     if spec in known:
         return spec, known[spec]
+    if spec.startswith("agent:"):
+        from .rl import SB3Policy
+
+        return spec, SB3Policy.factory(spec[len("agent:") :])
     if ":" not in spec:
         raise ValueError(
             f"unknown controller {spec!r}: controllers are {sorted(known)}, or give "

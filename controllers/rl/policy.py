@@ -1,0 +1,97 @@
+"""A trained stable-baselines3 agent as a controller: deterministic, normalisation applied.
+
+A saved agent is a folder written by :mod:`controllers.rl.train`: ``model.zip`` (or
+``best_model.zip``, preferred), ``obs_normalisation.npz`` (the VecNormalize
+statistics the policy was trained with: mean, variance, clip, epsilon) and
+``card.json`` (algorithm, configuration, seed, timesteps, wall time, the env keywords
+it was trained on). :class:`SB3Policy` has the controller interface
+(:class:`controllers.base.Controller`'s ``predict`` and ``reset``), so the benchmark
+runs it beside the classical controllers (``ride_comfort --agent DIR``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+ALGOS = ("ppo", "sac", "td3")
+
+
+def _algo_class(name: str):
+    import stable_baselines3 as sb3
+
+    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
+    if name not in classes:
+        raise ValueError(f"algo must be one of {ALGOS}, got {name!r}")
+    return classes[name]
+
+
+class SB3Policy:
+    """A saved agent with the controller interface (module docstring)."""
+
+    def __init__(self, model, obs_mean: np.ndarray, obs_var: np.ndarray, clip_obs: float,
+                 epsilon: float, card: dict) -> None:  # fmt: skip
+        self.model = model
+        self.obs_mean = np.asarray(obs_mean, dtype=float)
+        self.obs_std = np.sqrt(np.asarray(obs_var, dtype=float) + epsilon)
+        self.clip_obs = float(clip_obs)
+        self.card = card
+        self.name = card.get("name", "agent")
+
+    @classmethod
+    def load(cls, path: str | Path) -> SB3Policy:
+        """Load the agent saved in folder ``path``; ValueError naming what is missing."""
+        folder = Path(path)
+        if not folder.is_dir():
+            raise ValueError(f"agent path {folder} is not a folder written by controllers.rl.train")
+        model_file = next((folder / f for f in ("best_model.zip", "model.zip")
+                           if (folder / f).exists()), None)  # fmt: skip
+        norm_file, card_file = folder / "obs_normalisation.npz", folder / "card.json"
+        missing = [str(f.name) for f in (norm_file, card_file) if not f.exists()]
+        if model_file is None or missing:
+            raise ValueError(f"agent folder {folder} lacks {missing or ['model.zip']}")
+        card = json.loads(card_file.read_text())
+        model = _algo_class(card["algo"]).load(model_file, device="cpu")
+        z = np.load(norm_file)
+        return cls(model, z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]), card)
+
+    @classmethod
+    def factory(cls, path: str | Path):
+        """A controller factory (:mod:`controllers.registry`): the agent, checked against the
+        env's configuration (the observation's size must be the one it was trained on)."""
+        policy = cls.load(path)
+
+        def build(config):
+            from envs.observation import N_SENSOR_OBS
+
+            n = N_SENSOR_OBS + (config.preview_points if config.preview_s > 0 else 0)
+            if config.full_state:
+                raise ValueError("agents are trained without full_state")
+            if n != policy.obs_mean.size:
+                raise ValueError(
+                    f"agent {path} was trained on {policy.obs_mean.size} observations, this env "
+                    f"gives {n} (preview_s={config.preview_s}); use the env it was trained for"
+                )
+            if config.action_mode != policy.card.get("action_mode", "delta"):
+                raise ValueError(f"agent {path} acts in {policy.card.get('action_mode')} mode, "
+                                 f"this env in {config.action_mode}")  # fmt: skip
+            return policy
+
+        return build
+
+    def reset(self) -> None:
+        """A feed-forward policy keeps no state."""
+
+    def normalise(self, observation: np.ndarray) -> np.ndarray:
+        return np.clip((observation - self.obs_mean) / self.obs_std, -self.clip_obs,
+                       self.clip_obs).astype(np.float32)  # fmt: skip
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        """Actions for observations (scalar or batched), deterministically by default."""
+        obs = np.asarray(observation, dtype=float)
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation must be finite (the env never gives NaN or inf)")
+        action, _ = self.model.predict(self.normalise(obs), deterministic=deterministic)
+        return np.clip(action, -1.0, 1.0).astype(np.float32), state

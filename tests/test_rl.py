@@ -1,0 +1,89 @@
+"""The training command and a saved agent as a controller, end to end on a tiny run."""
+
+import json
+
+import numpy as np
+import pytest
+
+from benchmarks import ride_comfort
+from controllers.rl import SB3Policy
+from controllers.rl import train as rl_train
+from envs.config import EnvConfig
+from envs.observation import N_SENSOR_OBS
+
+TINY = """version = 1
+algo = "ppo"
+n_envs = 8
+[env]
+actuator = "reduced_valve"
+road_classes = ["C"]
+episode_s = 2.0
+[eval]
+n_envs = 2
+seed = 1000
+every_steps = 512
+[hyperparameters]
+n_steps = 64
+batch_size = 256
+n_epochs = 2
+"""
+
+
+@pytest.fixture(scope="module")
+def agent(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("rl")
+    cfg = folder / "tiny.toml"
+    cfg.write_text(TINY)
+    out = folder / "agent"
+    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "1024", "--seed", "3",
+                   "--out", str(out), "--torch-threads", "1"])  # fmt: skip
+    return folder, cfg, out
+
+
+def test_training_writes_a_model_its_normalisation_and_a_card(agent):
+    _, _, out = agent
+    for f in ("model.zip", "best_model.zip", "vecnormalize.pkl", "obs_normalisation.npz",
+              "card.json", "monitor.monitor.csv"):  # fmt: skip
+        assert (out / f).exists(), f
+    card = json.loads((out / "card.json").read_text())
+    assert card["algo"] == "ppo" and card["seed"] == 3 and card["timesteps"] >= 1024
+    assert card["action_mode"] == "delta" and card["wall_time_s"] > 0
+
+
+def test_resume_continues_the_count_and_writes_the_next_curve_segment(agent, tmp_path):
+    import shutil
+
+    _, cfg, out = agent
+    copy = tmp_path / "agent"
+    shutil.copytree(out, copy)
+    before = json.loads((copy / "card.json").read_text())["timesteps"]
+    with pytest.raises(SystemExit):  # a trained folder is not overwritten
+        rl_train.main(["--algo", "ppo", "--config", str(cfg), "--out", str(copy)])
+    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "1024", "--out",
+                   str(copy), "--resume", "--torch-threads", "1"])  # fmt: skip
+    card = json.loads((copy / "card.json").read_text())
+    assert card["timesteps"] >= before + 1024 and card["resumed_from_timesteps"] == before
+    assert (copy / "monitor.monitor.csv").exists() and (copy / "monitor_1.monitor.csv").exists()
+
+
+def test_a_saved_agent_is_a_deterministic_controller(agent):
+    _, _, out = agent
+    policy = SB3Policy.load(out)
+    obs = np.random.default_rng(0).normal(size=(5, N_SENSOR_OBS)).astype(np.float32)
+    a1, _ = policy.predict(obs)
+    a2, _ = policy.predict(obs, deterministic=True)
+    assert a1.shape == (5, 1) and np.array_equal(a1, a2) and np.all(np.abs(a1) <= 1)
+    with pytest.raises(ValueError, match="trained on 9 observations"):
+        SB3Policy.factory(out)(EnvConfig(preview_s=0.5))
+    with pytest.raises(ValueError, match="lacks"):
+        SB3Policy.load(out / "checkpoints")
+
+
+def test_ride_comfort_runs_a_saved_agent(agent):
+    folder, _, out = agent
+    res = folder / "report"
+    ride_comfort.main(["--controllers", "passive", "--agent", str(out), "--scenarios", "bump",
+                       "--actuator", "reduced_valve", "--out", str(res)])  # fmt: skip
+    data = json.loads((res / "results.json").read_text())
+    runs = [r for r in data["runs"] if r["controller"] == f"agent:{out}"]
+    assert len(runs) == 1 and runs[0]["metrics"]["ride_index"] > 0

@@ -87,3 +87,24 @@ def test_ride_comfort_runs_a_saved_agent(agent):
     data = json.loads((res / "results.json").read_text())
     runs = [r for r in data["runs"] if r["controller"] == f"agent:{out}"]
     assert len(runs) == 1 and runs[0]["metrics"]["ride_index"] > 0
+
+
+def test_an_agent_acts_in_its_own_current_units_whatever_the_envs_delta_range(agent, tmp_path):
+    """Trained at +-0.1 A, run in the default +-0.25 A env: actions and the action-normalised
+    observations are rescaled, so the agent commands the currents it learned to."""
+    import shutil
+
+    from envs.observation import OBS_SLOT
+
+    _, _, out = agent
+    copy = tmp_path / "agent"
+    shutil.copytree(out, copy)
+    card = json.loads((copy / "card.json").read_text())
+    card["env"]["delta_range"] = 0.1
+    (copy / "card.json").write_text(json.dumps(card))
+    adapted = SB3Policy.factory(copy)(EnvConfig(actuator="reduced_valve"))
+    raw = SB3Policy.load(copy)
+    obs = np.random.default_rng(1).normal(size=(4, N_SENSOR_OBS)).astype(np.float32)
+    seen = obs.copy()
+    seen[:, [OBS_SLOT["actuator_state"], OBS_SLOT["last_action"]]] /= 0.4
+    np.testing.assert_allclose(adapted.predict(obs)[0], 0.4 * raw.predict(seen)[0], rtol=1e-6)

@@ -77,9 +77,23 @@ class SB3Policy:
             if config.action_mode != policy.card.get("action_mode", "delta"):
                 raise ValueError(f"agent {path} acts in {policy.card.get('action_mode')} mode, "
                                  f"this env in {config.action_mode}")  # fmt: skip
+            policy.adapt_to(config)
             return policy
 
         return build
+
+    def adapt_to(self, config) -> None:
+        """Scale actions and the action-normalised observations between the agent's delta
+        range and the env's (an agent trained at +-0.1 A acts in a +-0.25 A env as it
+        learned to: the same currents)."""
+        from envs.action import ActionMap
+        from suspension.actuators import make_actuator
+
+        command = make_actuator(config.actuator).command(config.car)
+        env_map = ActionMap.for_command(command, config.action_mode, config.delta_range)
+        own = ActionMap.for_command(command, self.card.get("action_mode", "delta"),
+                                    self.card.get("env", {}).get("delta_range"))  # fmt: skip
+        self._ratio = own.delta / env_map.delta if config.action_mode == "delta" else 1.0
 
     def reset(self) -> None:
         """A feed-forward policy keeps no state."""
@@ -93,5 +107,11 @@ class SB3Policy:
         obs = np.asarray(observation, dtype=float)
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation must be finite (the env never gives NaN or inf)")
+        r = getattr(self, "_ratio", 1.0)
+        if r != 1.0:  # the env's action units to the agent's, and back
+            from envs.observation import OBS_SLOT
+
+            obs = obs.copy()
+            obs[..., [OBS_SLOT["actuator_state"], OBS_SLOT["last_action"]]] /= r
         action, _ = self.model.predict(self.normalise(obs), deterministic=deterministic)
-        return np.clip(action, -1.0, 1.0).astype(np.float32), state
+        return np.clip(np.clip(action, -1.0, 1.0) * r, -1.0, 1.0).astype(np.float32), state

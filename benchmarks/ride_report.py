@@ -50,6 +50,8 @@ COLUMNS = (
     ("band columns", "m/s^2", "body-acceleration RMS in 0-2 Hz (the valve follows the current), "
      "2-6 Hz (the spool regulates), 6-20 Hz (wheel hop; no controller acts)"),
     ("energy", "J", "hydraulic energy delivered to the strut (valve) or the actuator's work"),
+    ("RMS command", "A or N", "the actuator's command about its mean (coil current, or force), "
+     "and its 6-20 Hz part: chatter there helps no ride band and wears the valve"),
     ("ended early", "", "runs whose episode was terminated (bump-stop strike, tyre off the road "
      "for 0.2 s, divergence): the run counts as failed for its controller and scenario, is "
      "scored on its own samples up to the end only (none if under 2 s are left after the "
@@ -151,10 +153,12 @@ def _pct(x: float, ref: float) -> str:
 
 
 DETAIL_COLS = ["band_0-2Hz", "band_2-6Hz", "band_6-20Hz", "accel_wk_rms_m_s2", "vdv_m_s1_75",
-               "travel_rms_m", "travel_max_m", "tyre_load_rms_ratio", "energy_J"]  # fmt: skip
+               "travel_rms_m", "travel_max_m", "tyre_load_rms_ratio", "energy_J",
+               "command_rms", "command_6_20Hz_rms"]  # fmt: skip
 DETAIL_HEADER = ["controller", "0-2 Hz accel m/s^2", "2-6 Hz accel m/s^2", "6-20 Hz accel m/s^2",
                  "Wk RMS m/s^2 (mostly 6-20 Hz)", "VDV m/s^1.75", "RMS travel m",
-                 "max travel m", "handling index", "energy J", "ended early"]  # fmt: skip
+                 "max travel m", "handling index", "energy J", "RMS command (A or N)",
+                 "its 6-20 Hz part", "ended early"]  # fmt: skip
 
 
 def table_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[str]]:

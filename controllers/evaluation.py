@@ -110,6 +110,9 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
     ``travel_use``) is among the keys, with the ISO 2631-1 Wk RMS (from the env's
     online filter, :func:`envs.core.wk_sos`), the VDV and the comfort label.
     Travel is measured from the static position, positive in rebound.
+    ``command_rms`` is the RMS of the actuator's command about its mean (A or N) and
+    ``command_6_20Hz_rms`` its part in 6-20 Hz, where no controller helps the ride:
+    chatter that wears a valve.
     """
     dt = tr.time_s[1] - tr.time_s[0]
     fs = 1.0 / dt
@@ -140,6 +143,8 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
         "travel_max_m": float(np.max(np.abs(s))),
         "tyre_load_rms_ratio": tyre / load,
         "energy_J": float(np.sum(tr.power_W[k0:k1, car]) * dt),
+        "command_rms": float(np.std(tr.command[k0:k1, car])),
+        "command_6_20Hz_rms": float(band_rms(tr.command[k0:k1, car], fs, 6.0, 20.0)),
     }
 
 

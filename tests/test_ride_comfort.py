@@ -31,6 +31,10 @@ def test_the_suite_is_deterministic():
     assert not any(r["diverged"] for r in a)
     assert all(r["metrics"] is not None and not r["failed"] for r in a)
     assert all(r["metrics"]["ride_index"] > 0 for r in a)
+    # the command's RMS and its 6-20 Hz part: passive barely moves the current, skyhook does
+    cmd = {r["controller"]: r["metrics"] for r in a if r["scenario"] == "bump"}
+    assert cmd["skyhook"]["command_rms"] > 5 * cmd["passive"]["command_rms"]
+    assert 0 <= cmd["skyhook"]["command_6_20Hz_rms"] <= cmd["skyhook"]["command_rms"]
 
 
 @pytest.fixture(scope="module")

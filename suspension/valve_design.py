@@ -33,6 +33,7 @@ import numpy as np
 
 from suspension import _validate as v
 from suspension.metrics import band_rms
+from suspension.numerics.reference_solver import fd_jacobian
 from suspension.rig.experiments import static_characteristic, step_response
 from suspension.rig.test_rig import (
     N_RIG_STATES,
@@ -222,14 +223,8 @@ class LinearRig:
 def linearize_rig(rig: ValveTestRig, state: np.ndarray, current_A: float) -> LinearRig:
     """Central differences of the rig's compiled right-hand side at ``state`` (1e-4 of each
     state's typical size, :func:`~suspension.rig.test_rig.rig_state_scale`)."""
-    scale = rig_state_scale()
-    a = np.empty((N_RIG_STATES, N_RIG_STATES))
-    for j in range(N_RIG_STATES):
-        h = 1e-4 * scale[j]
-        yp, ym = state.copy(), state.copy()
-        yp[j] += h
-        ym[j] -= h
-        a[:, j] = (rig.rhs(yp, current_A) - rig.rhs(ym, current_A)) / (2.0 * h)
+    a = fd_jacobian(lambda _t, y: rig.rhs(y, current_A), 0.0, state, rig_state_scale(),
+                    step=1e-4, relative=False)  # fmt: skip
     di = 1e-5
     b_i = (rig.rhs(state, current_A + di) - rig.rhs(state, current_A - di)) / (2.0 * di)
     b_q = np.zeros(N_RIG_STATES)

@@ -61,7 +61,12 @@ def test_a_terminated_step_costs_the_remaining_steps_and_every_step_is_bounded()
 
 def test_the_reward_ranks_the_controllers_as_the_ride_index_does():
     """The quick suite's random roads on the full valve: Spearman >= 0.8 between mean return
-    and mean ride index. Before, the Wk term (mostly 6-20 Hz) ranked passive first."""
+    and mean ride index. Before, the Wk term (mostly 6-20 Hz) ranked passive first.
+
+    The default weights of the travel and handling terms were lowered with this ranking in
+    view (at 0.5 each it was 0.7), so it pins that choice on these roads; the independent
+    part is the ride term itself, built from the score's definition, not fitted to it.
+    """
     names = list(CONTROLLERS)
     ret = {n: [] for n in names}
     ride = {n: [] for n in names}

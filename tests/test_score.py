@@ -9,7 +9,11 @@ from suspension.score import REFERENCE_BAND_RMS_M_S2, handling_index, ride_index
 
 
 def test_the_reference_is_passive_on_class_c_at_20_m_s_and_scores_one():
-    """Re-measure the constants as their comment says they were measured."""
+    """Re-measure the constants as their comment says they were measured.
+
+    This pins a calibration (the references are passive's own figures on this road), it
+    proves nothing about the physics: it fails if the model, the road or the metrics move.
+    """
     from controllers import Passive
     from controllers.evaluation import metrics, run
     from envs.config import EnvConfig

@@ -17,18 +17,20 @@ from scipy.integrate import solve_ivp
 RhsFn = Callable[[float, np.ndarray], np.ndarray]
 
 
-def fd_jacobian(fun: RhsFn, t: float, y: np.ndarray, scale: np.ndarray) -> np.ndarray:
+def fd_jacobian(fun: RhsFn, t: float, y: np.ndarray, scale: np.ndarray, step: float = 1e-6,
+                relative: bool = True) -> np.ndarray:  # fmt: skip
     """Central-difference Jacobian ``d fun / d y``.
 
-    The step of state ``j`` is ``1e-6 max(|y_j|, scale_j)``, so that states
-    of very different magnitude (metres of micrometres, pascals of
-    megapascals) are each perturbed in proportion to their own size.
+    The step of state ``j`` is ``step max(|y_j|, scale_j)`` (``relative``), so that
+    states of very different magnitude (metres of micrometres, pascals of
+    megapascals) are each perturbed in proportion to their own size; or
+    ``step scale_j`` when not ``relative`` (a linearisation about an equilibrium).
     """
     n = y.size
     jac = np.empty((n, n))
     yp = y.copy()
     for j in range(n):
-        h = 1e-6 * max(abs(y[j]), scale[j])
+        h = step * (max(abs(y[j]), scale[j]) if relative else scale[j])
         yp[j] = y[j] + h
         fp = fun(t, yp)
         yp[j] = y[j] - h

@@ -24,8 +24,9 @@ from .action import ACTION_MODES
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "ride": 1.0,
     "handling": 0.2,
-    "travel": 0.1,
+    "travel": 0.15,
     "power": 0.05,
+    "chatter": 0.0,
 }
 
 

@@ -13,9 +13,11 @@ action: :mod:`envs.action`) and the last action carry its slow state (the valve'
 78 ms coil lag, the force lag), which keeps the sensor observation close to Markov;
 ``full_state`` makes it exactly so.
 
-Reward: ``-sum_k w_k c_k`` over the named terms (``info["reward_terms"]``), each
-dimensionless and of order one for passive on every road class and speed, each capped at
-:data:`TERM_CAP`, so that no step's reward can blow up a return's normalisation:
+Reward: ``-min(sum_k w_k c_k, STEP_COST_CAP)`` over the named terms
+(``info["reward_terms"]``, each dimensionless, of order one for passive on every road class
+and speed, and capped at :data:`TERM_CAP`); the step's cost is capped at
+:data:`STEP_COST_CAP` (passive's is about 1.6 on classes B-C, above 13 on one step in 10^4),
+so that no step's reward can blow up a return's normalisation:
 
 - ``ride``: the per-step form of the benchmark's ``ride_index``
   (:mod:`suspension.score`): the body acceleration through an online 0-2 Hz low-pass and
@@ -27,16 +29,24 @@ dimensionless and of order one for passive on every road class and speed, each c
 - ``travel``: ``(travel / t_ref)^2 / severity`` (quadratic from zero: hold the ride
   height; :data:`TRAVEL_REF_M`) plus ``((|travel| - comfort_band_m) / 1 cm)^2`` beyond
   the band (the stops' margin, much costlier);
-- ``power``: ``P_hydraulic / 1 kW``.
+- ``power``: ``P_hydraulic / 1 kW``;
+- ``chatter``: ``(delta command / ref)^2``, the command's change over one control period
+  (:data:`CHATTER_REF_A` for a current, :data:`CHATTER_REF_SPAN` of a force's range): an
+  action-rate cost, since the 6-20 Hz part of a command helps no ride band and wears the
+  valve.
 
 ``severity`` is the random road's ``(Gd(n0) / Gd_C(n0)) (speed / 20 m/s)``: body
 accelerations grow with the square root of both, so it keeps passive's cost near one from
 class A to H (1 on fixed roads).
 
 Termination never pays: the step on which an episode is terminated (a stop strike, the
-tyre off the road, divergence) costs :data:`TERMINATION_STEP_COST` for every step the
-episode had left, a bad but finite per-step level several times passive's; so ending an
-episode early always costs more than playing it out at that level.
+tyre off the road, divergence) costs its own cost plus :data:`TERMINATION_STEP_COST` for
+every step the episode had left. That is the cap of a step's cost, so ending an episode
+early costs at least as much as playing it out in the worst way the reward can price;
+no state is so bad that ending the episode from it pays. (Before, with terms capped at 100
+each and termination at 10 per step, a car in a bad state paid less by striking its bump
+stop than by driving on, and PPO learned to do it: 70 % of its training episodes ended
+early.)
 
 The ISO 2631 Wk-weighted acceleration (online, bilinear) is in ``info["accel_wk_m_s2"]``
 for the benchmark's Wk column; it is no longer a reward term.
@@ -78,11 +88,15 @@ from .observation import (  # noqa: F401 (re-exported: the engine's observation 
     VELOCITY_SCALE_M_S,
 )
 
-REWARD_TERMS = ("ride", "handling", "travel", "power")
-#: Every reward term is capped at this (a per-step bound, several hundred times passive's).
+REWARD_TERMS = ("ride", "handling", "travel", "power", "chatter")
+#: Every reward term is capped at this (``info["reward_terms"]``).
 TERM_CAP = 100.0
-#: Cost per remaining step of an episode that is terminated (passive's is about 1-2).
-TERMINATION_STEP_COST = 10.0
+#: A step's cost (the weighted sum of the terms) is capped at this; passive's is 1.6 on
+#: average on classes B-C, 13 at its 99.99th percentile.
+STEP_COST_CAP = 20.0
+#: Cost per remaining step of an episode that is terminated: the cap of a step's cost, so
+#: that no continuation can cost more than ending the episode.
+TERMINATION_STEP_COST = STEP_COST_CAP
 #: Passive's handling index and RMS travel (m) on the reference road (class C, 20 m/s, full
 #: valve, seeds 1-8: ``tests/test_score.py`` measures the ride references the same way).
 HANDLING_REF = 0.1966
@@ -91,6 +105,10 @@ TRAVEL_REF_M = 0.0111
 SEVERITY_REF_GD0_M3 = 256e-6
 SEVERITY_REF_SPEED_M_S = 20.0
 ROAD_DX_M = 0.05
+#: The chatter term's reference change of the command over one control period: 10 mA for
+#: a current; for a force, this fraction of its range.
+CHATTER_REF_A = 0.01
+CHATTER_REF_SPAN = 0.02
 #: A random road's profile covers the episode plus this much, s, whatever the preview.
 ROAD_MARGIN_S = 0.1
 
@@ -139,6 +157,9 @@ def _post_step(
     mask,
     out,
     action,
+    command,
+    prev_command,
+    chatter_ref,
     noise,
     step,
     sos,
@@ -180,9 +201,9 @@ def _post_step(
             continue
         k = step[b]
         if failed[b]:
-            reward[b] = -TERMINATION_STEP_COST * remaining[b]
+            reward[b] = -STEP_COST_CAP - TERMINATION_STEP_COST * remaining[b]
             terminated[b] = True
-            for j in range(4):
+            for j in range(terms.shape[1]):
                 terms[b, j] = 0.0
             wk_out[b] = 0.0
             continue
@@ -214,9 +235,12 @@ def _post_step(
         terms[b, 1] = min(dtyre * dtyre / sev, TERM_CAP)
         terms[b, 2] = min(t_rel * t_rel / sev + over * over, TERM_CAP)
         terms[b, 3] = min(max(out[b, Y.HYDRAULIC_POWER], 0.0) / 1000.0, TERM_CAP)
-        r = 0.0
-        for j in range(4):
-            r -= weights[j] * terms[b, j]
+        d_cmd = (command[b] - prev_command[b]) / chatter_ref
+        terms[b, 4] = min(d_cmd * d_cmd, TERM_CAP)
+        cost = 0.0
+        for j in range(terms.shape[1]):
+            cost += weights[j] * terms[b, j]
+        r = -min(cost, STEP_COST_CAP)
         if out[b, Y.TYRE_LOAD] <= 0.0:
             lift_off_s[b] += dt
         else:
@@ -306,7 +330,10 @@ class SuspensionBatch:
         self.bump_m = np.full(n_cars, self.car.strut.bump_travel_m)
         self.weights = np.array([c.reward_weights[k] for k in REWARD_TERMS])
         self.obs = np.zeros((n_cars, self.obs_dim))
-        self.terms = np.zeros((n_cars, 4))
+        self.terms = np.zeros((n_cars, len(REWARD_TERMS)))
+        self.prev_command = np.zeros(n_cars)
+        span = self.command.high - self.command.low
+        self._chatter_ref = CHATTER_REF_A if self.command.unit == "A" else CHATTER_REF_SPAN * span
         self.reward = np.zeros(n_cars)
         self.terminated = np.zeros(n_cars, dtype=bool)
         self.truncated = np.zeros(n_cars, dtype=bool)
@@ -392,7 +419,7 @@ class SuspensionBatch:
             self.band_zi[b] = 0.0
             self.action[b] = float(self.action_map.to_action(self.rest_command[b],
                                                              self.rest_command[b]))  # fmt: skip
-            self.command_now[b] = self.rest_command[b]
+            self.command_now[b] = self.prev_command[b] = self.rest_command[b]
             self.terminated[b] = self.truncated[b] = False
         self.sim.reset(np.atleast_1d(cars), self.rest[np.atleast_1d(cars)])
         self._observe(np.atleast_1d(cars))
@@ -441,6 +468,7 @@ class SuspensionBatch:
             raise ValueError(f"action must be finite, got {a}")
         a = np.clip(a, -1.0, 1.0)
         self.action[:] = a
+        self.prev_command[:] = self.command_now
         self.command_now[:] = self.action_map.to_command(a, self.rest_command)
         k = np.minimum(self.step_count, self.n_steps - 1)
         _gather_windows(self.road_z, self.road_dz, k * self._stride, self._z_win, self._dz_win)
@@ -460,7 +488,8 @@ class SuspensionBatch:
         obs = np.zeros((self.n_cars, N_SENSOR_OBS))
         remaining = (self.n_steps - self.step_count).astype(float)
         _post_step(
-            mask, out, self.action, self.noise, k, self.sos, self.wk_zi,
+            mask, out, self.action, self.command_now, self.prev_command, self._chatter_ref,
+            self.noise, k, self.sos, self.wk_zi,
             self.sos_lo, self.lo_zi, self.sos_band, self.band_zi, self._ride_ref,
             self.severity, remaining, self.accel_wk,
             self.v_est, self.memory, self.lift_off_s, failed, self.p_static, self.f_static,
@@ -491,7 +520,8 @@ class SuspensionBatch:
 
     _STATE = (
         "road_z", "road_dz", "road_ctrl", "road_preview", "rngs", "noise", "step_count",
-        "command_now", "action", "v_est", "memory", "lift_off_s", "wk_zi", "p_static", "f_static",
+        "command_now", "prev_command", "action", "v_est", "memory", "lift_off_s", "wk_zi",
+        "p_static", "f_static",
         "rest", "rest_command", "bump_m", "obs", "terms", "reward", "terminated", "truncated",
         "road_info", "_out", "lo_zi", "band_zi", "severity", "accel_wk",
     )  # fmt: skip

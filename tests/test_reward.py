@@ -7,8 +7,8 @@ from scipy.stats import spearmanr
 
 from controllers import CONTROLLERS, Passive
 from controllers.evaluation import metrics, run
-from envs.config import DEFAULT_REWARD_WEIGHTS, EnvConfig
-from envs.core import TERM_CAP, TERMINATION_STEP_COST
+from envs.config import EnvConfig
+from envs.core import STEP_COST_CAP, TERMINATION_STEP_COST
 from envs.sb3 import SB3VecEnv
 from envs.vector import ActiveSuspensionVectorEnv
 
@@ -43,7 +43,8 @@ def test_a_terminated_step_costs_the_remaining_steps_and_every_step_is_bounded()
                                     speed_range_m_s=(30.0, 40.0), episode_s=5.0)  # fmt: skip
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    bound = sum(DEFAULT_REWARD_WEIGHTS.values()) * TERM_CAP
+    bound = STEP_COST_CAP
+    assert TERMINATION_STEP_COST >= STEP_COST_CAP  # no continuation costs more than ending
     seen_terminal = False
     for _ in range(500):
         steps_before = env.core.step_count.copy()
@@ -99,3 +100,21 @@ def test_sb3_infos_carry_the_physical_signals_every_step():
             w = venv.config.reward_weights
             assert rw == pytest.approx(-sum(w[t] * x for t, x in info["reward_terms"].items()),
                                        rel=1e-5)  # fmt: skip
+
+
+def test_the_chatter_term_is_the_commands_change_per_step_over_10_mA_squared():
+    """Independent of the kernel: the command is rest + action * delta_range in delta mode."""
+    from envs.core import CHATTER_REF_A
+
+    venv = SB3VecEnv(2, actuator="reduced_valve", reward_weights={"chatter": 1.0})
+    venv.seed(4)
+    venv.reset()
+    delta = venv.core.action_map.delta
+    a0, a1 = np.array([[0.1], [-0.3]]), np.array([[0.15], [-0.2]])
+    venv.step(a0)
+    _, _, _, infos = venv.step(a1)
+    for b in range(2):
+        expected = ((a1[b, 0] - a0[b, 0]) * delta / CHATTER_REF_A) ** 2
+        assert infos[b]["reward_terms"]["chatter"] == pytest.approx(expected, rel=1e-9)
+    # and the default reward leaves it out (weight 0: a dither the agents use, see envs.core)
+    assert EnvConfig().reward_weights["chatter"] == 0.0

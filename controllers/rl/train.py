@@ -5,13 +5,18 @@ Run: ``python -m controllers.rl.train --algo ppo|sac|td3 [--config FILE]
 file (``controllers/rl/configs/<algo>.toml`` by default: the env's keywords to train on,
 the held-out evaluation roads, the algorithm's hyperparameters). Training runs on
 :class:`envs.sb3.SB3VecEnv` (one batched kernel for every car) wrapped in ``VecMonitor``
-(episode returns for the curve) and ``VecNormalize`` (observation and reward
-normalisation; its statistics are saved). Every ``eval.every_steps`` the policy is run
-deterministically on held-out roads (seeds from ``eval.seed``, the full valve by
-default) and the best is kept as ``best_model.zip``; checkpoints go to
-``DIR/checkpoints``. ``--resume`` continues the run in ``DIR`` from its last model, its
-normalisation and its step count (its episodes go to the next ``DIR/monitor_<k>.monitor.csv``,
-after ``DIR/monitor.monitor.csv``; TensorBoard's curve joins).
+(episode returns for the curve) and ``VecNormalize`` (the config's ``[normalize]``:
+observations normalised, rewards not by default, since the env's reward is already of
+order one per step and a running return variance remembers the early episodes' termination
+penalties for the whole run, which shrank every later reward to noise; its statistics are
+saved). ``action_noise_sigma`` among the hyperparameters gives TD3 and SAC Gaussian
+exploration noise on the action (SB3's ``NormalActionNoise``). Every
+``eval.every_steps`` the policy is run deterministically on held-out roads (seeds from
+``eval.seed``, the full valve by default) and the best is kept as ``best_model.zip``;
+checkpoints go to ``DIR/checkpoints``. ``--resume`` continues the run in ``DIR`` from its
+last model, its normalisation and its step count (its episodes go to the next
+``DIR/monitor_<k>.monitor.csv``, after ``DIR/monitor.monitor.csv``; TensorBoard's curve
+joins).
 
 Writes to ``DIR``: ``model.zip``, ``best_model.zip``, ``vecnormalize.pkl`` (to resume),
 ``obs_normalisation.npz`` (for :class:`controllers.rl.policy.SB3Policy`), ``card.json``
@@ -54,6 +59,11 @@ def load_config(path: Path) -> dict:
         if key not in cfg:
             raise ValueError(f"--config {path}: missing [{key}]" if key != "algo"
                              else f"--config {path}: missing algo = ...")  # fmt: skip
+    bad = sorted(set(cfg.get("normalize", {})) - {"norm_obs", "norm_reward", "clip_obs",
+                                                   "clip_reward"})  # fmt: skip
+    if bad:
+        raise ValueError(f"--config {path}: [normalize] has unknown key(s) {bad}; keys are "
+                         "norm_obs, norm_reward, clip_obs, clip_reward")  # fmt: skip
     if cfg["algo"] not in ALGOS:
         raise ValueError(f"--config {path}: algo must be one of {ALGOS}, got {cfg['algo']!r}")
     return cfg
@@ -105,8 +115,14 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
         model = cls.load(out / "model.zip", env=venv, device="cpu", tensorboard_log=tb)
         done_before = int(model.num_timesteps)
     else:
-        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0)
+        norm = {"norm_obs": True, "norm_reward": False, "clip_obs": 10.0} | cfg.get("normalize", {})
+        venv = VecNormalize(venv, gamma=float(cfg["hyperparameters"].get("gamma", 0.99)), **norm)
         hp = dict(cfg["hyperparameters"])
+        sigma = hp.pop("action_noise_sigma", None)  # TD3/SAC: Gaussian exploration noise
+        if sigma is not None:
+            from stable_baselines3.common.noise import NormalActionNoise
+
+            hp["action_noise"] = NormalActionNoise(np.zeros(1), np.full(1, float(sigma)))
         model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
                     tensorboard_log=tb, **hp)  # fmt: skip
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False, clip_obs=10.0)

@@ -136,6 +136,11 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
         env_kw = {"actuator": actuator, "car": params} | sc.env
         config = EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
         ctrls = [build(n, config)[1] for n in names]
+        preview = preview_of(ctrls, names)
+        if preview is not None:  # the env observes the road ahead; the roads do not change
+            env_kw |= {"preview_s": preview[0], "preview_points": preview[1]}
+            config = EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
+            ctrls = [build(n, config)[1] for n in names]
         tr = run(ctrls, env_kw, list(sc.seeds), sc.duration_s)
         traces[sc.name] = tr
         for c, name in enumerate(names):
@@ -153,6 +158,17 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
         if progress:
             progress.update(1, f"{actuator}: {sc.name}")
     return runs, traces
+
+
+def preview_of(controllers: list, names: list[str]) -> tuple[float, int] | None:
+    """The road preview ``(preview_s, preview_points)`` the controllers ask of the env
+    (a controller's ``preview`` attribute), or None; ValueError if two ask for different
+    ones. A controller without preview reads the sensor slots, which come first."""
+    wants = {n: p for n, c in zip(names, controllers, strict=True)
+             if (p := getattr(c, "preview", None)) is not None}  # fmt: skip
+    if len(set(wants.values())) > 1:
+        raise ValueError(f"controllers ask for different road previews {wants}: run them apart")
+    return next(iter(wants.values()), None)
 
 
 def versions() -> dict:

@@ -6,10 +6,10 @@ object with stable-baselines3's ``predict(observation, state=None,
 episode_start=None, deterministic=True) -> (action, state)`` and, optionally,
 ``reset()``. A controller class of :class:`controllers.base.Controller` is one.
 
-Three ways to name one (:func:`resolve`):
+Ways to name one (:func:`resolve`):
 
 - a built-in name (:data:`controllers.CONTROLLERS`: passive, skyhook, groundhook,
-  hybrid, lqr);
+  hybrid, lqr), or a shipped agent's (:mod:`controllers.agents`: ppo, sac, ...);
 - an entry point of an installed package in the group
   ``suspension_testbed.controllers`` (``[project.entry-points."suspension_testbed.controllers"]
   my_ctrl = "my_pkg.my_module:MyController"`` in its pyproject.toml);
@@ -32,10 +32,14 @@ Factory = Callable[[Any], Any]
 
 
 def controller_factories() -> dict[str, Factory]:
-    """Every named controller: the built-in ones, then installed packages' entry points."""
+    """Every named controller: the built-in ones, the shipped agents, then installed
+    packages' entry points."""
     from . import CONTROLLERS
+    from .agents import shipped_agents
 
     out: dict[str, Factory] = dict(CONTROLLERS)
+    for name, folder in shipped_agents().items():
+        out.setdefault(name, _LazyAgent(folder))
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         if ep.name not in out:
             out[ep.name] = _LazyEntryPoint(ep)
@@ -50,6 +54,18 @@ class _LazyEntryPoint:
 
     def __call__(self, config):
         return self.ep.load()(config)
+
+
+class _LazyAgent:
+    """A saved agent loaded when first built (listing names imports no torch)."""
+
+    def __init__(self, folder) -> None:
+        self.folder = folder
+
+    def __call__(self, config):
+        from .rl import SB3Policy
+
+        return SB3Policy.factory(self.folder)(config)
 
 
 def resolve(spec: str) -> tuple[str, Factory]:

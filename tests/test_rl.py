@@ -73,8 +73,12 @@ def test_a_saved_agent_is_a_deterministic_controller(agent):
     a1, _ = policy.predict(obs)
     a2, _ = policy.predict(obs, deterministic=True)
     assert a1.shape == (5, 1) and np.array_equal(a1, a2) and np.all(np.abs(a1) <= 1)
-    with pytest.raises(ValueError, match="trained on 9 observations"):
-        SB3Policy.factory(out)(EnvConfig(preview_s=0.5))
+    # in an env with preview it reads the sensor slots, which come first
+    in_preview_env = SB3Policy.factory(out)(EnvConfig(preview_s=0.5))
+    wider = np.concatenate([obs, np.full((5, 5), 3.0, dtype=np.float32)], axis=1)
+    assert np.array_equal(in_preview_env.predict(wider)[0], a1)
+    with pytest.raises(ValueError, match="reads 9 observations"):
+        policy.predict(obs[:, :8])
     with pytest.raises(ValueError, match="lacks"):
         SB3Policy.load(out / "checkpoints")
 

@@ -57,22 +57,42 @@ class SB3Policy:
         z = np.load(norm_file)
         return cls(model, z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]), card)
 
+    @property
+    def preview(self) -> tuple[float, int] | None:
+        """``(preview_s, preview_points)`` the agent was trained with, or None: a benchmark
+        gives the env this preview (:func:`benchmarks.ride_comfort.run_suite`)."""
+        p = float(self.card.get("preview_s", 0.0) or 0.0)
+        return (p, int(self.card.get("env", {}).get("preview_points", 5))) if p > 0 else None
+
+    @property
+    def observation_size(self) -> int:
+        """The observation's length the agent reads: the sensors, then its preview."""
+        return int(self.obs_mean.size)
+
     @classmethod
     def factory(cls, path: str | Path):
         """A controller factory (:mod:`controllers.registry`): the agent, checked against the
-        env's configuration (the observation's size must be the one it was trained on)."""
+        env's configuration (its preview, if the env has one, must be the agent's; an agent
+        without preview reads the sensor slots of an env with one)."""
         policy = cls.load(path)
 
         def build(config):
             from envs.observation import N_SENSOR_OBS
 
-            n = N_SENSOR_OBS + (config.preview_points if config.preview_s > 0 else 0)
             if config.full_state:
                 raise ValueError("agents are trained without full_state")
-            if n != policy.obs_mean.size:
+            want = policy.preview
+            have = (config.preview_s, config.preview_points) if config.preview_s > 0 else None
+            if want is not None and have is not None and have != want:
                 raise ValueError(
-                    f"agent {path} was trained on {policy.obs_mean.size} observations, this env "
-                    f"gives {n} (preview_s={config.preview_s}); use the env it was trained for"
+                    f"agent {path} was trained with preview_s={want[0]}, preview_points="
+                    f"{want[1]}; this env has preview_s={have[0]}, preview_points={have[1]}"
+                )
+            expected = N_SENSOR_OBS + (want[1] if want else 0)
+            if expected != policy.observation_size:
+                raise ValueError(
+                    f"agent {path} was trained on {policy.observation_size} observations, its "
+                    f"card implies {expected}: the card does not belong to the model"
                 )
             if config.action_mode != policy.card.get("action_mode", "delta"):
                 raise ValueError(f"agent {path} acts in {policy.card.get('action_mode')} mode, "
@@ -107,6 +127,13 @@ class SB3Policy:
         obs = np.asarray(observation, dtype=float)
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation must be finite (the env never gives NaN or inf)")
+        n = self.observation_size
+        if obs.shape[-1] < n:
+            raise ValueError(
+                f"agent {self.name} reads {n} observations, got {obs.shape[-1]}"
+                + (f": give the env preview_s={self.preview[0]}" if self.preview else "")
+            )
+        obs = obs[..., :n]  # an env with preview or full state: the slots this agent reads
         r = getattr(self, "_ratio", 1.0)
         if r != 1.0:  # the env's action units to the agent's, and back
             from envs.observation import OBS_SLOT

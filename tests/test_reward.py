@@ -16,10 +16,12 @@ from envs.vector import ActiveSuspensionVectorEnv
 @pytest.mark.parametrize("road_class", ["A", "B", "C", "D"])
 def test_dropping_the_car_or_driving_the_current_to_a_limit_never_pays(road_class):
     """16 seeds each: passive; passive that drops to 0 A at 1 s; the current held at
-    either limit. Before this reward, the drop scored -1129 on class D against passive's
-    -6575 and won on 98 % of the roads."""
+    either limit (0 and 0.8 A). In absolute action mode, so that 0 A and the limits are
+    reachable (the delta mode's band, rest +- 0.25 A, lies inside them); the reward is the
+    same in both modes. Before this reward, the drop scored -1129 on class D against
+    passive's -6575 and won on 98 % of the roads."""
     n = 16
-    kw = {"actuator": "full_valve", "road_classes": (road_class,)}
+    kw = {"actuator": "full_valve", "road_classes": (road_class,), "action_mode": "absolute"}
     env = ActiveSuspensionVectorEnv(4 * n, **kw)
     obs, _ = env.reset(seed=[s for _ in range(4) for s in range(100, 100 + n)])
     ctrl = Passive(EnvConfig.from_kwargs(**kw))
@@ -33,6 +35,8 @@ def test_dropping_the_car_or_driving_the_current_to_a_limit_never_pays(road_clas
         ret += np.where(done, 0.0, r)
         done |= term
     passive, drop, high, low = (ret[j * n : (j + 1) * n].mean() for j in range(4))
+    print(f"class {road_class}: passive {passive:.0f}, drop {drop:.0f}, 0.8 A {high:.0f}, "
+          f"0 A {low:.0f}")  # fmt: skip
     assert not done[:n].any()
     assert drop < passive and high < passive and low < passive
     assert max(drop, high, low) < 2.0 * passive  # and by a wide margin
@@ -83,7 +87,12 @@ def test_the_reward_ranks_the_controllers_as_the_ride_index_does():
                 ride[n].append(metrics(tr, car, cfg.car)["ride_index"])
     r = [-np.mean(ret[n]) for n in names]
     i = [np.mean(ride[n]) for n in names]
-    assert spearmanr(r, i).statistic >= 0.8
+    rho = spearmanr(r, i).statistic
+    print(
+        f"Spearman {rho:.2f}:",
+        {n: (round(x), round(y, 3)) for n, x, y in zip(names, r, i, strict=True)},
+    )
+    assert rho >= 0.8
     # and passive's cost per step is of order one
     assert 0.5 < np.mean(ret["passive"]) / -1000 < 3.0
 

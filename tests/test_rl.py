@@ -59,11 +59,19 @@ def test_resume_continues_the_count_and_writes_the_next_curve_segment(agent, tmp
     before = json.loads((copy / "card.json").read_text())["timesteps"]
     with pytest.raises(SystemExit):  # a trained folder is not overwritten
         rl_train.main(["--algo", "ppo", "--config", str(cfg), "--out", str(copy)])
-    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "1024", "--out",
+    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "2048", "--out",
                    str(copy), "--resume", "--torch-threads", "1"])  # fmt: skip
     card = json.loads((copy / "card.json").read_text())
-    assert card["timesteps"] >= before + 1024 and card["resumed_from_timesteps"] == before
+    assert card["timesteps"] >= before + 2048 and card["resumed_from_timesteps"] == before
     assert (copy / "monitor.monitor.csv").exists() and (copy / "monitor_1.monitor.csv").exists()
+    # the curve joins: one step axis over both segments, ending where the run ended
+    from controllers.rl import curve
+
+    ep = curve.training_episodes(copy)  # 8 cars, 2 s episodes: the second segment's 8
+    first = len(curve.training_episodes(out))
+    assert len(ep) >= first + 8 and np.all(np.diff(ep[:, 0]) > 0)
+    assert np.all(ep[first:, 0] > before) and np.all(ep[first:, 0] <= card["timesteps"])
+    assert curve.main([str(copy)]).exists()
 
 
 def test_a_saved_agent_is_a_deterministic_controller(agent):

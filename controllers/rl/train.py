@@ -15,8 +15,8 @@ exploration noise on the action (SB3's ``NormalActionNoise``). Every
 ``eval.seed``, the full valve by default) and the best is kept as ``best_model.zip``;
 checkpoints go to ``DIR/checkpoints``. ``--resume`` continues the run in ``DIR`` from its
 last model, its normalisation and its step count (its episodes go to the next
-``DIR/monitor_<k>.monitor.csv``, after ``DIR/monitor.monitor.csv``; TensorBoard's curve
-joins).
+``DIR/monitor_<k>.monitor.csv``, after ``DIR/monitor.monitor.csv``, its first step in
+``DIR/segments.json``; ``python -m controllers.rl.curve DIR`` and TensorBoard's curve join).
 
 Writes to ``DIR``: ``model.zip``, ``best_model.zip``, ``vecnormalize.pkl`` (to resume),
 ``obs_normalisation.npz`` (for :class:`controllers.rl.policy.SB3Policy`), ``card.json``
@@ -136,6 +136,12 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
     ]  # fmt: skip
     progress = all(importlib.util.find_spec(m) for m in ("tqdm", "rich"))
     t0 = time.perf_counter()
+    # where each monitor segment starts on the run's step axis (controllers.rl.curve)
+    seg_file = out / "segments.json"
+    segments = json.loads(seg_file.read_text()) if resume and seg_file.exists() else []
+    name = f"monitor_{segment}" if segment else "monitor"
+    seg_file.write_text(json.dumps([*segments, {"monitor": f"{name}.monitor.csv",
+                                             "start_timesteps": done_before}]))  # fmt: skip
     model.learn(total_timesteps=timesteps, callback=callbacks, reset_num_timesteps=not resume,
                 progress_bar=progress, tb_log_name=algo)  # fmt: skip
     wall = time.perf_counter() - t0

@@ -1,0 +1,124 @@
+"""A training run's learning curve: ``python -m controllers.rl.curve RUN_DIR``.
+
+Reads what :mod:`controllers.rl.train` wrote in ``RUN_DIR``: the training episodes'
+returns (``monitor.monitor.csv`` then, after each ``--resume``, ``monitor_<k>.monitor.csv``,
+joined in order on one step axis) and the held-out evaluations (``evaluations.npz``: the
+deterministic policy on full-valve roads). Prints the evaluation returns and writes
+``RUN_DIR/curve.png``: the training return (mean of each 1 % of the episodes) and the
+evaluation return against env steps, with the fraction of training episodes that ended
+early (a policy that learns to end episodes shows here first).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def training_episodes(run_dir: Path) -> np.ndarray:
+    """``(n, 3)``: env steps at each episode's end, its return, whether it ended early.
+
+    Steps are counted over all cars from the run's start: a resumed segment starts where
+    ``segments.json`` says (the run's step count when it was resumed), or else after the
+    last episode of the segment before."""
+    files = sorted(run_dir.glob("monitor*.monitor.csv"),
+                   key=lambda p: int(p.name.split(".")[0].partition("_")[2] or 0))  # fmt: skip
+    if not files:
+        raise ValueError(f"{run_dir} holds no monitor.monitor.csv: not a training run folder")
+    card = (
+        json.loads((run_dir / "card.json").read_text()) if (run_dir / "card.json").exists() else {}
+    )
+    full = round(card.get("config", {}).get("env", {}).get("episode_s", 10.0) / 0.01)
+    seg_file = run_dir / "segments.json"
+    starts = ({g["monitor"]: g["start_timesteps"] for g in json.loads(seg_file.read_text())}
+              if seg_file.exists() else {})  # fmt: skip
+    rows, steps = [], 0.0
+    for f in files:
+        steps = float(starts.get(f.name, steps))  # where the segment began (a --resume)
+        d = np.loadtxt(f, delimiter=",", skiprows=2, ndmin=2)
+        if d.size == 0:
+            continue
+        r, length = d[:, 0], d[:, 1]
+        s = steps + np.cumsum(length)  # env steps summed over cars, as SB3 counts them
+        rows.append(np.column_stack([s, r, length < full]))
+        steps = s[-1]
+    return np.concatenate(rows) if rows else np.zeros((0, 3))
+
+
+def passive_evaluation_return(run_dir: Path) -> float | None:
+    """Passive's mean return on the run's held-out evaluation roads (the same seeds and env
+    as the evaluation callback's), the line an agent has to rise above; None without a card."""
+    from controllers import Passive
+    from controllers.evaluation import run
+    from envs.config import EnvConfig
+
+    from .train import _env_kwargs
+
+    card_file = run_dir / "card.json"
+    if not card_file.exists():
+        return None
+    cfg = json.loads(card_file.read_text())["config"]
+    ev = cfg["eval"]
+    kw = _env_kwargs(cfg["env"]) | _env_kwargs(ev)
+    n, seed = int(ev.get("n_envs", 8)), int(ev.get("seed", 100_000))
+    episode_s = float(kw.pop("episode_s", 10.0))
+    tr = run([Passive(EnvConfig.from_kwargs(**kw))], kw, list(range(seed, seed + n)), episode_s)
+    return float(tr.reward.sum(axis=0).mean())
+
+
+def main(argv: list[str] | None = None) -> Path:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("run_dir", type=Path)
+    args = ap.parse_args(argv)
+    try:
+        ep = training_episodes(args.run_dir)
+    except ValueError as e:
+        ap.error(str(e))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True,
+                                  gridspec_kw={"height_ratios": [3, 1]})  # fmt: skip
+    k = max(len(ep) // 100, 1)
+    m = len(ep) // k * k
+    if m:
+        s, r, early = (ep[:m, j].reshape(-1, k).mean(1) for j in range(3))
+        ax.plot(s, r, label="training episodes (reduced valve, noise, randomised cars)")
+        ax2.plot(s, 100 * early)
+    ev = args.run_dir / "evaluations.npz"
+    if ev.exists():
+        z = np.load(ev)
+        mean = z["results"].mean(axis=1)
+        ax.plot(z["timesteps"], mean, "o-", label="held-out evaluation (deterministic, full valve)")
+        print(f"{'steps':>12} {'evaluation return':>18}")
+        for t, v in zip(z["timesteps"], mean, strict=True):
+            print(f"{int(t):>12} {v:>18.0f}")
+    ref = passive_evaluation_return(args.run_dir)
+    if ref is not None:
+        ax.axhline(
+            ref, color="k", ls="--", lw=1, label=f"passive on the evaluation roads ({ref:.0f})"
+        )
+        print(f"passive on the same evaluation roads: {ref:.0f}")
+    ax.set_ylabel("episode return")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    if ref is not None:  # the interesting part is near passive: early crashes off the scale
+        ax.set_ylim(3 * ref, 0.5 * ref)
+    ax2.set_ylabel("ended early, %")
+    ax2.set_xlabel("env steps (all cars)")
+    ax2.grid(alpha=0.3)
+    fig.suptitle(f"learning curve: {args.run_dir}")
+    fig.tight_layout()
+    out = args.run_dir / "curve.png"
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -5,7 +5,8 @@ returns (``monitor.monitor.csv`` then, after each ``--resume``, ``monitor_<k>.mo
 joined in order on one step axis) and the held-out evaluations (``evaluations.npz``: the
 deterministic policy on full-valve roads). Prints the evaluation returns and writes
 ``RUN_DIR/curve.png``: the training return (mean of each 1 % of the episodes) and the
-evaluation return against env steps, with the fraction of training episodes that ended
+evaluation return against env steps, with passive's and LQR's returns on the same
+evaluation roads, with the fraction of training episodes that ended
 early (a policy that learns to end episodes shows here first).
 """
 
@@ -48,10 +49,11 @@ def training_episodes(run_dir: Path) -> np.ndarray:
     return np.concatenate(rows) if rows else np.zeros((0, 3))
 
 
-def passive_evaluation_return(run_dir: Path) -> float | None:
-    """Passive's mean return on the run's held-out evaluation roads (the same seeds and env
-    as the evaluation callback's), the line an agent has to rise above; None without a card."""
-    from controllers import Passive
+def reference_returns(run_dir: Path) -> dict[str, float]:
+    """Passive's and LQR's mean return on the run's held-out evaluation roads (the same
+    seeds and env as the evaluation callback's): the lines an agent has to rise above;
+    empty without a card."""
+    from controllers import LQR, Passive
     from controllers.evaluation import run
     from envs.config import EnvConfig
 
@@ -59,14 +61,16 @@ def passive_evaluation_return(run_dir: Path) -> float | None:
 
     card_file = run_dir / "card.json"
     if not card_file.exists():
-        return None
+        return {}
     cfg = json.loads(card_file.read_text())["config"]
     ev = cfg["eval"]
     kw = _env_kwargs(cfg["env"]) | _env_kwargs(ev)
     n, seed = int(ev.get("n_envs", 8)), int(ev.get("seed", 100_000))
     episode_s = float(kw.pop("episode_s", 10.0))
-    tr = run([Passive(EnvConfig.from_kwargs(**kw))], kw, list(range(seed, seed + n)), episode_s)
-    return float(tr.reward.sum(axis=0).mean())
+    config = EnvConfig.from_kwargs(**kw)
+    tr = run([Passive(config), LQR(config)], kw, list(range(seed, seed + n)), episode_s)
+    total = tr.reward.sum(axis=0)
+    return {"passive": float(total[:n].mean()), "lqr": float(total[n:].mean())}
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -98,17 +102,17 @@ def main(argv: list[str] | None = None) -> Path:
         print(f"{'steps':>12} {'evaluation return':>18}")
         for t, v in zip(z["timesteps"], mean, strict=True):
             print(f"{int(t):>12} {v:>18.0f}")
-    ref = passive_evaluation_return(args.run_dir)
-    if ref is not None:
+    refs = reference_returns(args.run_dir)
+    for (name, value), style in zip(refs.items(), ("--", ":"), strict=True):
         ax.axhline(
-            ref, color="k", ls="--", lw=1, label=f"passive on the evaluation roads ({ref:.0f})"
+            value, color="k", ls=style, lw=1, label=f"{name} on the evaluation roads ({value:.0f})"
         )
-        print(f"passive on the same evaluation roads: {ref:.0f}")
+        print(f"{name} on the same evaluation roads: {value:.0f}")
     ax.set_ylabel("episode return")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    if ref is not None:  # the interesting part is near passive: early crashes off the scale
-        ax.set_ylim(3 * ref, 0.5 * ref)
+    if refs:  # the interesting part is near passive: early crashes off the scale
+        ax.set_ylim(3 * refs["passive"], 0.5 * refs["passive"])
     ax2.set_ylabel("ended early, %")
     ax2.set_xlabel("env steps (all cars)")
     ax2.grid(alpha=0.3)

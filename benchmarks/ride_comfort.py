@@ -144,12 +144,14 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
         tr = run(ctrls, env_kw, list(sc.seeds), sc.duration_s)
         traces[sc.name] = tr
         for c, name in enumerate(names):
+            sees = getattr(ctrls[c], "preview", None)
             for s, seed in enumerate(sc.seeds):
                 k = c * len(sc.seeds) + s
                 ended = int(tr.ended_at[k])
                 failed = ended < tr.time_s.size
                 runs.append({"controller": name, "scenario": sc.name, "seed": int(seed),
                              "actuator": actuator, "failed": failed,
+                             "preview_s": float(sees[0]) if sees else 0.0,
                              "diverged": bool(tr.diverged[k]),
                              "ended_early_at_s": float(tr.time_s[ended - 1]) if failed else None,
                              "end_reason": tr.end_reason[k],
@@ -256,6 +258,14 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             verdict = (f"Best under the constraint (RMS travel and handling index at most "
                        f"{rr.CONSTRAINT_FACTOR:g} x passive's, no run ended early): "
                        + (f"**{best}** ({why})." if best else f"none ({why})."))  # fmt: skip
+            seen = rr.preview_of_runs(ra, best, sc.name)
+            if best and seen:  # it read the road ahead: name the best of those that did not
+                blind = [n for n in names if not rr.preview_of_runs(ra, n, sc.name)]
+                b2, why2 = rr.best_controller(ra, blind, sc.name)
+                verdict = verdict[:-1] + (
+                    f", with {seen:g} s of road preview; without preview: "
+                    + (f"**{b2}** ({why2})." if b2 else f"none ({why2}).")
+                )
             head = f"{a}: {sc.name}: {sc.description} ({len(sc.seeds)} seed(s))"
             rows = rr.summary_rows(ra, names, sc.name)
             md += [f"### {head}", "", verdict, "", *_md_table(rr.SUMMARY_HEADER, rows), ""]

@@ -98,6 +98,18 @@ def mean_metrics(runs: list[dict], controller: str, scenario: str) -> dict:
     return stats(runs, controller, scenario)["mean"]
 
 
+def preview_of_runs(runs: list[dict], controller: str, scenario: str) -> float:
+    """The road preview, s, the controller read in this scenario's runs (0: none)."""
+    return max(
+        (
+            r.get("preview_s", 0.0)
+            for r in runs
+            if r["controller"] == controller and r["scenario"] == scenario
+        ),
+        default=0.0,
+    )
+
+
 def best_controller(runs: list[dict], names: list[str], scenario: str) -> tuple[str, str]:
     """``(name, why)``: the lowest mean ride index under the travel and tyre-load constraint."""
     ref = stats(runs, "passive", scenario)

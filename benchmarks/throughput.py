@@ -13,7 +13,12 @@ from level), the static current held, the default control period of 10 ms.
 - the environments under load (``"env_under_load"``): the same two env cases with two
   CPU-bound processes running beside them, as the library runs them and with one numba
   thread, alternated under the same load (:func:`env_rates_under_load`);
-- CartPole-v1 stepped with random actions in the same process, as a yardstick.
+- CartPole-v1 stepped with random actions in the same process, as a yardstick;
+- RL training end to end (``"ppo"``): the shipped PPO configuration's batched env
+  (:class:`envs.sb3.SB3VecEnv`, 64 cars, reduced valve) stepped raw with random actions,
+  and PPO learning on it (collection and updates) with one torch thread and with as many
+  as the machine has, numba beside it as :mod:`controllers.rl.train` runs it
+  (:func:`ppo_rates`).
 
 ``realtime_factor`` is simulated seconds per wall second of one kernel call
 over the whole run (the road pre-tabulated), the best of :data:`REPEATS`
@@ -245,6 +250,51 @@ def env_rates_under_load(n_load: int = 2, rounds: int = 3) -> dict:
     }
 
 
+def ppo_rates(updates: int = 3, raw_steps: int = 500) -> dict:
+    """Env steps per wall second: the raw batched env of the PPO configuration, and PPO
+    learning on it end to end with 1 torch thread and with ``os.cpu_count()``.
+
+    PPO's rate includes the policy's forward pass every step, the rollout buffer and
+    ``n_epochs`` passes of minibatch updates per ``n_steps * n_envs`` collected steps;
+    the first update (torch's warm-up) is left out of the timing.
+    """
+    import os
+
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from controllers.rl.train import CONFIG_DIR, _env_kwargs, load_config
+    from envs.sb3 import SB3VecEnv
+
+    cfg = load_config(CONFIG_DIR / "ppo.toml")
+    n_envs = int(cfg["n_envs"])
+    venv = SB3VecEnv(n_envs, **_env_kwargs(cfg["env"]))
+    venv.seed(0)
+    venv.reset()
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (raw_steps, n_envs, 1))
+    venv.step(actions[0])
+    t0 = time.perf_counter()
+    for a in actions:
+        venv.step(a)
+    out = {"n_envs": n_envs, "raw_env_steps_per_s": n_envs * raw_steps / (time.perf_counter() - t0)}
+    hp = dict(cfg["hyperparameters"])
+    per_update = int(hp["n_steps"]) * n_envs
+    before = torch.get_num_threads()
+    for threads in sorted({1, os.cpu_count() or 1}):
+        torch.set_num_threads(threads)
+        env = VecNormalize(SB3VecEnv(n_envs, **_env_kwargs(cfg["env"])), norm_reward=False)
+        model = PPO("MlpPolicy", env, seed=0, device="cpu", verbose=0, **hp)
+        model.learn(per_update)  # warm-up: torch's first passes
+        t0 = time.perf_counter()
+        model.learn(updates * per_update, reset_num_timesteps=False)
+        out[f"ppo_torch{threads}_steps_per_s"] = updates * per_update / (time.perf_counter() - t0)
+    torch.set_num_threads(before)
+    out["ppo_over_raw"] = out["ppo_torch1_steps_per_s"] / out["raw_env_steps_per_s"]
+    return out
+
+
 def cartpole_steps_per_s(n_steps: int = 20000) -> float:
     """Gymnasium's CartPole-v1 with random actions, steps per wall second."""
     import gymnasium as gym
@@ -318,6 +368,8 @@ def main(argv: list[str] | None = None) -> dict:
     result["env_under_load"] = env_rates_under_load()
     result["cartpole_steps_per_s"] = cartpole_steps_per_s()
     result["env"]["cartpole_steps_per_s"] = result["cartpole_steps_per_s"]
+    print("RL training end to end (PPO on the batched env) ...", flush=True)
+    result["ppo"] = ppo_rates()
     _print_table(result)
     write_json(args.json, result)
     return result
@@ -363,6 +415,15 @@ def _print_table(r: dict) -> None:
         f"(ratio {u['reduced_n256_ratio']:.2f})"
     )
     print(f"{'CartPole-v1 (steps per s)':<34} {fmt(r['cartpole_steps_per_s']):>11}")
+    p = r.get("ppo")
+    if p:
+        print(
+            f"PPO end to end, {p['n_envs']} cars (reduced valve): raw env "
+            f"{fmt(p['raw_env_steps_per_s'])} steps/s; PPO "
+            + ", ".join(f"{fmt(v)} steps/s with {k[9:-12]} torch thread(s)"
+                        for k, v in p.items() if k.startswith("ppo_torch"))
+            + f" ({100 * p['ppo_over_raw']:.1f} % of raw)"
+        )  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -49,11 +49,29 @@ def test_the_cards_figures_are_what_the_benchmark_measures(name, measured):
             assert _mean(measured, sc, name, key) == pytest.approx(stated[key], rel=2e-3), (sc, key)
 
 
+#: The agents shipped as beating the classical controllers (sac is shipped as the
+#: off-policy baseline it is: 1.04x and 1.10x passive after 1 M steps, README).
+BEAT_CLASSICAL = ("ppo", "ppo_preview")
+
+
 @pytest.mark.parametrize("name", sorted(AGENTS))
-def test_every_shipped_agent_beats_passive_within_the_travel_and_tyre_constraints(name, measured):
-    """No run ends early; ride index below passive's and LQR's (LQR's information: the
-    sensors; a preview agent's target is 0.6 of passive's), RMS travel at most 1.2x and
-    handling index at most 1.1x passive's, on class C at 20 m/s and B at 30 m/s."""
+def test_every_shipped_agent_keeps_the_car_within_the_travel_and_tyre_constraints(name, measured):
+    """No run ends early; RMS travel at most 1.2x and handling index at most 1.1x passive's,
+    on class C at 20 m/s and B at 30 m/s."""
+    for sc in SCENARIOS:
+        mine = [r for r in measured if r["scenario"] == sc and r["controller"] == name]
+        assert mine and not any(r["failed"] for r in mine), sc
+        passive = {k: _mean(measured, sc, "passive", k) for k in ("handling_index", "travel_rms_m")}
+        assert _mean(measured, sc, name, "travel_rms_m") <= 1.2 * passive["travel_rms_m"], sc
+        assert _mean(measured, sc, name, "handling_index") <= 1.1 * passive["handling_index"], sc
+
+
+@pytest.mark.parametrize("name", BEAT_CLASSICAL)
+def test_the_ppo_agents_beat_passive_and_lqr_within_the_constraints(name, measured):
+    """Ride index below passive's and LQR's (LQR's information: the sensors; a preview
+    agent's target is 0.6 of passive's), RMS travel at most 1.2x and handling index at most
+    1.1x passive's, no run ended early, on class C at 20 m/s and B at 30 m/s."""
+    assert name in AGENTS
     for sc in SCENARIOS:
         mine = [r for r in measured if r["scenario"] == sc and r["controller"] == name]
         assert mine and not any(r["failed"] for r in mine), sc

@@ -39,9 +39,10 @@ def training_episodes(run_dir: Path) -> np.ndarray:
     rows, steps = [], 0.0
     for f in files:
         steps = float(starts.get(f.name, steps))  # where the segment began (a --resume)
-        d = np.loadtxt(f, delimiter=",", skiprows=2, ndmin=2)
-        if d.size == 0:
+        lines = f.read_text().splitlines()[2:]  # a JSON header, then the column names
+        if not lines:
             continue
+        d = np.loadtxt(lines, delimiter=",", ndmin=2)
         r, length = d[:, 0], d[:, 1]
         s = steps + np.cumsum(length)  # env steps summed over cars, as SB3 counts them
         rows.append(np.column_stack([s, r, length < full]))

@@ -53,7 +53,11 @@ class SB3Policy:
         if model_file is None or missing:
             raise ValueError(f"agent folder {folder} lacks {missing or ['model.zip']}")
         card = json.loads(card_file.read_text())
-        model = _algo_class(card["algo"]).load(model_file, device="cpu")
+        import warnings
+
+        with warnings.catch_warnings():  # SB3 2.9 warns on loading an n-step off-policy model
+            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
+            model = _algo_class(card["algo"]).load(model_file, device="cpu")
         z = np.load(norm_file)
         return cls(model, z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]), card)
 

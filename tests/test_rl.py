@@ -71,6 +71,11 @@ def test_resume_continues_the_count_and_writes_the_next_curve_segment(agent, tmp
     first = len(curve.training_episodes(out))
     assert len(ep) >= first + 8 and np.all(np.diff(ep[:, 0]) > 0)
     assert np.all(ep[first:, 0] > before) and np.all(ep[first:, 0] <= card["timesteps"])
+    steps, _ = curve.evaluations(copy)  # both segments' evaluations, in order
+    assert steps.size > curve.evaluations(out)[0].size and np.all(np.diff(steps) > 0)
+    assert (
+        card["best_eval_return"] >= json.loads((out / "card.json").read_text())["best_eval_return"]
+    )  # the best so far is kept, not replaced by a worse resumed one
     assert curve.main([str(copy)]).exists()
 
 

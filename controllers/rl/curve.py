@@ -2,8 +2,9 @@
 
 Reads what :mod:`controllers.rl.train` wrote in ``RUN_DIR``: the training episodes'
 returns (``monitor.monitor.csv`` then, after each ``--resume``, ``monitor_<k>.monitor.csv``,
-joined in order on one step axis) and the held-out evaluations (``evaluations.npz``: the
-deterministic policy on full-valve roads). Prints the evaluation returns and writes
+joined in order on one step axis) and the held-out evaluations (``evaluations_<k>.npz``
+kept by each resume, then ``evaluations.npz``: the deterministic policy on full-valve
+roads). Prints the evaluation returns and writes
 ``RUN_DIR/curve.png``: the training return (mean of each 1 % of the episodes) and the
 evaluation return against env steps, with passive's and LQR's returns on the same
 evaluation roads, with the fraction of training episodes that ended
@@ -48,6 +49,19 @@ def training_episodes(run_dir: Path) -> np.ndarray:
         rows.append(np.column_stack([s, r, length < full]))
         steps = s[-1]
     return np.concatenate(rows) if rows else np.zeros((0, 3))
+
+
+def evaluations(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    """``(steps, mean return)`` of every held-out evaluation, over all segments of the run
+    (``evaluations_<k>.npz`` kept by each ``--resume``, then ``evaluations.npz``)."""
+    files = sorted(run_dir.glob("evaluations_*.npz"), key=lambda p: int(p.stem.split("_")[1]))
+    files += [run_dir / "evaluations.npz"] if (run_dir / "evaluations.npz").exists() else []
+    steps, mean = [], []
+    for f in files:
+        z = np.load(f)
+        steps.append(z["timesteps"])
+        mean.append(z["results"].mean(axis=1))
+    return (np.concatenate(steps), np.concatenate(mean)) if steps else (np.zeros(0), np.zeros(0))
 
 
 def reference_returns(run_dir: Path) -> dict[str, float]:
@@ -95,13 +109,11 @@ def main(argv: list[str] | None = None) -> Path:
         s, r, early = (ep[:m, j].reshape(-1, k).mean(1) for j in range(3))
         ax.plot(s, r, label="training episodes (reduced valve, noise, randomised cars)")
         ax2.plot(s, 100 * early)
-    ev = args.run_dir / "evaluations.npz"
-    if ev.exists():
-        z = np.load(ev)
-        mean = z["results"].mean(axis=1)
-        ax.plot(z["timesteps"], mean, "o-", label="held-out evaluation (deterministic, full valve)")
+    steps, mean = evaluations(args.run_dir)
+    if steps.size:
+        ax.plot(steps, mean, "o-", label="held-out evaluation (deterministic, full valve)")
         print(f"{'steps':>12} {'evaluation return':>18}")
-        for t, v in zip(z["timesteps"], mean, strict=True):
+        for t, v in zip(steps, mean, strict=True):
             print(f"{int(t):>12} {v:>18.0f}")
     refs = reference_returns(args.run_dir)
     for (name, value), style in zip(refs.items(), ("--", ":"), strict=True):

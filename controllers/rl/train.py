@@ -16,7 +16,9 @@ exploration noise on the action (SB3's ``NormalActionNoise``). Every
 checkpoints go to ``DIR/checkpoints``. ``--resume`` continues the run in ``DIR`` from its
 last model, its normalisation and its step count (its episodes go to the next
 ``DIR/monitor_<k>.monitor.csv``, after ``DIR/monitor.monitor.csv``, its first step in
-``DIR/segments.json``; ``python -m controllers.rl.curve DIR`` and TensorBoard's curve join).
+``DIR/segments.json``, the evaluations so far in ``DIR/evaluations_<k>.npz``, and the best
+model is replaced only by a better one; ``python -m controllers.rl.curve DIR`` and
+TensorBoard's curve join).
 
 Writes to ``DIR``: ``model.zip``, ``best_model.zip``, ``vecnormalize.pkl`` (to resume),
 ``obs_normalisation.npz`` (for :class:`controllers.rl.policy.SB3Policy`), ``card.json``
@@ -134,6 +136,14 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
         CheckpointCallback(save_freq=every, save_path=str(out / "checkpoints"),
                            name_prefix=algo, save_vecnormalize=True),
     ]  # fmt: skip
+    if resume:
+        # the evaluation callback starts afresh: keep the evaluations so far (the curve joins
+        # them) and the best return so far (a worse resumed model must not replace the best)
+        if (out / "evaluations.npz").exists():
+            (out / "evaluations.npz").rename(out / f"evaluations_{segment - 1}.npz")
+        best = json.loads((out / "card.json").read_text()).get("best_eval_return")
+        if best is not None:
+            callbacks[0].best_mean_reward = float(best)
     progress = all(importlib.util.find_spec(m) for m in ("tqdm", "rich"))
     t0 = time.perf_counter()
     # where each monitor segment starts on the run's step axis (controllers.rl.curve)

@@ -21,6 +21,7 @@ Ways to name one (:func:`resolve`):
 
 from __future__ import annotations
 
+import functools
 import importlib
 from collections.abc import Callable
 from importlib.metadata import entry_points
@@ -57,15 +58,23 @@ class _LazyEntryPoint:
 
 
 class _LazyAgent:
-    """A saved agent loaded when first built (listing names imports no torch)."""
+    """A shipped agent, loaded when first built (listing names imports no torch)."""
 
     def __init__(self, folder) -> None:
         self.folder = folder
 
     def __call__(self, config):
-        from .rl import SB3Policy
+        model = self.folder / "model.zip"
+        return _agent_factory(self.folder, model.stat().st_mtime_ns)(config)
 
-        return SB3Policy.factory(self.folder)(config)
+
+@functools.lru_cache(maxsize=16)
+def _agent_factory(folder, mtime_ns: int):
+    """The agent in ``folder`` loaded once per version of its model file (a benchmark builds
+    it for every scenario)."""
+    from .rl import SB3Policy
+
+    return SB3Policy.factory(folder)
 
 
 def resolve(spec: str) -> tuple[str, Factory]:

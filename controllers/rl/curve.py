@@ -33,7 +33,12 @@ def training_episodes(run_dir: Path) -> np.ndarray:
     card = (
         json.loads((run_dir / "card.json").read_text()) if (run_dir / "card.json").exists() else {}
     )
-    full = round(card.get("config", {}).get("env", {}).get("episode_s", 10.0) / 0.01)
+    from envs.config import EnvConfig
+
+    from .train import _env_kwargs
+
+    env = EnvConfig.from_kwargs(**_env_kwargs(card.get("config", {}).get("env", {})))
+    full = round(env.episode_s / env.control_period_s)  # the steps of an episode played out
     seg_file = run_dir / "segments.json"
     starts = ({g["monitor"]: g["start_timesteps"] for g in json.loads(seg_file.read_text())}
               if seg_file.exists() else {})  # fmt: skip

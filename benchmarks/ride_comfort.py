@@ -126,22 +126,19 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
     A run whose episode ended early is ``failed``, with when and why; it is
     scored on its own samples only (:func:`controllers.evaluation.metrics`).
     """
-    from controllers.evaluation import metrics, run
-    from controllers.registry import build
-    from envs.config import EnvConfig
+    from controllers.evaluation import merge, metrics, run
+    from controllers.registry import resolve
 
     params = car if car is not None else PlantParams()
+    factories = [resolve(n)[1] for n in names]
+    # a baseline that is another plant (sealed) names the actuator that is it
+    plants = [getattr(f, "runs_on_actuator", None) or actuator for f in factories]
     runs, traces = [], {}
     for sc in suite:
-        env_kw = {"actuator": actuator, "car": params} | sc.env
-        config = EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
-        ctrls = [build(n, config)[1] for n in names]
-        preview = preview_of(ctrls, names)
-        if preview is not None:  # the env observes the road ahead; the roads do not change
-            env_kw |= {"preview_s": preview[0], "preview_points": preview[1]}
-            config = EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
-            ctrls = [build(n, config)[1] for n in names]
-        tr = run(ctrls, env_kw, list(sc.seeds), sc.duration_s)
+        ctrls, groups = controllers_for(sc, factories, names, plants, params)
+        parts = [(ix, run([ctrls[i] for i in ix], env_kw, list(sc.seeds), sc.duration_s))
+                 for env_kw, ix in groups]  # fmt: skip
+        tr = merge(parts, len(sc.seeds))
         traces[sc.name] = tr
         for c, name in enumerate(names):
             sees = getattr(ctrls[c], "preview", None)
@@ -150,8 +147,9 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
                 ended = int(tr.ended_at[k])
                 failed = ended < tr.time_s.size
                 runs.append({"controller": name, "scenario": sc.name, "seed": int(seed),
-                             "actuator": actuator, "failed": failed,
+                             "actuator": actuator, "plant_actuator": plants[c], "failed": failed,
                              "preview_s": float(sees[0]) if sees else 0.0,
+                             "preview_points": int(sees[1]) if sees else 0,
                              "diverged": bool(tr.diverged[k]),
                              "ended_early_at_s": float(tr.time_s[ended - 1]) if failed else None,
                              "end_reason": tr.end_reason[k],
@@ -162,15 +160,39 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
     return runs, traces
 
 
-def preview_of(controllers: list, names: list[str]) -> tuple[float, int] | None:
-    """The road preview ``(preview_s, preview_points)`` the controllers ask of the env
-    (a controller's ``preview`` attribute), or None; ValueError if two ask for different
-    ones. A controller without preview reads the sensor slots, which come first."""
-    wants = {n: p for n, c in zip(names, controllers, strict=True)
-             if (p := getattr(c, "preview", None)) is not None}  # fmt: skip
-    if len(set(wants.values())) > 1:
-        raise ValueError(f"controllers ask for different road previews {wants}: run them apart")
-    return next(iter(wants.values()), None)
+def controllers_for(sc: Scenario, factories: list, names: list[str], plants: list[str],
+                    params: PlantParams) -> tuple[list, list[tuple[dict, list[int]]]]:  # fmt: skip
+    """The controllers built for scenario ``sc``, and the envs that drive them.
+
+    Returns the controllers (in ``names``' order) and ``(env keywords, indices)`` per
+    env: one env per plant and road preview that a controller asks for (its
+    ``runs_on_actuator`` and ``preview`` attributes), so that the sealed strut and a
+    controller reading 50 preview samples meet the same roads as the rest (a road
+    depends on the seed alone, whatever the preview).
+    """
+    from envs.config import EnvConfig
+
+    def config(env_kw: dict):
+        return EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
+
+    base = [{"actuator": a, "car": params} | sc.env for a in plants]
+    ctrls = [f(config(kw)) for f, kw in zip(factories, base, strict=True)]
+    for n, c in zip(names, ctrls, strict=True):
+        if not callable(getattr(c, "predict", None)):
+            raise ValueError(f"controller {n!r} built a {type(c).__name__} without a predict "
+                             "method")  # fmt: skip
+    groups: dict[tuple, list[int]] = {}
+    kws: dict[tuple, dict] = {}
+    for i, c in enumerate(ctrls):
+        preview = getattr(c, "preview", None)
+        kw = base[i]
+        if preview is not None:  # the env observes the road ahead; the roads do not change
+            kw = kw | {"preview_s": float(preview[0]), "preview_points": int(preview[1])}
+            ctrls[i] = factories[i](config(kw))
+        key = (plants[i], None if preview is None else tuple(preview))
+        groups.setdefault(key, []).append(i)
+        kws[key] = kw
+    return ctrls, [(kws[k], ix) for k, ix in groups.items()]
 
 
 def versions() -> dict:

@@ -23,6 +23,10 @@ BANDS = tuple(SEED_BANDS_HZ)
 CONSTRAINT_FACTOR = 1.2
 
 BASELINES = (
+    "**sealed**: the conventional hydro-pneumatic car, the valve's ports blocked: the same strut "
+    "(gas spring and damping orifice) with its oil volume sealed, no height hold (the gas spring "
+    "holds the height by itself); run on the force actuators' plant at zero force, on the same "
+    "roads. It is the car a user would compare an active strut with. "
     "**passive** on a valve actuator (full_valve, reduced_valve): the pressure-control valve "
     "held at the static current that carries the car at its ride height, plus the slow height "
     "hold every controller here has (4 kN/m on the travel and 2 kN/(m s) on its integral, a "

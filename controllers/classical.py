@@ -1,4 +1,12 @@
-"""Passive, skyhook, groundhook and hybrid control of the active strut.
+"""The sealed and passive baselines, and skyhook, groundhook and hybrid control of the strut.
+
+- sealed: the conventional hydro-pneumatic car, the valve's ports blocked (gas
+  spring and damping orifice only); it holds its height by itself, so it needs
+  no height hold. It is a different plant, the force actuators' sealed strut
+  with no force (:attr:`Sealed.runs_on_actuator`), which the benchmark drives on
+  the same roads as the rest;
+- passive: the valve at its static current (the spool regulates by itself),
+  with the height hold;
 
 Each asks for a strut force and turns it into the actuator's command through
 the actuator's own map (:attr:`~controllers.base.Controller.force_map`: the
@@ -34,6 +42,32 @@ SKYHOOK_HEIGHT_N_M = 40000.0
 GROUNDHOOK_C_GROUND = 500.0
 HYBRID_ALPHA = 0.9
 PASSIVE_HEIGHT_N_M = 4000.0
+
+
+class Sealed(Controller):
+    """The valve's ports blocked: the sealed strut, gas spring and damping orifice, no force.
+
+    It runs on the force actuators' plant (:attr:`runs_on_actuator`), whose strut is
+    the same gas spring and orifice with the oil volume sealed; at zero force that
+    plant *is* the conventional car. Built for an env with another actuator it
+    refuses (it would be a different car).
+    """
+
+    name = "sealed"
+    #: the actuator model that, commanded nothing, is this plant (the benchmark runs
+    #: a controller that names one on that actuator, on the same roads)
+    runs_on_actuator = "ideal_force"
+
+    def __init__(self, config=None) -> None:
+        super().__init__(config)
+        if self.command.name != "force":
+            raise ValueError(
+                f"sealed is the sealed strut: build it for an env with actuator="
+                f"{self.runs_on_actuator!r} (or force_lag), not {self.actuator.name!r}"
+            )
+
+    def act(self, s: Sensors, episode_start: np.ndarray) -> np.ndarray:
+        return np.zeros_like(s.travel_m)
 
 
 class Passive(Controller):

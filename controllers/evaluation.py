@@ -83,6 +83,27 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
     )  # fmt: skip
 
 
+def merge(parts: list[tuple[list[int], Traces]], n_seeds: int) -> Traces:
+    """One :class:`Traces` of runs on the same seeds and duration, cars in controller order.
+
+    ``parts`` holds ``(controller indices, traces)`` of each :func:`run` (its car
+    ``j * n_seeds + s`` is controller ``indices[j]`` on seed ``s``); the result's car
+    ``c * n_seeds + s`` is controller ``c`` on seed ``s``, as if one run had driven them all.
+    """
+    t = parts[0][1].time_s
+    if any(p.time_s.shape != t.shape or not np.array_equal(p.time_s, t) for _, p in parts):
+        raise ValueError("merge: the runs must share their duration and control period")
+    where = [(c * n_seeds + s) for ix, _ in parts for c in ix for s in range(n_seeds)]
+    order = np.argsort(where)
+    if sorted(where) != list(range(len(where))):
+        raise ValueError("merge: the parts' controller indices must be 0..n-1, each once")
+    cat = {f: np.concatenate([getattr(p, f) for _, p in parts], axis=-1)[..., order]
+           for f in ("body_accel_m_s2", "accel_wk_sq", "travel_m", "tyre_load_N", "power_W",
+                     "road_m", "body_m", "command", "reward", "diverged", "ended_at")}  # fmt: skip
+    reasons = [r for _, p in parts for r in p.end_reason]
+    return Traces(time_s=t, end_reason=[reasons[k] for k in order], **cat)
+
+
 def _end_reason(env: ActiveSuspensionVectorEnv, info: dict, b: int, bump_m: float) -> str:
     """Why car ``b``'s episode was terminated, in words."""
     if info["diverged"][b]:

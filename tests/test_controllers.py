@@ -65,6 +65,11 @@ def test_every_controller_runs_on_every_actuator(actuator):
     kw = {"actuator": actuator, "episode_s": 0.3, "fade_in_s": 0.3, "road_classes": ("C",)}
     env = gym.make("ActiveSuspension-v0", **kw)
     for name, make in CONTROLLERS.items():
+        if getattr(make, "runs_on_actuator", None) and actuator.endswith("valve"):
+            # a baseline that is another plant (sealed) refuses a valve env, naming its own
+            with pytest.raises(ValueError, match=make.runs_on_actuator):
+                make(EnvConfig(**kw))
+            continue
         ctrl = make(EnvConfig(**kw))
         obs, _ = env.reset(seed=1)
         for _ in range(30):

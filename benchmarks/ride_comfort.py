@@ -467,11 +467,6 @@ def main(argv: list[str] | None = None) -> Path:
 
     names = list(dict.fromkeys(_split(args.controllers) or list(controller_factories())))
     names += [f"agent:{a}" for a in args.agent]
-    if "hinf" in names:
-        from controllers.hinf import skip_message
-
-        print(skip_message(), file=sys.stderr)
-        names = [n for n in names if n != "hinf"]
     for n in names:
         try:
             resolve(n)
@@ -500,7 +495,7 @@ def main(argv: list[str] | None = None) -> Path:
         ra, traces = run_suite(suite, names, a, car, progress)
         runs += ra
         figs[a] = rr.figures(suite, names, ra, traces, make_actuator(a).command(car).unit, car,
-                             _linear_body(a, car))  # fmt: skip
+                             _linear_body(a, car), h2_fronts(suite, a, car))  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s} for s in suite]  # fmt: skip
@@ -520,6 +515,32 @@ def main(argv: list[str] | None = None) -> Path:
     print(f"\nwrote {out}/results.json, report.md, report.html"
           + (", report.png (Chromium screenshot)" if shot else " (no Chromium: no screenshot)")
           + f" in {time.perf_counter() - t0:.0f} s")  # fmt: skip
+    return out
+
+
+def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
+              preview_s: float = 0.5) -> dict:  # fmt: skip
+    """Per random-road scenario, the design model's H2 fronts without and with ``preview_s``
+    of road preview (:func:`controllers.h2.h2_front`), as (RMS travel, ride index) points."""
+    from controllers.design_model import design_model_for
+    from controllers.estimation import road_velocity_intensity
+    from controllers.h2 import FRONT_WEIGHTS, h2_front
+    from envs.config import EnvConfig
+
+    dt = EnvConfig().control_period_s
+    model = design_model_for(make_actuator(actuator), car, dt)
+    out = {}
+    for sc in suite:
+        classes, speeds = sc.env.get("road_classes", ()), sc.env.get("speed_range_m_s", ())
+        if sc.kind != "random" or len(classes) != 1 or len(set(speeds)) != 1:
+            continue
+        q = road_velocity_intensity(classes[0], speeds[0])
+        out[sc.name] = {
+            label: [(p["travel_rms_m"], p["ride_index"])
+                    for p in h2_front(model, dt, q, preview_steps=steps, **FRONT_WEIGHTS)]
+            for label, steps in (("H2 bound (design model, full state)", 0),
+                                 (f"with {preview_s:g} s preview", round(preview_s / dt)))
+        }  # fmt: skip
     return out
 
 

@@ -241,8 +241,12 @@ def _ended(tr, car: int) -> int:
     return int(tr.ended_at[car])
 
 
-def tradeoff_figure(suite, names, runs) -> str | None:
-    """Ride index against RMS travel, one point per controller (spread as bars), per road."""
+def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | None:
+    """Ride index against RMS travel, one point per controller (spread as bars), per road.
+
+    ``fronts`` (optional) maps a scenario to ``{label: [(travel_m, ride_index), ...]}``:
+    the H2 fronts of the design model (:func:`controllers.h2.h2_front`), drawn as lines.
+    """
     import matplotlib.pyplot as plt
 
     rand = [sc for sc in suite if sc.kind == "random"]
@@ -261,6 +265,10 @@ def tradeoff_figure(suite, names, runs) -> str | None:
                         fmt="x" if s["failed"] else "o", capsize=3,
                         label=n + (" (failed runs)" if s["failed"] else ""))  # fmt: skip
             ax.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        for label, pts in (fronts or {}).get(sc.name, {}).items():
+            xs, ys = zip(*sorted(pts), strict=True)
+            ax.plot(1e3 * np.array(xs), ys, "--" if "preview" in label else "-", color="0.4",
+                    lw=1, label=label)  # fmt: skip
         ax.set_xlabel("RMS travel, mm")
         ax.set_ylabel("ride index (lower is better)")
         ax.set_title(sc.description, fontsize=10)
@@ -270,7 +278,7 @@ def tradeoff_figure(suite, names, runs) -> str | None:
 
 
 def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
-            linear_body=None) -> dict[str, str]:  # fmt: skip
+            linear_body=None, fronts: dict | None = None) -> dict[str, str]:  # fmt: skip
     """Base64 PNGs: trade-off, band bars, PSDs, bump traces, transmissibility.
 
     ``linear_body`` (optional): a function of frequency (Hz) giving the
@@ -285,7 +293,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
     from suspension.spectral import h1_estimate, invariant_frequencies_Hz
 
     figs = {}
-    t = tradeoff_figure(suite, names, runs)
+    t = tradeoff_figure(suite, names, runs, fronts)
     if t:
         figs["tradeoff"] = t
     rand = [sc for sc in suite if sc.kind == "random"]

@@ -9,10 +9,14 @@ actuator's own map turns into its command, so every controller runs on every act
 """
 
 from .classical import Groundhook, Hybrid, Passive, Sealed, Skyhook
+from .hinf import HInfinity
+from .lqg import LQG, Preview
 from .lqr import LQR
 
 #: Controllers by name: each a callable of an EnvConfig to a controller.
-CONTROLLERS = {"sealed": Sealed, "passive": Passive, "skyhook": Skyhook, "groundhook": Groundhook,
-               "hybrid": Hybrid, "lqr": LQR}  # fmt: skip
+CONTROLLERS = {"sealed": Sealed, "passive": Passive, "skyhook": Skyhook,
+               "groundhook": Groundhook, "hybrid": Hybrid, "lqr": LQR, "lqg": LQG,
+               "hinf": HInfinity, "preview": Preview}  # fmt: skip
 
-__all__ = ["CONTROLLERS", "LQR", "Groundhook", "Hybrid", "Passive", "Sealed", "Skyhook"]
+__all__ = ["CONTROLLERS", "LQG", "LQR", "Groundhook", "HInfinity", "Hybrid", "Passive",
+           "Preview", "Sealed", "Skyhook"]  # fmt: skip

@@ -15,8 +15,8 @@ ride height hold (:class:`~controllers.base.HeightHold`) is added to every
 one, the passive car included, since a pressure-controlled strut at a
 constant current has no static stiffness of its own (on the sealed strut of
 the force actuators it only trims the gas spring's sag). Default gains come from
-:func:`controllers.tuning.tune_skyhook` and friends (their docstrings say on
-which roads); rerunning them reproduces these numbers.
+:mod:`controllers.tuning` (``python -m controllers.tuning``: a search that
+converges, on roads disjoint from the benchmark's).
 
 - skyhook (Karnopp et al. 1974): ``F = -c_sky v_body``, a damper to the sky;
 - groundhook: ``F = +c_ground v_wheel``, a damper from the wheel to the ground
@@ -29,18 +29,17 @@ measured acceleration); the wheel velocity is it less the travel rate.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
 from .base import Controller, HeightHold, Sensors
 
-#: Defaults produced by the tune_* functions below: dampers in N s/m, the
-#: ride-height hold's stiffness in N/m (its integral gain is half of it, per s).
+#: Defaults produced by controllers.tuning: dampers in N s/m, the ride-height
+#: hold's stiffness in N/m (its integral gain is half of it, per s).
 SKYHOOK_C_SKY = 12000.0
-SKYHOOK_HEIGHT_N_M = 40000.0
-GROUNDHOOK_C_GROUND = 500.0
+SKYHOOK_HEIGHT_N_M = 47600.0
+GROUNDHOOK_C_GROUND = 841.0
 HYBRID_ALPHA = 0.9
+HYBRID_HEIGHT_N_M = 40000.0
 PASSIVE_HEIGHT_N_M = 4000.0
 
 
@@ -102,7 +101,7 @@ class Hybrid(Passive):
     def __init__(self, config=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
                  c_ground_N_s_m: float = GROUNDHOOK_C_GROUND, alpha: float = HYBRID_ALPHA,
                  height_hold: bool = True,
-                 height_stiffness_N_m: float = SKYHOOK_HEIGHT_N_M) -> None:  # fmt: skip
+                 height_stiffness_N_m: float = HYBRID_HEIGHT_N_M) -> None:  # fmt: skip
         super().__init__(config, height_hold, height_stiffness_N_m)
         for name, val in (("c_sky_N_s_m", c_sky_N_s_m), ("c_ground_N_s_m", c_ground_N_s_m)):
             if not (np.isfinite(val) and val >= 0):
@@ -140,38 +139,3 @@ class Groundhook(Hybrid):
                  height_hold: bool = True,
                  height_stiffness_N_m: float = PASSIVE_HEIGHT_N_M) -> None:  # fmt: skip
         super().__init__(config, 0.0, c_ground_N_s_m, 0.0, height_hold, height_stiffness_N_m)
-
-
-# --- tuning (the criterion and roads: controllers.tuning) ---------------------------
-
-
-def tune_skyhook(
-    c_grid=(4e3, 6e3, 9e3, 12e3, 16e3), height_grid=(4e3, 1e4, 2e4, 4e4)
-) -> tuple[float, float]:
-    """Skyhook's ``(c_sky, height stiffness)`` (N s/m, N/m) by the tuning criterion.
-
-    A stiffer height hold lets a larger ``c_sky`` keep the travel in bounds.
-    """
-    from . import tuning
-
-    cands = [((c, k), Skyhook(c_sky_N_s_m=c, height_stiffness_N_m=k))
-             for c, k in itertools.product(c_grid, height_grid)]  # fmt: skip
-    return tuning.best(cands, tuning.comfort)[0]
-
-
-def tune_groundhook(grid=(500.0, 1e3, 2e3, 4e3, 8e3)) -> float:
-    """The groundhook damping (N s/m) with the lowest dynamic tyre load."""
-    from . import tuning
-
-    cands = [(c, Groundhook(c_ground_N_s_m=c)) for c in grid]
-    return tuning.best(cands, lambda m: m["tyre_load_rms_ratio"])[0]
-
-
-def tune_hybrid(c_sky: float, c_ground: float, height: float,
-                grid=(0.5, 0.7, 0.8, 0.9)) -> float:  # fmt: skip
-    """The hybrid's ``alpha`` with the lowest 0-2 Hz comfort band (tuned dampers)."""
-    from . import tuning
-
-    cands = [(a, Hybrid(c_sky_N_s_m=c_sky, c_ground_N_s_m=c_ground, alpha=a,
-                        height_stiffness_N_m=height)) for a in grid]  # fmt: skip
-    return tuning.best(cands, tuning.comfort)[0]

@@ -1,0 +1,167 @@
+"""LQG on the benchmark's score, and LQ preview control with the road ahead.
+
+``lqg``: the H2 design of :mod:`~controllers.h2` (the score's two bands as shaping
+filters, travel, tyre load, ride height and command weights) on the design model
+(:mod:`~controllers.design_model`), its state estimated by the Kalman filter of
+:mod:`~controllers.estimation` from the env's sensors; the shaping filters run
+on the measured body acceleration and the ride-height integral on the measured
+travel, as the design has them.
+
+``preview``: the same with ``horizon_s`` of road ahead (the env's ``preview_s``
+samples, ``preview_points`` of them, interpolated to one per control period):
+the road velocities of the next ``N = horizon_s / dt`` periods are states of the
+design, fed forward by the LQ preview gain, and the road velocity of the present
+period is a known input of the estimator.
+
+Both see only what the env observes (plus the preview for ``preview``).
+Defaults from :mod:`controllers.tuning`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from envs.observation import N_SENSOR_OBS, PREVIEW_SCALE_M
+
+from .base import Controller, Sensors
+from .design_model import design_model_for
+from .estimation import SENSOR_SIGMA, KalmanEstimator
+from .h2 import ScoreWeights, ShapedDesign
+
+#: Defaults from controllers.tuning: the H2 weights' travel and tyre references
+#: and the command's (as a share of the rated current, on any actuator)
+LQG_TRAVEL_REF_M = 0.648
+LQG_TYRE_REF_N = 1.6e4
+LQG_CURRENT_REF_A = 0.26
+LQG_HEIGHT_REF_M_S = 0.006
+LQG_BAND_2_6_WEIGHT = 1.0
+PREVIEW_TRAVEL_REF_M = 1.0
+PREVIEW_CURRENT_REF_A = 0.26
+PREVIEW_HEIGHT_REF_M_S = 0.012
+PREVIEW_BAND_2_6_WEIGHT = 1.0
+#: The preview controller's default horizon, s, and its samples (one per 10 ms).
+PREVIEW_HORIZON_S = 0.5
+PREVIEW_POINTS = 50
+
+
+class LQG(Controller):
+    """H2 state feedback on the estimated state (module docstring)."""
+
+    name = "lqg"
+
+    def __init__(self, config=None, travel_ref_m: float = LQG_TRAVEL_REF_M,
+                 tyre_ref_N: float = LQG_TYRE_REF_N, current_ref_A: float = LQG_CURRENT_REF_A,
+                 height_ref_m_s: float = LQG_HEIGHT_REF_M_S,
+                 band_2_6_weight: float = LQG_BAND_2_6_WEIGHT, design_road: tuple = ("C", 20.0),
+                 sensor_sigma=SENSOR_SIGMA, preview_steps: int = 0) -> None:  # fmt: skip
+        super().__init__(config)
+        if isinstance(current_ref_A, (bool, str)) or not (np.isfinite(current_ref_A)
+                                                          and current_ref_A > 0):  # fmt: skip
+            raise ValueError(f"current_ref_A must be finite and > 0, got {current_ref_A!r}")
+        rated = self.car.valve.solenoid.rated_current_A
+        command_ref = current_ref_A / rated * (self.command.high - self.command.low)
+        self.weights = ScoreWeights(travel_ref_m, tyre_ref_N, command_ref, height_ref_m_s,
+                                    band_2_6_weight)  # fmt: skip
+        self.model = design_model_for(self.actuator, self.car, self.dt)
+        self.design = ShapedDesign(self.model, self.weights, self.dt, preview_steps)
+        self.estimator = KalmanEstimator(self.model, self.dt, design_road, sensor_sigma)
+        d = self.design
+        k = d.K[0]
+        n, nf = d.n_plant, d.n_filter
+        self.K_x, self.K_f, self.K_q = k[:n], k[n : n + nf], float(k[n + nf])
+        self.K_w = k[n + nf + 1 :]
+        self.reset()
+
+    def _road_velocities(self) -> np.ndarray | None:
+        """The road velocities of the next periods (N, steps), or None (no preview)."""
+        return None
+
+    def act(self, s: Sensors, episode_start: np.ndarray) -> np.ndarray:
+        n = s.travel_m.size
+        if self._u.shape[0] != n:
+            self._u, self._q = np.zeros(n), np.zeros(n)
+            self._f = np.zeros((n, self.design.n_filter))
+        for a in (self._u, self._q, self._f):
+            a[episode_start] = 0.0
+        i0 = self.model.rest_command
+        y = np.stack([s.body_accel_m_s2, s.travel_m, s.travel_rate_m_s, s.pressure_dev_Pa,
+                      s.actuator_state - i0], axis=1)  # fmt: skip
+        w = self._road_velocities()
+        x = self.estimator.step(self._u, y, episode_start, None if w is None else w[:, 0])
+        d = self.design
+        self._f = self._f @ d.filter_A.T + s.body_accel_m_s2[:, None] * d.filter_B[:, 0]
+        self._q += s.travel_m * self.dt
+        du = -(x @ self.K_x) - self._f @ self.K_f - self.K_q * self._q
+        if w is not None:
+            du -= w @ self.K_w
+        command = np.clip(i0 + du, self.command.low, self.command.high)
+        self._u = command - i0
+        return command
+
+    def reset(self) -> None:
+        self.estimator.reset()
+        self._u, self._q = np.zeros(0), np.zeros(0)
+        self._f = np.zeros((0, self.design.n_filter))
+
+
+class Preview(LQG):
+    """LQ preview control with ``horizon_s`` of road ahead (module docstring).
+
+    Parameters
+    ----------
+    horizon_s : float
+        How far ahead the road is read, s: a whole number of control periods in
+        (0, 2] (the env's ``preview_s``).
+    points : int
+        Road samples over the horizon the env gives (``preview_points``), 1-50;
+        interpolated linearly to one per control period.
+    """
+
+    name = "preview"
+
+    def __init__(self, config=None, horizon_s: float = PREVIEW_HORIZON_S,
+                 points: int = PREVIEW_POINTS, travel_ref_m: float = PREVIEW_TRAVEL_REF_M,
+                 current_ref_A: float = PREVIEW_CURRENT_REF_A,
+                 height_ref_m_s: float = PREVIEW_HEIGHT_REF_M_S,
+                 band_2_6_weight: float = PREVIEW_BAND_2_6_WEIGHT, **kw) -> None:  # fmt: skip
+        from envs.config import EnvConfig
+
+        c = config if config is not None else EnvConfig()
+        if isinstance(horizon_s, (bool, str)) or not (0 < horizon_s <= 2.0):
+            raise ValueError(f"horizon_s must lie in (0, 2] s, got {horizon_s!r}")
+        if (
+            isinstance(points, bool)
+            or not isinstance(points, (int, np.integer))
+            or not (1 <= points <= 50)
+        ):
+            raise ValueError(f"points must be an integer in [1, 50], got {points!r}")
+        steps = round(horizon_s / c.control_period_s)
+        if abs(steps * c.control_period_s - horizon_s) > 1e-9:
+            raise ValueError(f"horizon_s must be a whole number of control periods "
+                             f"({c.control_period_s} s), got {horizon_s}")  # fmt: skip
+        #: what this controller asks of the env: (preview_s, preview_points)
+        self.preview = (float(horizon_s), int(points))
+        super().__init__(config, travel_ref_m=travel_ref_m, current_ref_A=current_ref_A,
+                         height_ref_m_s=height_ref_m_s, band_2_6_weight=band_2_6_weight,
+                         preview_steps=steps, **kw)  # fmt: skip
+        t_pts = horizon_s * np.arange(points + 1) / points
+        t_steps = np.arange(steps + 1) * self.dt
+        # road elevation ahead at every period from the samples: z_steps = P z_points
+        self._interp = np.stack([np.interp(t_steps, t_pts, e) for e in np.eye(points + 1)], 1)
+        self._reads = c.preview_s == horizon_s and c.preview_points == points
+        self._obs = np.zeros((0, points))
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        o = np.atleast_2d(np.asarray(observation, dtype=float))
+        p = self.preview[1]
+        if not self._reads or o.shape[1] < N_SENSOR_OBS + p:
+            raise ValueError(f"preview reads {p} road samples over {self.preview[0]} s: give "
+                             f"it an env with preview_s={self.preview[0]}, "
+                             f"preview_points={p}")  # fmt: skip
+        self._obs = o[:, N_SENSOR_OBS : N_SENSOR_OBS + p] * PREVIEW_SCALE_M
+        return super().predict(observation, state, episode_start, deterministic)
+
+    def _road_velocities(self) -> np.ndarray:
+        ahead = np.hstack([np.zeros((self._obs.shape[0], 1)), self._obs])  # less the one now
+        z = ahead @ self._interp.T
+        return np.diff(z, axis=1) / self.dt

@@ -1,14 +1,16 @@
-"""The controllers' design model against the full nonlinear plant, with sines that open the lands.
+"""The controllers' design models against the full nonlinear plant, with sines that open the lands.
 
 Run: ``python -m benchmarks.design_validation [--out DIR]``. Drives the full-valve car
-with road sines of 5 and 20 mm (the coil current held) and with current sines of 0.1
-and 0.2 A about the static current (a level road), 0.5-10 Hz
-(:func:`controllers.design_validation.sine_gains`), and compares each describing
-function with the design model of the model-based controllers
-(:func:`controllers.design_model.design_model`: the reduced valve linearised in its
-regulating regime). Writes ``design_validation.png`` (gain ratio and phase
-difference per frequency, the +-10 % band shaded) and ``design_validation.json``
-(the largest gain error in 0.5-10 Hz per input, amplitude and output).
+with road sines (5 mm, the identification's amplitude, and 20 mm; the coil current
+held) and with current sines about the static current (60 mA at the coil at every
+frequency, the identification's, and a plain 0.2 A command; a level road), 0.5-10 Hz
+(:func:`controllers.design_validation.sine_gains`), and sets each describing function
+beside the two regulating design models (:func:`controllers.design_model.design_model_for`):
+``derived`` (the reduced valve's secant at 0.3 MPa, LQR's) and ``identified`` (its six
+constants fitted to the 5 mm and 60 mA runs, LQG's, H-infinity's and preview's).
+Writes ``design_validation.png`` (body acceleration: gain ratio nonlinear / model and
+phase difference, the +-10 % band shaded) and ``design_validation.json`` (per model,
+run and output, the largest gain error in 0.5-10 Hz and the band where it is within 10 %).
 """
 
 from __future__ import annotations
@@ -19,26 +21,59 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.design_model import design_model
-from controllers.design_validation import linear_gains, sine_gains
+from controllers.design_model import design_model_for
+from controllers.design_validation import (
+    IDENTIFICATION,
+    coil_amplitude,
+    linear_gains,
+    sine_gains,
+)
+from suspension.actuators import make_actuator
+from suspension.vehicle.plant import PlantParams
 
-FREQUENCIES_HZ = (0.5, 0.8, 1.2, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
-RUNS = (("road", 0.005, "m"), ("road", 0.02, "m"), ("command", 0.1, "A"), ("command", 0.2, "A"))
+FREQUENCIES_HZ = IDENTIFICATION["frequencies_Hz"]
+MODELS = ("derived", "identified")
 
 
-def run() -> dict:
-    """Gain ratios (nonlinear over design model) and phase differences, per run and output."""
+def runs() -> dict[str, tuple[str, object]]:
+    """Run label: (input, amplitude per frequency)."""
     f = np.array(FREQUENCIES_HZ)
-    model = design_model()
+    return {"road 5 mm": ("road", 0.005), "road 20 mm": ("road", 0.02),
+            "coil 60 mA": ("command", coil_amplitude(f, IDENTIFICATION["coil_A"])),
+            "command 0.2 A": ("command", 0.2)}  # fmt: skip
+
+
+def run(car: PlantParams | None = None) -> dict:
+    """Gain ratios (nonlinear over model) and phase differences (deg), per model, run, output."""
+    car = car if car is not None else PlantParams()
+    f = np.array(FREQUENCIES_HZ)
+    valve = make_actuator("full_valve")
+    models = {m: design_model_for(valve, car, 0.01, m) for m in MODELS}
+    out: dict = {m: {} for m in MODELS}
+    for label, (inp, amp) in runs().items():
+        g = sine_gains(f, inp, amp, car=car)
+        for m, model in models.items():
+            lin = linear_gains(model, f, inp)
+            out[m][label] = {
+                k: {"ratio": (np.abs(g[k]) / np.abs(lin[k])).tolist(),
+                    "phase_deg": np.degrees(np.angle(g[k] / lin[k])).tolist()}
+                for k in ("body_accel", "pressure_dev")
+            }  # fmt: skip
+    return out
+
+
+def summary(result: dict) -> dict:
+    """Largest gain error (fraction) in 0.5-10 Hz and the frequencies within 10 %."""
     out = {}
-    for inp, amp, unit in RUNS:
-        g = sine_gains(f, inp, amp)
-        lin = linear_gains(model, f, inp)
-        out[f"{inp} {amp:g} {unit}"] = {
-            k: {"ratio": (np.abs(g[k]) / np.abs(lin[k])).tolist(),
-                "phase_deg": np.degrees(np.angle(g[k] / lin[k])).tolist()}
-            for k in ("body_accel", "pressure_dev")
-        }  # fmt: skip
+    for m, rs in result.items():
+        for label, r in rs.items():
+            for k, v in r.items():
+                err = np.abs(np.array(v["ratio"]) - 1.0)
+                ok = [f for f, e in zip(FREQUENCIES_HZ, err, strict=True) if e <= 0.1]
+                out.setdefault(m, {}).setdefault(label, {})[k] = {
+                    "largest_gain_error": float(err.max()),
+                    "within_10_percent_Hz": ok,
+                }
     return out
 
 
@@ -48,21 +83,25 @@ def plot(result: dict, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True, layout="constrained")
-    for col, out in enumerate(("body_accel", "pressure_dev")):
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, layout="constrained")
+    for col, inputs in enumerate((("road 5 mm", "road 20 mm"), ("coil 60 mA", "command 0.2 A"))):
         ax_g, ax_p = axes[0][col], axes[1][col]
-        ax_g.axhspan(0.9, 1.1, color="0.9", label="+-10 %")
-        for name, r in result.items():
-            ax_g.semilogx(FREQUENCIES_HZ, r[out]["ratio"], "o-", label=name)
-            ax_p.semilogx(FREQUENCIES_HZ, r[out]["phase_deg"], "o-", label=name)
-        ax_g.set_title(f"{out}: nonlinear / design model", fontsize=10)
+        ax_g.axhspan(0.9, 1.1, color="0.88", label="+-10 %")
+        for m, style in zip(MODELS, ("--", "-"), strict=True):
+            for label, color in zip(inputs, ("C0", "C3"), strict=True):
+                r = result[m][label]["body_accel"]
+                kw = {"color": color, "ls": style, "marker": "o", "label": f"{label}, {m}"}
+                ax_g.semilogx(FREQUENCIES_HZ, r["ratio"], **kw)
+                ax_p.semilogx(FREQUENCIES_HZ, r["phase_deg"], **kw)
+        ax_g.set_title(f"body acceleration from the {'road' if col == 0 else 'current'}: "
+                       "nonlinear / design model", fontsize=10)  # fmt: skip
         ax_g.set_ylabel("gain ratio")
         ax_p.set_ylabel("phase difference, deg")
         ax_p.set_xlabel("frequency, Hz")
+        ax_g.legend(fontsize=7)
         for ax in (ax_g, ax_p):
             ax.grid(alpha=0.3, which="both")
-    axes[0][0].legend(fontsize=7)
-    fig.suptitle("Full-valve car (describing functions) against the regulating design model")
+    fig.suptitle("Full-valve car (describing functions) against the regulating design models")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -75,18 +114,16 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     result = run()
     args.out.mkdir(parents=True, exist_ok=True)
-    worst = {name: {k: float(np.max(np.abs(np.array(v["ratio"]) - 1.0))) for k, v in r.items()}
-             for name, r in result.items()}  # fmt: skip
+    summ = summary(result)
     (args.out / "design_validation.json").write_text(
-        json.dumps(
-            {"frequencies_Hz": FREQUENCIES_HZ, "runs": result, "largest_gain_error": worst},
-            indent=1,
-        )
+        json.dumps({"frequencies_Hz": FREQUENCIES_HZ, "runs": result, "summary": summ}, indent=1)
     )
     plot(result, args.out / "design_validation.png")
-    for name, w in worst.items():
-        print(f"{name:>14}: largest gain error 0.5-10 Hz: "
-              + ", ".join(f"{k} {100 * v:.0f} %" for k, v in w.items()))  # fmt: skip
+    for m, rs in summ.items():
+        for label, r in rs.items():
+            a = r["body_accel"]
+            print(f"{m:>10} {label:>13}: largest gain error {100 * a['largest_gain_error']:4.0f} %,"
+                  f" within 10 % at {a['within_10_percent_Hz']} Hz")  # fmt: skip
     print(f"wrote {args.out}/design_validation.png, design_validation.json")
     return 0
 

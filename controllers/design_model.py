@@ -131,8 +131,23 @@ def _with_quarter_car(
     return DesignModel(A, B, G, C, dp, rest_command, prm.strut.piston_area_m2, m_s, k_t, states)
 
 
-def design_model(car: PlantParams | None = None, e_typ_Pa: float = 0.3e6) -> DesignModel:
-    """Linearise the reduced plant in the valve's regulating regime (module docstring)."""
+#: The pressure error at which the derived model takes the valve's secant flow gain, Pa.
+E_TYP_PA = 0.3e6
+
+
+def design_model(car: PlantParams | None = None, e_typ_Pa: float = E_TYP_PA, *,
+                 flow_gain_m3_s_Pa: float | None = None,
+                 regulation_time_constant_s: float | None = None,
+                 damper_resistance_Pa_s_m3: float | None = None,
+                 set_pressure_slope_Pa_A: float | None = None,
+                 gas_stiffness_Pa_m3: float | None = None,
+                 coil_time_constant_s: float | None = None) -> DesignModel:  # fmt: skip
+    """Linearise the reduced plant in the valve's regulating regime (module docstring).
+
+    The keyword-only parameters replace the derived ``K_q``, ``tau_s``, ``R_d``, ``G``, ``K_g`` and ``tau_c``
+    (each > 0 if given): a model identified from the nonlinear plant's describing
+    functions (:mod:`controllers.design_validation`).
+    """
     prm = car if car is not None else PlantParams()
     vp = pack_plant_params(prm)[0]
     rv = ReducedValveParams.from_full(prm)
@@ -144,6 +159,21 @@ def design_model(car: PlantParams | None = None, e_typ_Pa: float = 0.3e6) -> Des
     g = rv.set_pressure_slope_Pa_A(i0)
     tau_c = rv.coil_time_constant_s
     tau_s = rv.regulation_time_constant_s(e_typ_Pa, i0, vp)
+    given = {"flow_gain_m3_s_Pa": flow_gain_m3_s_Pa,
+             "regulation_time_constant_s": regulation_time_constant_s,
+             "damper_resistance_Pa_s_m3": damper_resistance_Pa_s_m3,
+             "set_pressure_slope_Pa_A": set_pressure_slope_Pa_A,
+             "gas_stiffness_Pa_m3": gas_stiffness_Pa_m3,
+             "coil_time_constant_s": coil_time_constant_s}  # fmt: skip
+    for name, val in given.items():
+        if val is not None and not (np.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be finite and > 0, got {val!r}")
+    k_q = k_q if flow_gain_m3_s_Pa is None else float(flow_gain_m3_s_Pa)
+    tau_s = tau_s if regulation_time_constant_s is None else float(regulation_time_constant_s)
+    r_d = r_d if damper_resistance_Pa_s_m3 is None else float(damper_resistance_Pa_s_m3)
+    g = g if set_pressure_slope_Pa_A is None else float(set_pressure_slope_Pa_A)
+    k_g = k_g if gas_stiffness_Pa_m3 is None else float(gas_stiffness_Pa_m3)
+    tau_c = tau_c if coil_time_constant_s is None else float(coil_time_constant_s)
     # dP as a row over the states [dI, e, dVg, s, vb, d, vw]; v_rel = vb - vw
     dp = np.array([0.0, r_d * k_q, -k_g, 0.0, -r_d * a, 0.0, r_d * a])
     A = np.zeros((7, 7))
@@ -174,9 +204,34 @@ def force_design_model(car: PlantParams | None, lag_s: float) -> DesignModel:
     return _with_quarter_car(prm, A, B, f_up, dp, 0.0, FORCE_STATES)
 
 
-def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: float) -> DesignModel:
-    """The design model of ``actuator`` in ``car``: by its command (current or force)."""
+#: The regulating model's constants identified on the default car
+#: (``controllers.design_validation.identify()``; ``tests/test_design_validation.py``
+#: re-identifies them).
+IDENTIFIED_DEFAULT_CAR = {
+    "flow_gain_m3_s_Pa": 2.02e-10, "regulation_time_constant_s": 0.03329,
+    "damper_resistance_Pa_s_m3": 3.998e9, "gas_stiffness_Pa_m3": 4.545e10,
+    "set_pressure_slope_Pa_A": 1.659e7, "coil_time_constant_s": 0.1009,
+}  # fmt: skip
+
+
+def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: float,
+                     regulation: str = "derived") -> DesignModel:  # fmt: skip
+    """The design model of ``actuator`` in ``car``: by its command (current or force).
+
+    ``regulation`` (valve actuators): ``"derived"``, the reduced valve's secant at
+    :data:`E_TYP_PA` (module docstring), or ``"identified"``, its constants fitted to the
+    full-valve car's describing functions (:func:`controllers.design_validation.identify`;
+    stored for the default car, identified on first use for another, about 20 s).
+    """
+    if regulation not in ("derived", "identified"):
+        raise ValueError(f"regulation must be 'derived' or 'identified', got {regulation!r}")
     if actuator.command(car).name == "current":
-        return design_model(car)
+        if regulation == "derived":
+            return design_model(car)
+        if car == PlantParams():
+            return design_model(car, **IDENTIFIED_DEFAULT_CAR)
+        from .design_validation import identify
+
+        return design_model(car, **identify(car))
     lag = getattr(actuator, "time_constant_s", 0.0)
     return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)

@@ -1,4 +1,4 @@
-"""The design model against the nonlinear plant: sine runs large enough to open the valve's lands.
+"""The design model against the nonlinear plant, and identified from it: sines that open the lands.
 
 A model-based controller is only as good as the plant it was designed on. Here
 the full-valve car (:class:`~suspension.simulator.BatchSimulator`, one car per
@@ -9,19 +9,36 @@ its static value (a level road). Each output's first harmonic over the input's
 detrend: a pressure valve holds no ride height, so the car creeps) is the
 describing function of the plant at that amplitude; :func:`linear_gains` is the
 same gain of a :class:`~controllers.design_model.DesignModel`.
+
+:func:`identify` fits the regulating design model's six physical constants (valve
+flow gain ``K_q``, regulation lag ``tau_s``, damper resistance ``R_d``, gas
+stiffness ``K_g``, set-pressure slope ``G``, coil lag ``tau_c``) to the describing
+functions at the stated amplitudes (:data:`IDENTIFICATION`: 5 mm road sines, and
+current sines that give the coil 60 mA at every frequency, both large enough to
+open the lands), by least squares on the log gain and half the phase (rad) of the
+body acceleration and the strut pressure, 0.5-10 Hz.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from suspension.simulator import BatchSimulator
 from suspension.vehicle.frequency_response import tone_amplitude
 from suspension.vehicle.plant import PlantParams, Y
 
-from .design_model import DesignModel
+from .design_model import DesignModel, design_model
+
+#: The identification's sines: frequencies (Hz), road amplitude (m), coil-current amplitude (A).
+IDENTIFICATION = {"frequencies_Hz": (0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6, 8.0, 10.0),
+                  "road_m": 0.005, "coil_A": 0.06}  # fmt: skip
+#: The constants identified, by design_model's keyword, with the derived value they start at.
+IDENTIFIED = ("flow_gain_m3_s_Pa", "regulation_time_constant_s", "damper_resistance_Pa_s_m3",
+              "gas_stiffness_Pa_m3", "set_pressure_slope_Pa_A", "coil_time_constant_s")  # fmt: skip
 
 #: Outputs compared, by the design model's measured-output row and the plant's slot.
 OUTPUTS = {"body_accel": (0, Y.BODY_ACCEL), "travel": (1, Y.TRAVEL),
@@ -42,8 +59,9 @@ def sine_gains(
     input_name : {"road", "command"}
         The input driven: the road elevation (amplitude in m) or the command (the coil current)
         about its static value (amplitude in A).
-    amplitude : float
-        The sine's amplitude (> 0), in the input's unit.
+    amplitude : float or array_like
+        The sine's amplitude (> 0), in the input's unit: one for all frequencies or
+        one per frequency (:func:`coil_amplitude` holds the coil current's).
     control_period_s : float
         How often the command and the outputs are sampled, s.
 
@@ -58,18 +76,20 @@ def sine_gains(
         raise ValueError(f"input_name must be 'road' or 'command', got {input_name!r}")
     if not (np.all(np.isfinite(f)) and np.all(f > 0) and np.all(f < 0.2 / control_period_s)):
         raise ValueError(f"frequency_Hz must lie in (0, {0.2 / control_period_s:g}) Hz, got {f}")
-    if not (math.isfinite(amplitude) and amplitude > 0):
+    amp = np.broadcast_to(np.asarray(amplitude, dtype=float), f.shape).copy()
+    if not (np.all(np.isfinite(amp)) and np.all(amp > 0)):
         raise ValueError(f"amplitude must be finite and > 0, got {amplitude!r}")
     sim = BatchSimulator(actuator, f.size, car=car, control_period_s=control_period_s)
     i0 = sim.rest_command
     lo, hi = sim.command.low, sim.command.high
-    if input_name == "command" and not lo <= i0 - amplitude < i0 + amplitude <= hi:
+    if input_name == "command" and not (lo <= i0 - amp.max() and i0 + amp.max() <= hi):
         raise ValueError(f"amplitude must keep the command within [{lo:g}, {hi:g}] "
                          f"{sim.command.unit} about its rest {i0:.3f}, got "
                          f"{amplitude}")  # fmt: skip
     t_end = settle_s + measure_periods / f.min()
     n = math.ceil(t_end / control_period_s)
     w = 2 * np.pi * f[:, None]
+    a_col = amp[:, None]
     outs = np.empty((n, f.size, len(OUTPUTS)))
     slots = [slot for _, slot in OUTPUTS.values()]
     zero = np.zeros((f.size, sim.n_road_samples))
@@ -78,15 +98,15 @@ def sine_gains(
         t0 = sim.t[0]
         if input_name == "road":
             ts = sim.road_sample_times()
-            z, dz = amplitude * np.sin(w * ts), amplitude * w * np.cos(w * ts)
+            z, dz = a_col * np.sin(w * ts), a_col * w * np.cos(w * ts)
             cmd = np.full(f.size, i0)
         else:
             z, dz = zero, zero
-            cmd = i0 + amplitude * np.sin(w[:, 0] * (t0 + 0.5 * control_period_s))
+            cmd = i0 + amp * np.sin(w[:, 0] * (t0 + 0.5 * control_period_s))
         sim.advance(cmd, z, dz)
-        u[k] = amplitude * np.sin(w[:, 0] * sim.t) if input_name == "road" else cmd - i0
-        zr = amplitude * np.sin(w[:, 0] * sim.t) if input_name == "road" else np.zeros(f.size)
-        dzr = amplitude * w[:, 0] * np.cos(w[:, 0] * sim.t) if input_name == "road" else zr
+        u[k] = amp * np.sin(w[:, 0] * sim.t) if input_name == "road" else cmd - i0
+        zr = amp * np.sin(w[:, 0] * sim.t) if input_name == "road" else np.zeros(f.size)
+        dzr = amp * w[:, 0] * np.cos(w[:, 0] * sim.t) if input_name == "road" else zr
         outs[k] = sim.outputs(cmd, zr, dzr)[:, slots]
     if np.any(sim.failed()):
         raise RuntimeError(f"a sine run left the physical range: {sim.failures()}")
@@ -99,6 +119,18 @@ def sine_gains(
         for c, name in enumerate(OUTPUTS):
             gains[name][j] = tone_amplitude(tt, _detrend(tt, outs[keep, j, c]), fj) / ref
     return gains
+
+
+def coil_amplitude(frequency_Hz, coil_current_A: float, car: PlantParams | None = None):
+    """Command amplitudes (A) that give the coil current the amplitude ``coil_current_A``
+    at each frequency through the coil's first-order lag (the design model's)."""
+    from suspension.reduced.valve import ReducedValveParams
+
+    tau = ReducedValveParams.from_full(
+        car if car is not None else PlantParams()
+    ).coil_time_constant_s
+    f = np.atleast_1d(np.asarray(frequency_Hz, dtype=float))
+    return coil_current_A * np.abs(1.0 + 2j * np.pi * f * tau)
 
 
 def _detrend(t: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -121,3 +153,57 @@ def linear_gains(model: DesignModel, frequency_Hz, input_name: str) -> dict[str,
         for name, (row, _) in OUTPUTS.items():
             gains[name][j] = model.C[row] @ x
     return gains
+
+
+def identification_gains(car: PlantParams | None = None) -> dict[str, dict[str, np.ndarray]]:
+    """The full-valve car's describing functions at :data:`IDENTIFICATION`'s sines."""
+    f = np.array(IDENTIFICATION["frequencies_Hz"])
+    return {"road": sine_gains(f, "road", IDENTIFICATION["road_m"], car=car),
+            "command": sine_gains(f, "command", coil_amplitude(f, IDENTIFICATION["coil_A"], car),
+                                  car=car)}  # fmt: skip
+
+
+def fit(gains: dict, car: PlantParams | None = None) -> dict[str, float]:
+    """The :data:`IDENTIFIED` constants whose design model best matches ``gains`` (module doc)."""
+    f = np.array(IDENTIFICATION["frequencies_Hz"])
+    start = derived_constants(car)
+
+    def model(x: np.ndarray) -> DesignModel:
+        return design_model(car, **{k: start[k] * math.exp(v) for k, v in zip(IDENTIFIED, x)})
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        m, r = model(x), []
+        for inp, g in gains.items():
+            lin = linear_gains(m, f, inp)
+            for k in ("body_accel", "pressure_dev"):
+                r += [np.log(np.abs(g[k]) / np.abs(lin[k])), 0.5 * np.angle(g[k] / lin[k])]
+        return np.concatenate(r)
+
+    sol = least_squares(residual, np.zeros(len(IDENTIFIED)))
+    return {k: float(f"{start[k] * math.exp(v):.4g}") for k, v in zip(IDENTIFIED, sol.x)}
+
+
+def derived_constants(car: PlantParams | None = None) -> dict[str, float]:
+    """The :data:`IDENTIFIED` constants as the derived design model has them."""
+    from suspension.reduced.valve import ReducedValveParams
+    from suspension.vehicle.plant import pack_plant_params
+
+    from .design_model import E_TYP_PA, strut_small_signal
+
+    prm = car if car is not None else PlantParams()
+    rv = ReducedValveParams.from_full(prm)
+    vp = pack_plant_params(prm)[0]
+    i0 = float(rv.current_for_pressure_A(prm.static_pressure_Pa))
+    k_g, r_d = strut_small_signal(prm)
+    return {"flow_gain_m3_s_Pa": rv.flow_m3_s(E_TYP_PA, i0, vp) / E_TYP_PA,
+            "regulation_time_constant_s": rv.regulation_time_constant_s(E_TYP_PA, i0, vp),
+            "damper_resistance_Pa_s_m3": r_d, "gas_stiffness_Pa_m3": k_g,
+            "set_pressure_slope_Pa_A": rv.set_pressure_slope_Pa_A(i0),
+            "coil_time_constant_s": rv.coil_time_constant_s}  # fmt: skip
+
+
+@functools.lru_cache(maxsize=8)
+def identify(car: PlantParams | None = None) -> dict[str, float]:
+    """:func:`fit` to :func:`identification_gains`: the identified constants of ``car``
+    (about 10 s; cached per car)."""
+    return fit(identification_gains(car), car)

@@ -21,6 +21,7 @@ from .base import Controller, Sensors
 from .design_model import design_model_for
 from .estimation import SENSOR_SIGMA, checked_sensor_sigma, road_velocity_intensity
 from .h2 import ScoreWeights, ShapedDesign
+from .lqg import DESIGN_REGULATION
 
 HINF_TRAVEL_REF_M = 0.17
 HINF_TYRE_REF_N = 2.0e3
@@ -60,7 +61,7 @@ class HInfinity(Controller):
         rated = self.car.valve.solenoid.rated_current_A
         command_ref = current_ref_A / rated * (self.command.high - self.command.low)
         weights = ScoreWeights(travel_ref_m, tyre_ref_N, command_ref, height_ref_m_s)
-        self.model = design_model_for(self.actuator, self.car, self.dt)
+        self.model = design_model_for(self.actuator, self.car, self.dt, DESIGN_REGULATION)
         d = ShapedDesign(self.model, weights, self.dt)
         self.design = d
         a, b, g, cz = d.continuous

@@ -39,6 +39,9 @@ PREVIEW_TRAVEL_REF_M = 1.0
 PREVIEW_CURRENT_REF_A = 0.26
 PREVIEW_HEIGHT_REF_M_S = 0.012
 PREVIEW_BAND_2_6_WEIGHT = 1.0
+#: The design model's regulation (design_model_for): the constants identified from the
+#: full-valve car's describing functions ride better than the derived secant (README)
+DESIGN_REGULATION = "identified"
 #: The preview controller's default horizon, s, and its samples (one per 10 ms).
 PREVIEW_HORIZON_S = 0.5
 PREVIEW_POINTS = 50
@@ -62,7 +65,7 @@ class LQG(Controller):
         command_ref = current_ref_A / rated * (self.command.high - self.command.low)
         self.weights = ScoreWeights(travel_ref_m, tyre_ref_N, command_ref, height_ref_m_s,
                                     band_2_6_weight)  # fmt: skip
-        self.model = design_model_for(self.actuator, self.car, self.dt)
+        self.model = design_model_for(self.actuator, self.car, self.dt, DESIGN_REGULATION)
         self.design = ShapedDesign(self.model, self.weights, self.dt, preview_steps)
         self.estimator = KalmanEstimator(self.model, self.dt, design_road, sensor_sigma)
         d = self.design

@@ -144,9 +144,9 @@ def design_model(car: PlantParams | None = None, e_typ_Pa: float = E_TYP_PA, *,
                  coil_time_constant_s: float | None = None) -> DesignModel:  # fmt: skip
     """Linearise the reduced plant in the valve's regulating regime (module docstring).
 
-    The keyword-only parameters replace the derived ``K_q``, ``tau_s``, ``R_d``, ``G``, ``K_g`` and ``tau_c``
-    (each > 0 if given): a model identified from the nonlinear plant's describing
-    functions (:mod:`controllers.design_validation`).
+    The keyword-only parameters replace the derived ``K_q``, ``tau_s``, ``R_d``, ``G``,
+    ``K_g`` and ``tau_c`` (each > 0 if given): a model identified from the nonlinear
+    plant's describing functions (:mod:`controllers.design_validation`).
     """
     prm = car if car is not None else PlantParams()
     vp = pack_plant_params(prm)[0]

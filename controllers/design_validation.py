@@ -169,7 +169,8 @@ def fit(gains: dict, car: PlantParams | None = None) -> dict[str, float]:
     start = derived_constants(car)
 
     def model(x: np.ndarray) -> DesignModel:
-        return design_model(car, **{k: start[k] * math.exp(v) for k, v in zip(IDENTIFIED, x)})
+        kw = {k: start[k] * math.exp(v) for k, v in zip(IDENTIFIED, x, strict=True)}
+        return design_model(car, **kw)
 
     def residual(x: np.ndarray) -> np.ndarray:
         m, r = model(x), []
@@ -180,7 +181,8 @@ def fit(gains: dict, car: PlantParams | None = None) -> dict[str, float]:
         return np.concatenate(r)
 
     sol = least_squares(residual, np.zeros(len(IDENTIFIED)))
-    return {k: float(f"{start[k] * math.exp(v):.4g}") for k, v in zip(IDENTIFIED, sol.x)}
+    return {k: float(f"{start[k] * math.exp(v):.4g}")
+            for k, v in zip(IDENTIFIED, sol.x, strict=True)}  # fmt: skip
 
 
 def derived_constants(car: PlantParams | None = None) -> dict[str, float]:

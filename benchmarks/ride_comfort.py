@@ -284,8 +284,16 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             if best and seen:  # it read the road ahead: name the best of those that did not
                 blind = [n for n in names if not rr.preview_of_runs(ra, n, sc.name)]
                 b2, why2 = rr.best_controller(ra, blind, sc.name)
+                pts = max(
+                    (
+                        r.get("preview_points", 0)
+                        for r in ra
+                        if r["controller"] == best and r["scenario"] == sc.name
+                    ),
+                    default=0,
+                )
                 verdict = verdict[:-1] + (
-                    f", with {seen:g} s of road preview; without preview: "
+                    f", with {seen:g} s of road preview ({pts} samples); without preview: "
                     + (f"**{b2}** ({why2})." if b2 else f"none ({why2}).")
                 )
             head = f"{a}: {sc.name}: {sc.description} ({len(sc.seeds)} seed(s))"
@@ -525,10 +533,11 @@ def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
     from controllers.design_model import design_model_for
     from controllers.estimation import road_velocity_intensity
     from controllers.h2 import FRONT_WEIGHTS, h2_front
+    from controllers.lqg import DESIGN_REGULATION
     from envs.config import EnvConfig
 
     dt = EnvConfig().control_period_s
-    model = design_model_for(make_actuator(actuator), car, dt)
+    model = design_model_for(make_actuator(actuator), car, dt, DESIGN_REGULATION)
     out = {}
     for sc in suite:
         classes, speeds = sc.env.get("road_classes", ()), sc.env.get("speed_range_m_s", ())

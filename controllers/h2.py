@@ -189,7 +189,7 @@ class ShapedDesign:
             raise RuntimeError("the design's closed loop is unstable")
         bands = bands or {"0-2Hz": (0.0, 2.0), "2-6Hz": (2.0, 6.0), "6-20Hz": (6.0, 20.0)}
         var_w = q / self.dt  # a period's mean road velocity, white
-        sigma = linalg.solve_discrete_lyapunov(acl, self.noise @ self.noise.T * var_w)
+        sigma = _dlyap(acl, self.noise @ self.noise.T * var_w)
         out = {}
         c_a = self._out[0]
         f_all = np.linspace(0.0, 0.5 / self.dt, 2001)[1:]
@@ -212,14 +212,26 @@ class ShapedDesign:
         full-state closed loop on a road of intensity ``q`` (m^2/s): the states' natural
         scales."""
         var_w = _positive("road_intensity_m2_s", road_intensity_m2_s) / self.dt
-        sigma = linalg.solve_discrete_lyapunov(self.closed_loop,
-                                               self.noise @ self.noise.T * var_w)  # fmt: skip
+        sigma = _dlyap(self.closed_loop, self.noise @ self.noise.T * var_w)
         return np.sqrt(np.diag(sigma)[: self.n_aug])
 
     def _response(self, acl: np.ndarray, c: np.ndarray, f_Hz: np.ndarray) -> np.ndarray:
         eye = np.eye(acl.shape[0])
         zs = np.exp(2j * np.pi * f_Hz * self.dt)
         return np.array([c @ np.linalg.solve(z * eye - acl, self.noise[:, 0]) for z in zs])
+
+
+def _dlyap(a: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``X = A X A' + Q``, solved in a balanced basis (the states span Pa to m^3).
+
+    Small systems are solved directly; the bilinear method, which loses precision
+    with near-cancelling eigenvalues, only for large ones (a long preview).
+    """
+    b, (t, _) = linalg.matrix_balance(a, permute=False, separate=True)
+    qb = q / t[:, None] / t[None, :]
+    method = "direct" if a.shape[0] <= 40 else "bilinear"
+    xb = linalg.solve_discrete_lyapunov(b, qb, method=method)
+    return xb * t[:, None] * t[None, :]
 
 
 #: The report's front: the command cheap (its reference the rated current of the default

@@ -21,11 +21,16 @@ from .base import Controller, Sensors
 from .design_model import design_model_for
 from .estimation import SENSOR_SIGMA, checked_sensor_sigma, road_velocity_intensity
 from .h2 import ScoreWeights, ShapedDesign
-from .lqg import DESIGN_REGULATION
 
-HINF_TRAVEL_REF_M = 0.17
+#: The design model's regulation (design_model_for). On the identified constants every
+#: H-infinity design the tuning tried let the travel grow past the margin or ended runs
+#: early (its worst-case design trusts the slow identified regulation lag); on the
+#: derived secant it stays within the margin.
+DESIGN_REGULATION = "derived"
+
+HINF_TRAVEL_REF_M = 0.101
 HINF_TYRE_REF_N = 2.0e3
-HINF_CURRENT_REF_A = 0.0841
+HINF_CURRENT_REF_A = 0.119
 HINF_HEIGHT_REF_M_S = 0.0707
 #: noise of the computed filter states and travel integral, in their units
 COMPUTED_SIGMA = 1e-3
@@ -91,7 +96,11 @@ class HInfinity(Controller):
         d21 = np.hstack([np.zeros((ny, 1)), np.diag(noise), np.zeros((ny, na))])
         plant = control.ss(a, np.hstack([b1, b]), np.vstack([c1, cy]),
                            np.block([[d11, d12], [d21, np.zeros((ny, 1))]]))  # fmt: skip
-        k, _, gamma, _ = control.hinfsyn(plant, ny, 1)
+        try:
+            k, _, gamma, _ = control.hinfsyn(plant, ny, 1)
+        except ArithmeticError as e:  # SLICOT's rank and Riccati tests
+            raise ValueError(f"hinf: no H-infinity controller for {weights} (SLICOT: "
+                             f"{' '.join(str(e).split())[:200]})") from e  # fmt: skip
         self.gamma = float(gamma)
         kd = control.c2d(k, self.dt, method="tustin")
         self._A, self._B = np.asarray(kd.A), np.asarray(kd.B)

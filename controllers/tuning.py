@@ -78,7 +78,28 @@ def _admissible_excess(m: dict, passive: dict) -> float:
 
 
 def objectives(controllers: list, key: str = "ride_index") -> list[float]:
-    """The penalised criterion of each controller on the tuning roads (module docstring)."""
+    """The penalised criterion of each controller on the tuning roads (module docstring).
+
+    A ``None`` in ``controllers`` (a design that does not exist at its parameters:
+    :func:`_build`) scores ``inf``.
+    """
+
+    if all(c is None for c in controllers):
+        return [math.inf] * len(controllers)
+    built = [c for c in controllers if c is not None]
+    vals = iter(_objectives(built, key))
+    return [math.inf if c is None else next(vals) for c in controllers]
+
+
+def _build(make: Callable[..., object], params: dict):
+    """``make(**params)``, or None if the design does not exist there (ValueError)."""
+    try:
+        return make(**params)
+    except ValueError:
+        return None
+
+
+def _objectives(controllers: list, key: str) -> list[float]:
     from .classical import Passive
 
     env = dict(TUNING_ENV)
@@ -123,7 +144,7 @@ def converge(make: Callable[..., object], start: dict[str, float], key: str = "r
     """
     limits = limits or {}
     p = {k: float(v) for k, v in start.items()}
-    best = objectives([make(**p)], key)[0]
+    best = objectives([_build(make, p)], key)[0]
     n_eval = 1
     f = factor
     for _ in range(max_rounds):
@@ -135,7 +156,7 @@ def converge(make: Callable[..., object], start: dict[str, float], key: str = "r
                                for k in (-2, -1, 1, 2)} - {p[name]})  # fmt: skip
                 if not grid:
                     break
-                vals = objectives([make(**(p | {name: g})) for g in grid], key)
+                vals = objectives([_build(make, p | {name: g}) for g in grid], key)
                 n_eval += len(grid)
                 j = int(np.argmin(vals))
                 if not vals[j] < best - 1e-6:

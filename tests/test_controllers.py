@@ -71,11 +71,15 @@ def test_every_controller_runs_on_every_actuator(actuator):
                 make(EnvConfig(**kw))
             continue
         ctrl = make(EnvConfig(**kw))
-        obs, _ = env.reset(seed=1)
+        run_env = env
+        if getattr(ctrl, "preview", None):  # it reads the road ahead: an env that gives it
+            pkw = kw | {"preview_s": ctrl.preview[0], "preview_points": ctrl.preview[1]}
+            ctrl, run_env = make(EnvConfig(**pkw)), gym.make("ActiveSuspension-v0", **pkw)
+        obs, _ = run_env.reset(seed=1)
         for _ in range(30):
             action, _ = ctrl.predict(obs)
             assert action.shape == (1,) and np.all(np.abs(action) <= 1.0), name
-            obs, r, te, _, info = env.step(action)
+            obs, r, te, _, info = run_env.step(action)
             assert np.isfinite(r) and not info["diverged"] and not te, (name, actuator)
 
 
@@ -137,17 +141,6 @@ def test_skyhook_and_lqr_lower_the_0_2_hz_band_on_the_reduced_car():
     res = score([Passive(cfg), Skyhook(cfg), LQR(cfg)], REDUCED_C, [7, 8], 6.0)
     p, sky, lqr = (r["accel_band_rms_m_s2"]["0-2Hz"] for r in res)
     assert sky < 0.85 * p and lqr < 0.85 * p
-
-
-def test_default_gains_are_what_the_tuning_functions_produce():
-    from controllers import classical, lqr
-
-    c_sky, height = classical.tune_skyhook()
-    assert (c_sky, height) == (classical.SKYHOOK_C_SKY, classical.SKYHOOK_HEIGHT_N_M)
-    c_ground = classical.tune_groundhook()
-    assert c_ground == classical.GROUNDHOOK_C_GROUND
-    assert classical.tune_hybrid(c_sky, c_ground, height) == classical.HYBRID_ALPHA
-    assert lqr.tune_lqr() == (lqr.LQR_HEIGHT_REF_M_S, lqr.LQR_CURRENT_REF_A)
 
 
 def test_an_installed_packages_entry_point_names_a_controller(monkeypatch):

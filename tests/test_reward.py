@@ -72,7 +72,10 @@ def test_the_reward_ranks_the_controllers_as_the_ride_index_does():
     view (at 0.5 each it was 0.7), so it pins that choice on these roads; the independent
     part is the ride term itself, built from the score's definition, not fitted to it.
     """
-    names = list(CONTROLLERS)
+    # the controllers on the valve car that read only its sensors (sealed is another plant,
+    # preview reads another observation)
+    names = [n for n, c in CONTROLLERS.items()
+             if not getattr(c, "runs_on_actuator", None) and n != "preview"]  # fmt: skip
     ret = {n: [] for n in names}
     ride = {n: [] for n in names}
     for cls, speed, seeds in (("C", 20.0, [1, 2, 3]), ("B", 30.0, [1, 2])):

@@ -254,3 +254,10 @@ def h2_front(model: DesignModel, dt: float, road_intensity_m2_s: float,
                          preview_steps)  # fmt: skip
         out.append(d.predicted(road_intensity_m2_s) | {"travel_ref_m": float(s_ref)})
     return out
+
+
+def front_at(points, travel_m: float) -> float:
+    """The ride index of a front (``(RMS travel, ride index)`` points) at ``travel_m``:
+    linear between its points, flat past its ends (the front falls with travel)."""
+    x, y = zip(*sorted(points), strict=True)
+    return float(np.interp(travel_m, x, y))

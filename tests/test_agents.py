@@ -85,6 +85,23 @@ def test_the_ppo_agents_beat_passive_and_lqr_within_the_constraints(name, measur
         assert _mean(measured, sc, name, "handling_index") <= 1.1 * passive["handling_index"], sc
 
 
+@pytest.mark.parametrize("name", sorted(AGENTS))
+def test_every_agent_is_on_or_above_the_design_models_h2_front(name, measured):
+    """The best a linear full-state controller reaches on the design model (with 0.5 s of
+    preview for an agent that reads the road ahead): measured 1.16-2.7x of it."""
+    from benchmarks.ride_comfort import h2_fronts
+    from controllers.h2 import front_at
+    from suspension.vehicle.plant import PlantParams
+
+    quick = [sc for sc in suites()["quick"] if sc.name in SCENARIOS]
+    fronts = h2_fronts(quick, "full_valve", PlantParams())
+    for sc in SCENARIOS:
+        plain, ahead = fronts[sc].values()
+        front = ahead if "preview" in name else plain
+        travel = _mean(measured, sc, name, "travel_rms_m")
+        assert _mean(measured, sc, name, "ride_index") >= front_at(front, travel), sc
+
+
 def test_the_best_agent_without_preview_is_at_most_0_9_of_passive(measured):
     plain = [n for n in AGENTS if "preview" not in n]
     for sc in SCENARIOS:

@@ -14,8 +14,6 @@ import numpy as np
 import pytest
 
 from controllers.evaluation import run
-from controllers.registry import build
-from envs.config import EnvConfig
 from suspension.vehicle.frequency_response import tone_amplitude
 from suspension.vehicle.plant import PlantParams
 
@@ -26,14 +24,19 @@ SPEED_M_S = 10.0
 ENV = {"actuator": "full_valve", "road": "sinusoid", "control_period_s": 0.002,
        "road_kwargs": {"amplitude_m": AMPLITUDE_M, "wavelength_m": SPEED_M_S / F_T_HZ,
                        "speed_m_s": SPEED_M_S}}  # fmt: skip
-NAMES = ["passive", "skyhook", "groundhook", "hybrid", "lqr", "lqg", "hinf"]
+NAMES = ["passive", "skyhook", "groundhook", "hybrid", "lqr", "lqg", "hinf", "preview"]
 
 
 @pytest.fixture(scope="module")
 def gains():
-    config = EnvConfig.from_kwargs(**ENV, episode_s=4.0)
-    ctrls = [build(n, config)[1] for n in NAMES]
-    tr = run(ctrls, ENV, [0], 4.0)
+    from benchmarks.ride_comfort import Scenario, controllers_for
+    from controllers.evaluation import merge
+    from controllers.registry import resolve
+
+    sc = Scenario("invariant", {k: v for k, v in ENV.items() if k != "actuator"}, (0,), 4.0)
+    ctrls, groups = controllers_for(sc, [resolve(n)[1] for n in NAMES], NAMES,
+                                    ["full_valve"] * len(NAMES), PlantParams())  # fmt: skip
+    tr = merge([(ix, run([ctrls[i] for i in ix], kw, [0], 4.0)) for kw, ix in groups], 1)
     keep = tr.time_s >= 2.0
     out = {}
     for c, name in enumerate(NAMES):

@@ -306,10 +306,11 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             name = f"{a}_tradeoff" if several else "tradeoff"
             (out / f"{name}.png").write_bytes(base64.b64decode(fa["tradeoff"]))
             md += [f"### {a}: trade-off, ride index against RMS travel", "",
-                   f"![trade-off]({name}.png)", ""]  # fmt: skip
+                   f"![trade-off]({name}.png)", "", rr.FRONT_NOTE, ""]  # fmt: skip
             html.append(
                 f"<h3>{a}: trade-off, ride index against RMS travel (bars: spread "
                 f"over seeds)</h3><img src='data:image/png;base64,{fa['tradeoff']}'>"
+                f"<p class='note'>{rr.FRONT_NOTE}</p>"
             )
     # --- definitions
     md += ["## Definitions", "", "Baselines: " + rr.BASELINES, "", "Columns:", ""]
@@ -427,9 +428,10 @@ def main(argv: list[str] | None = None) -> Path:
         "--controllers",
         nargs="+",
         default=None,
-        help="controllers to compare: built-in names (passive, skyhook, groundhook, hybrid, lqr: "
-        "the default), installed packages' entry points (group suspension_testbed.controllers) "
-        "or module:Class for your own (controllers.registry)",
+        help="controllers to compare (default: every named one): built-in names (sealed, "
+        "passive, skyhook, groundhook, hybrid, lqr, lqg, hinf, preview), the shipped agents "
+        "(ppo, ppo_preview, sac), installed packages' entry points (group "
+        "suspension_testbed.controllers) or module:Class for your own (controllers.registry)",
     )
     ap.add_argument("--scenarios", nargs="+", default=None,
                     help="a subset of the suite's scenarios (default: all)")  # fmt: skip

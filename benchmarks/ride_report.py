@@ -35,6 +35,15 @@ BASELINES = (
     "force_lag), passive is the sealed strut (ports blocked: gas spring and damping orifice) "
     "with the same height hold and otherwise zero force."
 )
+FRONT_NOTE = (
+    "Lines: the H2 front of the design model (controllers/h2.py), the lowest ride index a "
+    "linear controller with the full state reaches on it at each RMS travel, its current "
+    "weighted at the valve's 0.8 A range (solid: no preview; dashed: 0.5 s of road "
+    "preview). It is a bound on the linear design model, identified from the full valve's "
+    "describing functions (within 10 % of the road path from 1.4 to 10 Hz, not below: "
+    "README), not a proof about the nonlinear car; every point measured so far lies on or "
+    "above it (1.09-2.7x)."
+)
 COLUMNS = (
     ("ride index", "-", "body-acceleration RMS in 0-2 Hz and 2-6 Hz, each over its reference "
      f"(passive on ISO 8608 class C at 20 m/s: {REFERENCE_BAND_RMS_M_S2['0-2Hz']} and "

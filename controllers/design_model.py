@@ -14,6 +14,15 @@ reduced spool linearised at that position:
 :meth:`~suspension.reduced.valve.ReducedValveParams.regulation_time_constant_s`,
 about 1 ms).
 
+That *derived* model misses the full-valve car's describing functions by up to 81 %
+(``python -m benchmarks.design_validation``): the overlap keeps the lands shut for part
+of every cycle, so the real strut is stiffer and its regulation slower. The
+*identified* model (:data:`IDENTIFIED_DEFAULT_CAR`, ``regulation="identified"`` in
+:func:`design_model_for`) has the same structure with its six constants fitted to
+those describing functions (:func:`controllers.design_validation.identify`); LQG and
+preview design on it, LQR and H-infinity on the derived one (README, "Classical
+control at its best").
+
 States, in the road's frame so that the road velocity ``w`` is the only
 disturbance (for ISO 8608 roads it is white, ``Gd(n) ~ n^-2``):
 

@@ -8,8 +8,9 @@ episode_start=None, deterministic=True) -> (action, state)`` and, optionally,
 
 Ways to name one (:func:`resolve`):
 
-- a built-in name (:data:`controllers.CONTROLLERS`: passive, skyhook, groundhook,
-  hybrid, lqr), or a shipped agent's (:mod:`controllers.agents`: ppo, sac, ...);
+- a built-in name (:data:`controllers.CONTROLLERS`: sealed, passive, skyhook,
+  groundhook, hybrid, lqr, lqg, hinf, preview), or a shipped agent's
+  (:mod:`controllers.agents`: ppo, sac, ...);
 - an entry point of an installed package in the group
   ``suspension_testbed.controllers`` (``[project.entry-points."suspension_testbed.controllers"]
   my_ctrl = "my_pkg.my_module:MyController"`` in its pyproject.toml);

@@ -76,6 +76,13 @@ class Controller(ABC):
         #: the env's rest command of this car (what a delta action is an offset from)
         self.rest_command = float(self.actuator.rest(self.car)[1])
 
+    def command_for_current_share(self, current_A: float) -> float:
+        """``current_A`` as the same share of this actuator's command range as it is of the
+        valve's rated current (the command unit: A on a valve, N on a force actuator); a
+        weight stated in current means the same on every actuator."""
+        rated = self.car.valve.solenoid.rated_current_A
+        return current_A / rated * (self.command.high - self.command.low)
+
     @abstractmethod
     def act(self, sensors: Sensors, episode_start: np.ndarray) -> np.ndarray:
         """Commands (the actuator's unit, shape (N,)) for a batch of sensor readings."""

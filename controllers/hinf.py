@@ -63,8 +63,7 @@ class HInfinity(Controller):
                                                           and current_ref_A > 0):  # fmt: skip
             raise ValueError(f"current_ref_A must be finite and > 0, got {current_ref_A!r}")
         sig = checked_sensor_sigma(sensor_sigma)
-        rated = self.car.valve.solenoid.rated_current_A
-        command_ref = current_ref_A / rated * (self.command.high - self.command.low)
+        command_ref = self.command_for_current_share(current_ref_A)
         weights = ScoreWeights(travel_ref_m, tyre_ref_N, command_ref, height_ref_m_s)
         self.model = design_model_for(self.actuator, self.car, self.dt, DESIGN_REGULATION)
         d = ShapedDesign(self.model, weights, self.dt)

@@ -61,8 +61,7 @@ class LQG(Controller):
         if isinstance(current_ref_A, (bool, str)) or not (np.isfinite(current_ref_A)
                                                           and current_ref_A > 0):  # fmt: skip
             raise ValueError(f"current_ref_A must be finite and > 0, got {current_ref_A!r}")
-        rated = self.car.valve.solenoid.rated_current_A
-        command_ref = current_ref_A / rated * (self.command.high - self.command.low)
+        command_ref = self.command_for_current_share(current_ref_A)
         self.weights = ScoreWeights(travel_ref_m, tyre_ref_N, command_ref, height_ref_m_s,
                                     band_2_6_weight)  # fmt: skip
         self.model = design_model_for(self.actuator, self.car, self.dt, DESIGN_REGULATION)

@@ -27,7 +27,12 @@ import numpy as np
 
 from .base import Controller, Sensors
 from .design_model import design_model_for
-from .estimation import KalmanEstimator, checked_sensor_sigma, road_velocity_intensity
+from .estimation import (
+    SENSOR_SIGMA,
+    KalmanEstimator,
+    checked_sensor_sigma,
+    road_velocity_intensity,
+)
 
 __all__ = ["LQR", "road_velocity_intensity"]
 
@@ -49,7 +54,7 @@ class LQR(Controller):
                  comfort_cutoff_Hz: float = LQR_COMFORT_CUTOFF_HZ,
                  height_ref_m_s: float = LQR_HEIGHT_REF_M_S,
                  design_road: tuple = ("C", 20.0),
-                 sensor_sigma: tuple = (0.05, 1e-3, 0.01, 2e4, 1e-3)) -> None:  # fmt: skip
+                 sensor_sigma: tuple = SENSOR_SIGMA) -> None:  # fmt: skip
         super().__init__(config)
         for name, val in (("travel_ref_m", travel_ref_m), ("tyre_ref_N", tyre_ref_N),
                           ("current_ref_A", current_ref_A),
@@ -79,9 +84,7 @@ class LQR(Controller):
         eye = np.eye(n + 2)
         cz = np.vstack([eye[n], np.append(m.C[1], [0.0, 0.0]), tyre, eye[n + 1]])
         w = np.diag([1.0, 1.0 / travel_ref_m**2, 1.0 / tyre_ref_N**2, 1.0 / height_ref_m_s**2])
-        # the command's weight: current_ref_A as a share of the valve's range, on any actuator
-        rated = self.car.valve.solenoid.rated_current_A
-        command_ref = current_ref_A / rated * (self.command.high - self.command.low)
+        command_ref = self.command_for_current_share(current_ref_A)
         r = np.array([[1.0 / command_ref**2]])
         k, _, self.closed_loop_poles = control.lqr(a_aug, b_aug, cz.T @ w @ cz, r, method="scipy")
         self.K, self.K_filter, self.K_height = k[:, :n], float(k[0, n]), float(k[0, n + 1])

@@ -264,14 +264,15 @@ def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | Non
     fig, axes = plt.subplots(
         1, len(rand), figsize=(4.4 * len(rand), 3.4), squeeze=False, layout="constrained"
     )
+    colours = plt.get_cmap("tab20" if len(names) > 10 else "tab10")
     for ax, sc in zip(axes[0], rand, strict=True):
-        for n in names:
+        for j, n in enumerate(names):
             s = stats(runs, n, sc.name)
             if not s["mean"]:
                 continue
             x, y = 1e3 * s["mean"]["travel_rms_m"], s["mean"]["ride_index"]
             ax.errorbar(x, y, xerr=1e3 * s["sd"]["travel_rms_m"], yerr=s["sd"]["ride_index"],
-                        fmt="x" if s["failed"] else "o", capsize=3,
+                        fmt="x" if s["failed"] else "o", capsize=3, color=colours(j % 20),
                         label=n + (" (failed runs)" if s["failed"] else ""))  # fmt: skip
             ax.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
         for label, pts in (fronts or {}).get(sc.name, {}).items():
@@ -282,7 +283,8 @@ def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | Non
         ax.set_ylabel("ride index (lower is better)")
         ax.set_title(sc.description, fontsize=10)
         ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", fontsize=7)  # off the points
     return _png(fig)
 
 

@@ -192,7 +192,8 @@ class ShapedDesign:
         sigma = _dlyap(acl, self.noise @ self.noise.T * var_w)
         out = {}
         c_a = self._out[0]
-        f_all = np.linspace(0.0, 0.5 / self.dt, 2001)[1:]
+        top = min(max(hi for _, hi in bands.values()), 0.5 / self.dt)
+        f_all = np.linspace(0.0, top, 801)[1:]  # 0.025 Hz apart up to 20 Hz
         h = self._response(acl, c_a, f_all)
         for name, (lo, hi) in bands.items():
             sel = (f_all >= lo) & (f_all <= hi)

@@ -1,13 +1,14 @@
 """The controllers' design models against the full nonlinear plant, with sines that open the lands.
 
 Run: ``python -m benchmarks.design_validation [--out DIR]``. Drives the full-valve car
-with road sines (5 mm, the identification's amplitude, and 20 mm; the coil current
-held) and with current sines about the static current (60 mA at the coil at every
-frequency, the identification's, and a plain 0.2 A command; a level road), 0.5-10 Hz
+with road sines (5 mm, the identification's amplitude, and 15 mm) and with current sines
+about the static current (the identification's: 60 mA at the coil from 1.4 Hz up, less
+below; and half of it; a level road), 0.5-10 Hz, passive's height hold closed around the
+car and around the models alike
 (:func:`controllers.design_validation.sine_gains`), and sets each describing function
 beside the two regulating design models (:func:`controllers.design_model.design_model_for`):
 ``derived`` (the reduced valve's secant at 0.3 MPa, LQR's) and ``identified`` (its six
-constants fitted to the 5 mm and 60 mA runs, LQG's, H-infinity's and preview's).
+constants fitted to the 5 mm and the identification's current runs; LQG's and preview's).
 Writes ``design_validation.png`` (body acceleration: gain ratio nonlinear / model and
 phase difference, the +-10 % band shaded) and ``design_validation.json`` (per model,
 run and output, the largest gain error in 0.5-10 Hz and the band where it is within 10 %).
@@ -24,7 +25,8 @@ import numpy as np
 from controllers.design_model import design_model_for
 from controllers.design_validation import (
     IDENTIFICATION,
-    coil_amplitude,
+    height_hold_gains,
+    identification_command_amplitude,
     linear_gains,
     sine_gains,
 )
@@ -38,9 +40,10 @@ MODELS = ("derived", "identified")
 def runs() -> dict[str, tuple[str, object]]:
     """Run label: (input, amplitude per frequency)."""
     f = np.array(FREQUENCIES_HZ)
-    return {"road 5 mm": ("road", 0.005), "road 20 mm": ("road", 0.02),
-            "coil 60 mA": ("command", coil_amplitude(f, IDENTIFICATION["coil_A"])),
-            "command 0.2 A": ("command", 0.2)}  # fmt: skip
+    ident = identification_command_amplitude(f)
+    return {"road 5 mm": ("road", 0.005), "road 15 mm": ("road", 0.015),
+            "current (identification's)": ("command", ident),
+            "current, half of it": ("command", 0.5 * ident)}  # fmt: skip
 
 
 def run(car: PlantParams | None = None) -> dict:
@@ -49,11 +52,16 @@ def run(car: PlantParams | None = None) -> dict:
     f = np.array(FREQUENCIES_HZ)
     valve = make_actuator("full_valve")
     models = {m: design_model_for(valve, car, 0.01, m) for m in MODELS}
+    hold = height_hold_gains("full_valve", car)
     out: dict = {m: {} for m in MODELS}
     for label, (inp, amp) in runs().items():
-        g = sine_gains(f, inp, amp, car=car)
+        try:
+            g = sine_gains(f, inp, amp, car=car)
+        except RuntimeError as e:  # the car reached its stops: no gain to compare
+            print(f"{label}: {e}")
+            continue
         for m, model in models.items():
-            lin = linear_gains(model, f, inp)
+            lin = linear_gains(model, f, inp, hold)
             out[m][label] = {
                 k: {"ratio": (np.abs(g[k]) / np.abs(lin[k])).tolist(),
                     "phase_deg": np.degrees(np.angle(g[k] / lin[k])).tolist()}
@@ -84,11 +92,14 @@ def plot(result: dict, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, layout="constrained")
-    for col, inputs in enumerate((("road 5 mm", "road 20 mm"), ("coil 60 mA", "command 0.2 A"))):
+    pairs = (("road 5 mm", "road 15 mm"), ("current (identification's)", "current, half of it"))
+    for col, inputs in enumerate(pairs):
         ax_g, ax_p = axes[0][col], axes[1][col]
         ax_g.axhspan(0.9, 1.1, color="0.88", label="+-10 %")
         for m, style in zip(MODELS, ("--", "-"), strict=True):
             for label, color in zip(inputs, ("C0", "C3"), strict=True):
+                if label not in result[m]:
+                    continue
                 r = result[m][label]["body_accel"]
                 kw = {"color": color, "ls": style, "marker": "o", "label": f"{label}, {m}"}
                 ax_g.semilogx(FREQUENCIES_HZ, r["ratio"], **kw)

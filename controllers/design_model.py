@@ -217,9 +217,9 @@ def force_design_model(car: PlantParams | None, lag_s: float) -> DesignModel:
 #: (``controllers.design_validation.identify()``; ``tests/test_design_validation.py``
 #: re-identifies them).
 IDENTIFIED_DEFAULT_CAR = {
-    "flow_gain_m3_s_Pa": 2.02e-10, "regulation_time_constant_s": 0.03329,
-    "damper_resistance_Pa_s_m3": 3.998e9, "gas_stiffness_Pa_m3": 4.545e10,
-    "set_pressure_slope_Pa_A": 1.659e7, "coil_time_constant_s": 0.1009,
+    "flow_gain_m3_s_Pa": 3.138e-10, "regulation_time_constant_s": 0.03549,
+    "damper_resistance_Pa_s_m3": 3.75e9, "gas_stiffness_Pa_m3": 7.368e10,
+    "set_pressure_slope_Pa_A": 1.516e7, "coil_time_constant_s": 0.135,
 }  # fmt: skip
 
 

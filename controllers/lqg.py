@@ -30,14 +30,14 @@ from .h2 import ScoreWeights, ShapedDesign
 
 #: Defaults from controllers.tuning: the H2 weights' travel and tyre references
 #: and the command's (as a share of the rated current, on any actuator)
-LQG_TRAVEL_REF_M = 0.458
-LQG_TYRE_REF_N = 1.34e4
+LQG_TRAVEL_REF_M = 0.648
+LQG_TYRE_REF_N = 3.54e4
 LQG_CURRENT_REF_A = 0.26
-LQG_HEIGHT_REF_M_S = 0.0101
-LQG_BAND_2_6_WEIGHT = 0.841
-PREVIEW_TRAVEL_REF_M = 0.21
-PREVIEW_CURRENT_REF_A = 0.26
-PREVIEW_HEIGHT_REF_M_S = 0.037
+LQG_HEIGHT_REF_M_S = 0.114
+LQG_BAND_2_6_WEIGHT = 0.707
+PREVIEW_TRAVEL_REF_M = 0.0802
+PREVIEW_CURRENT_REF_A = 0.309
+PREVIEW_HEIGHT_REF_M_S = 0.274
 PREVIEW_BAND_2_6_WEIGHT = 1.0
 #: The design model's regulation (design_model_for): the constants identified from the
 #: full-valve car's describing functions ride better than the derived secant (README)

@@ -6,7 +6,8 @@ model (:func:`controllers.design_model.force_design_model`), within 5 % in gain 
 to 10 Hz (the force path to 8 Hz). On the full valve the identified regulating model
 (:func:`controllers.design_validation.identify`) is re-identified and checked against
 the describing functions it was fitted to, where it holds to 10 %; where it does not
-(the road path below 1.4 Hz) is in the README (``python -m benchmarks.design_validation``).
+(the road path at the body mode, the current path at three frequencies) is in the README
+(``python -m benchmarks.design_validation``).
 """
 
 import numpy as np
@@ -16,6 +17,7 @@ from controllers.design_model import IDENTIFIED_DEFAULT_CAR, design_model, force
 from controllers.design_validation import (
     IDENTIFICATION,
     fit,
+    height_hold_gains,
     identification_gains,
     linear_gains,
     sine_gains,
@@ -27,7 +29,9 @@ F_HZ = np.array([0.5, 1.0, 2.0, 4.0, 8.0, 10.0])
 @pytest.mark.parametrize(("input_name", "amplitude"), [("road", 0.001), ("command", 20.0)])
 def test_sine_gains_match_the_linear_sealed_strut(input_name, amplitude):
     g = sine_gains(F_HZ, input_name, amplitude, actuator="ideal_force")
-    lin = linear_gains(force_design_model(None, 1e-4), F_HZ, input_name)
+    hold = height_hold_gains("ideal_force")  # closed around both (a force map of slope 1)
+    assert hold[2] == pytest.approx(1.0)
+    lin = linear_gains(force_design_model(None, 1e-4), F_HZ, input_name, hold)
     # the force path near the wheel hop (11 Hz) is 17 % above the design model at 10 Hz
     # (at 20 N and at 100 N alike: a linear difference of the models, not the amplitude)
     upto = F_HZ <= (10.0 if input_name == "road" else 8.0)
@@ -48,23 +52,33 @@ def test_the_identified_constants_are_reproduced(valve_gains):
 
 
 def test_the_identified_model_holds_to_10_percent_where_the_readme_says(valve_gains):
+    """Passive's height hold closed around car and model alike (without it the car ratchets
+    onto its stops under 5 mm sines at 1.0-1.4 Hz, and the gains are the stops')."""
     f = np.array(IDENTIFICATION["frequencies_Hz"])
+    hold = height_hold_gains()
     ident = design_model(**IDENTIFIED_DEFAULT_CAR)
     derived = design_model()
-    # road: within 10 % from 1.4 to 10 Hz; current: within 14 % from 0.5 to 10 Hz (10 % but
-    # at 0.5 Hz, 12-13 %, 1.4 Hz, 11 %, and 10 Hz, 12 %)
-    where = {"road": (f >= 1.4, 0.10), "command": (f > 0, 0.14)}
+    err = {}
     for inp, g in valve_gains.items():
         for out in ("body_accel", "pressure_dev"):
-            err = np.abs(np.abs(g[out]) / np.abs(linear_gains(ident, f, inp)[out]) - 1.0)
-            sel, tol = where[inp]
-            assert np.all(err[sel] <= tol), (inp, out, err)
-            # the identified model is the better one over the whole range
-            err_d = np.abs(np.abs(g[out]) / np.abs(linear_gains(derived, f, inp)[out]) - 1.0)
-            assert err.max() < err_d.max(), (inp, out)
-    # the road path below the body mode is where no linear model of this form fits (+33 %)
-    road = np.abs(valve_gains["road"]["body_accel"])
-    lin = np.abs(linear_gains(ident, f, "road")["body_accel"])
-    assert np.max(np.abs(road / lin - 1.0)[f < 1.4]) > 0.1
+            e = np.abs(np.abs(g[out]) / np.abs(linear_gains(ident, f, inp, hold)[out]) - 1.0)
+            e_d = np.abs(np.abs(g[out]) / np.abs(linear_gains(derived, f, inp, hold)[out]) - 1.0)
+            assert e.max() < e_d.max(), (inp, out)  # the identified model is the better one
+            err[inp, out] = e
+    for out in ("body_accel", "pressure_dev"):
+        road, cur = err["road", out], err["command", out]
+        # road: within 10 % at every frequency but 1.0 Hz, the body mode, where the car's
+        # travel swings +-40 mm under a 5 mm sine (measured 32 % there)
+        assert np.all(road[f != 1.0] <= 0.10), road
+        assert road[f == 1.0][0] > 0.10
+        # current: within 10 % but at 0.7, 1.4 and 10 Hz (17 %, 12 %, 12 %)
+        assert np.all(cur <= 0.18), cur
+        assert np.all(cur[~np.isin(f, (0.7, 1.4, 10.0))] <= 0.10), cur
     with pytest.raises(ValueError, match="input_name"):
         sine_gains(F_HZ, "current", 0.1)
+
+
+def test_a_sine_that_drives_the_car_onto_its_stops_is_refused():
+    # 60 mA at 0.5 Hz: the valve's flow moves the car by its integral, 0.1 m
+    with pytest.raises(RuntimeError, match="stop"):
+        sine_gains(np.array([0.5]), "command", 0.064)

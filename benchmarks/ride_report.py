@@ -42,7 +42,7 @@ FRONT_NOTE = (
     "preview). It is a bound on the linear design model, identified from the full valve's "
     "describing functions (within 10 % of the road path from 1.4 to 10 Hz, not below: "
     "README), not a proof about the nonlinear car; every point measured so far lies on or "
-    "above it (1.09-2.7x)."
+    "above it (1.09-3.2x)."
 )
 COLUMNS = (
     ("ride index", "-", "body-acceleration RMS in 0-2 Hz and 2-6 Hz, each over its reference "

@@ -23,22 +23,26 @@ import numpy as np
 
 from envs.observation import N_SENSOR_OBS, PREVIEW_SCALE_M
 
-from .base import Controller, Sensors
+from .base import Controller, HeightHold, Sensors
 from .design_model import design_model_for
 from .estimation import SENSOR_SIGMA, KalmanEstimator
 from .h2 import ScoreWeights, ShapedDesign
 
 #: Defaults from controllers.tuning: the H2 weights' travel and tyre references
 #: and the command's (as a share of the rated current, on any actuator)
-LQG_TRAVEL_REF_M = 0.648
-LQG_TYRE_REF_N = 3.54e4
+LQG_TRAVEL_REF_M = 0.707
+LQG_TYRE_REF_N = 7.08e4
 LQG_CURRENT_REF_A = 0.26
 LQG_HEIGHT_REF_M_S = 0.114
 LQG_BAND_2_6_WEIGHT = 0.707
-PREVIEW_TRAVEL_REF_M = 0.0802
+PREVIEW_TRAVEL_REF_M = 0.104
 PREVIEW_CURRENT_REF_A = 0.309
-PREVIEW_HEIGHT_REF_M_S = 0.274
-PREVIEW_BAND_2_6_WEIGHT = 1.0
+PREVIEW_HEIGHT_REF_M_S = 0.178
+PREVIEW_BAND_2_6_WEIGHT = 0.841
+#: The preview controller carries passive's slow height hold (N/m; its integral gain half
+#: of it per s) beside its own travel integral: without it the car sinks 17-30 mm on
+#: class D roads and strikes the bump stop (5 of 8 runs at 15 m/s, measured)
+PREVIEW_HEIGHT_HOLD_N_M = 4000.0
 #: The design model's regulation (design_model_for): the constants identified from the
 #: full-valve car's describing functions ride better than the derived secant (README)
 DESIGN_REGULATION = "identified"
@@ -56,8 +60,16 @@ class LQG(Controller):
                  tyre_ref_N: float = LQG_TYRE_REF_N, current_ref_A: float = LQG_CURRENT_REF_A,
                  height_ref_m_s: float = LQG_HEIGHT_REF_M_S,
                  band_2_6_weight: float = LQG_BAND_2_6_WEIGHT, design_road: tuple = ("C", 20.0),
-                 sensor_sigma=SENSOR_SIGMA, preview_steps: int = 0) -> None:  # fmt: skip
+                 sensor_sigma=SENSOR_SIGMA, preview_steps: int = 0,
+                 height_hold_N_m: float = 0.0) -> None:  # fmt: skip
         super().__init__(config)
+        if isinstance(height_hold_N_m, (bool, str)) or not (np.isfinite(height_hold_N_m)
+                                                            and height_hold_N_m >= 0):  # fmt: skip
+            raise ValueError(f"height_hold_N_m must be finite and >= 0, got {height_hold_N_m!r}")
+        #: passive's slow ride-height hold beside the design's own travel integral (0: none)
+        self.height = (
+            HeightHold(height_hold_N_m, 0.5 * height_hold_N_m) if height_hold_N_m else None
+        )
         if isinstance(current_ref_A, (bool, str)) or not (np.isfinite(current_ref_A)
                                                           and current_ref_A > 0):  # fmt: skip
             raise ValueError(f"current_ref_A must be finite and > 0, got {current_ref_A!r}")
@@ -96,6 +108,9 @@ class LQG(Controller):
         du = -(x @ self.K_x) - self._f @ self.K_f - self.K_q * self._q
         if w is not None:
             du -= w @ self.K_w
+        if self.height is not None:
+            f_hold = self.height.force(s.travel_m, episode_start, self.dt)
+            du += self.force_map.command_for_force(f_hold) - self.force_map.rest_command
         command = np.clip(i0 + du, self.command.low, self.command.high)
         self._u = command - i0
         return command
@@ -104,6 +119,8 @@ class LQG(Controller):
         self.estimator.reset()
         self._u, self._q = np.zeros(0), np.zeros(0)
         self._f = np.zeros((0, self.design.n_filter))
+        if getattr(self, "height", None) is not None:
+            self.height.reset()
 
 
 class Preview(LQG):
@@ -125,7 +142,8 @@ class Preview(LQG):
                  points: int = PREVIEW_POINTS, travel_ref_m: float = PREVIEW_TRAVEL_REF_M,
                  current_ref_A: float = PREVIEW_CURRENT_REF_A,
                  height_ref_m_s: float = PREVIEW_HEIGHT_REF_M_S,
-                 band_2_6_weight: float = PREVIEW_BAND_2_6_WEIGHT, **kw) -> None:  # fmt: skip
+                 band_2_6_weight: float = PREVIEW_BAND_2_6_WEIGHT,
+                 height_hold_N_m: float = PREVIEW_HEIGHT_HOLD_N_M, **kw) -> None:  # fmt: skip
         from envs.config import EnvConfig
 
         c = config if config is not None else EnvConfig()
@@ -145,7 +163,7 @@ class Preview(LQG):
         self.preview = (float(horizon_s), int(points))
         super().__init__(config, travel_ref_m=travel_ref_m, current_ref_A=current_ref_A,
                          height_ref_m_s=height_ref_m_s, band_2_6_weight=band_2_6_weight,
-                         preview_steps=steps, **kw)  # fmt: skip
+                         preview_steps=steps, height_hold_N_m=height_hold_N_m, **kw)  # fmt: skip
         t_pts = horizon_s * np.arange(points + 1) / points
         t_steps = np.arange(steps + 1) * self.dt
         # road elevation ahead at every period from the samples: z_steps = P z_points

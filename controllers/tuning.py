@@ -6,7 +6,8 @@ The criterion is the benchmark's score (:mod:`suspension.score`): the lowest
 ride index (groundhook, a road-holding controller: the lowest handling index;
 hybrid, the compromise of the two: the sum of both over passive's)
 with RMS travel and the handling index within +15 % of the passive car's (a
-margin inside the report's +20 %) and no run ended early. A candidate beyond the
+margin inside the report's +20 %) and no run ended early, there or on class D at
+15 m/s (seeds 1000-1003, :data:`ROUGH_ENV`). A candidate beyond the
 margin pays ``PENALTY`` per unit of its excess, so the search can cross an
 inadmissible region and ends on the constraint if that is where the optimum is.
 
@@ -32,6 +33,10 @@ import numpy as np
 from .evaluation import score
 
 TUNING_ENV = {"actuator": "full_valve", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
+#: A candidate must also drive these rough roads without a run ending early (class D at
+#: 15 m/s, the standard suite's roughest; seeds disjoint from the benchmark's).
+ROUGH_ENV = {"actuator": "full_valve", "road_classes": ("D",), "speed_range_m_s": (15.0, 15.0)}
+ROUGH_SEEDS = [1000, 1001, 1002, 1003]
 TUNING_SEEDS = list(range(1000, 1008))
 TUNING_DURATION_S = 10.0
 MARGIN = 1.15
@@ -107,6 +112,11 @@ def _objectives(controllers: list, key: str) -> list[float]:
     if preview is not None:  # the road ahead, for the preview controller (passive ignores it)
         env |= {"preview_s": preview[0], "preview_points": preview[1]}
     scores = score([Passive(), *controllers], env, TUNING_SEEDS, TUNING_DURATION_S)
+    rough_env = ROUGH_ENV | {k: v for k, v in env.items() if k.startswith("preview")}
+    rough = score(controllers, rough_env, ROUGH_SEEDS, TUNING_DURATION_S)
+    for m, r in zip(scores[1:], rough, strict=True):
+        if r.get("failed", False):
+            m["failed"] = True
     passive, rest = scores[0], scores[1:]
     out = []
     for m in rest:

@@ -49,7 +49,7 @@ def test_the_best_classical_controllers_meet_the_targets(measured, sc):
     best = min(_mean(runs, sc, n, "ride_index") for n in blind)
     assert best <= 0.9 * p["ride_index"]  # measured: lqg 0.853x (C), 0.865x (B)
     assert ok("preview")
-    assert _mean(runs, sc, "preview", "ride_index") <= 0.7 * p["ride_index"]  # 0.46x, 0.35x
+    assert _mean(runs, sc, "preview", "ride_index") <= 0.7 * p["ride_index"]  # 0.45x, 0.35x
     band = _mean(runs, sc, "passive", "accel_band_rms_m_s2", "2-6Hz")
     lower = [n for n in ("skyhook", "hybrid", "lqr", "lqg", "hinf", "preview")
              if _mean(runs, sc, n, "accel_band_rms_m_s2", "2-6Hz") <= band]  # fmt: skip

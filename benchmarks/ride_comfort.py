@@ -176,11 +176,9 @@ def controllers_for(sc: Scenario, factories: list, names: list[str], plants: lis
         return EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
 
     base = [{"actuator": a, "car": params} | sc.env for a in plants]
-    ctrls = [f(config(kw)) for f, kw in zip(factories, base, strict=True)]
-    for n, c in zip(names, ctrls, strict=True):
-        if not callable(getattr(c, "predict", None)):
-            raise ValueError(f"controller {n!r} built a {type(c).__name__} without a predict "
-                             "method")  # fmt: skip
+    from controllers.registry import checked
+
+    ctrls = [checked(n, f(config(kw))) for n, f, kw in zip(names, factories, base, strict=True)]
     groups: dict[tuple, list[int]] = {}
     kws: dict[tuple, dict] = {}
     for i, c in enumerate(ctrls):

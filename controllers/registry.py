@@ -122,10 +122,14 @@ def build(spec: str, config) -> tuple[str, Any]:
     The controller must have a ``predict`` method; ValueError naming it otherwise.
     """
     name, factory = resolve(spec)
-    ctrl = factory(config)
+    return name, checked(name, factory(config))
+
+
+def checked(name: str, ctrl):
+    """``ctrl`` if it has a ``predict`` method; ValueError naming the controller otherwise."""
     if not callable(getattr(ctrl, "predict", None)):
         raise ValueError(
             f"controller {name!r} built a {type(ctrl).__name__} without a predict(observation, "
             "state=None, episode_start=None, deterministic=True) method"
         )
-    return name, ctrl
+    return ctrl

@@ -223,8 +223,13 @@ def _road_cases() -> list:
 
 
 def _controller_cases() -> list:
-    from controllers import LQR, Hybrid, Passive, Skyhook
+    from controllers import LQG, LQR, HInfinity, Hybrid, Passive, Preview, Sealed, Skyhook
+    from controllers.design_model import design_model, design_model_for
+    from controllers.design_validation import sine_gains
+    from controllers.h2 import ScoreWeights, ShapedDesign
     from controllers.registry import resolve
+    from suspension.actuators import make_actuator
+    from suspension.vehicle.plant import PlantParams
 
     return [
         ("Skyhook c_sky -1", lambda: Skyhook(c_sky_N_s_m=-1.0), ["c_sky_N_s_m"]),
@@ -240,6 +245,29 @@ def _controller_cases() -> list:
         ("LQR current_ref 'a'", lambda: LQR(current_ref_A="a"), ["current_ref_A"]),
         ("predict nan obs", lambda: Passive().predict(np.full(7, NAN)), ["observation"]),
         ("predict 3-D obs", lambda: Passive().predict(np.zeros((2, 2, 7))), ["observation"]),
+        ("LQG current_ref 0", lambda: LQG(current_ref_A=0.0), ["current_ref_A"]),
+        ("LQG travel_ref nan", lambda: LQG(travel_ref_m=NAN), ["travel_ref_m"]),
+        ("LQG height hold -1", lambda: LQG(height_hold_N_m=-1.0), ["height_hold_N_m"]),
+        ("LQG band weight 0", lambda: LQG(band_2_6_weight=0.0), ["band_2_6_weight"]),
+        ("Preview horizon 0", lambda: Preview(horizon_s=0.0), ["horizon_s"]),
+        ("Preview horizon off the period", lambda: Preview(horizon_s=0.505), ["horizon_s"]),
+        ("Preview points 0", lambda: Preview(points=0), ["points"]),
+        ("Preview without preview obs", lambda: Preview().predict(np.zeros(9)), ["preview_s"]),
+        ("HInfinity current_ref -1", lambda: HInfinity(current_ref_A=-1.0), ["current_ref_A"]),
+        ("HInfinity sensor_sigma short", lambda: HInfinity(sensor_sigma=(1, 1)),
+         ["sensor_sigma"]),
+        ("Sealed on a valve", lambda: Sealed(), ["ideal_force"]),
+        ("design_model flow gain -1", lambda: design_model(flow_gain_m3_s_Pa=-1.0),
+         ["flow_gain_m3_s_Pa"]),
+        ("design_model_for regulation 'x'",
+         lambda: design_model_for(make_actuator("full_valve"), PlantParams(), 0.01, "x"),
+         ["regulation"]),
+        ("ShapedDesign preview_steps -1",
+         lambda: ShapedDesign(design_model(), ScoreWeights(), 0.01, -1), ["preview_steps"]),
+        ("sine_gains frequency nan", lambda: sine_gains([NAN], "road", 0.005), ["frequency_Hz"]),
+        ("sine_gains amplitude 0", lambda: sine_gains([1.0], "road", 0.0), ["amplitude"]),
+        ("sine_gains current past its range", lambda: sine_gains([1.0], "command", 0.5),
+         ["amplitude"]),
         ("registry unknown", lambda: resolve("magic"), ["magic"]),
         ("registry no module", lambda: resolve("no_such_module_xyz:X"), ["no_such_module_xyz"]),
         ("registry no attribute", lambda: resolve("os:no_such_thing"), ["no_such_thing"]),

@@ -1,6 +1,8 @@
 """A steady-state Kalman filter of a design model's state from the env's sensors, per car.
 
-``control.lqe`` on the design model with the road velocity as the process noise
+The steady-state filter (:func:`~controllers.conditioning.kalman_gain`: scaled, every
+state lightly disturbed so that the neutral travel mode is reachable, checked) on the
+design model with the road velocity as the process noise
 (white for ISO 8608 roads, the intensity of a design road) and the env's sensors
 (body acceleration, travel, travel rate, strut pressure less static, actuator state
 less rest: :data:`~controllers.design_model.MEASURED`) as measurements, each with
@@ -11,11 +13,11 @@ preview) enters as a known input.
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from suspension.road import iso8608_gd0
 
+from .conditioning import checked_stable, kalman_gain, state_scales, zoh
 from .design_model import DesignModel
 
 #: Sensor noise standard deviations assumed by the filter, in MEASURED's order and units.
@@ -46,20 +48,20 @@ class KalmanEstimator:
     """The filter of the module docstring for ``model``, stepped once per control period."""
 
     def __init__(self, model: DesignModel, dt: float, design_road: tuple = ("C", 20.0),
-                 sensor_sigma=SENSOR_SIGMA) -> None:  # fmt: skip
+                 sensor_sigma=SENSOR_SIGMA, who: str = "Kalman filter") -> None:  # fmt: skip
         sig = checked_sensor_sigma(sensor_sigma)
         m = model
         self.n = m.A.shape[0]
         qn = np.array([[road_velocity_intensity(*design_road)]])
         rn = np.diag(np.square(sig)) * dt  # discrete noise as continuous intensity
-        self.L, _, _ = control.lqe(m.A, m.G, m.C, qn, rn, method="scipy")
-        # dx/dt = (A - L C) x + B u + L y, discretised at the control period
-        est = control.ss(m.A - self.L @ m.C, np.hstack([m.B, self.L]), np.eye(self.n), 0)
-        d = control.c2d(est, dt, method="zoh")
-        self.Ad, self.Bd = np.asarray(d.A), np.asarray(d.B)
-        # the road velocity as a known input (preview), discretised alone
-        dw = control.c2d(control.ss(m.A - self.L @ m.C, m.G, np.eye(self.n), 0), dt, "zoh")
-        self.Gd = np.asarray(dw.B)
+        # measurements in units of their own noise, states in their physical magnitudes
+        t = state_scales(m.states)
+        self.L = kalman_gain(who, m.A, m.G, m.C, qn, rn, t, sig)
+        # dx/dt = (A - L C) x + B u + L y, discretised at the control period; the road
+        # velocity as a known input (preview) beside them
+        ad, bd = zoh(m.A - self.L @ m.C, np.hstack([m.B, self.L, m.G]), dt, t)
+        self.Ad, self.Bd, self.Gd = ad, bd[:, :-1], bd[:, -1:]
+        checked_stable(who, self.Ad, True, "the Kalman filter, discretised")
         self.x = np.zeros((0, self.n))
 
     def step(self, u: np.ndarray, y: np.ndarray, starts: np.ndarray,

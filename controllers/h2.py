@@ -21,8 +21,9 @@ so that the travel and tyre weights are the constraints' Lagrange multipliers
 where the design model misjudges what the valve can do in the other).
 The plant is discretised at the control period (zero-order hold of the command
 and of the road velocity ``w``, which is white for ISO 8608 roads) and the gain is
-``control.dlqr``'s. With ``preview_steps = N`` the state also holds the road
-velocities of the next ``N`` control periods (a shift register fed at its far end:
+the discrete LQ gain, solved in scaled states and checked
+(:func:`~controllers.conditioning.lq_gain`). With ``preview_steps = N`` the state also
+holds the road velocities of the next ``N`` control periods (a shift register fed at its far end:
 LQ preview control, Tomizuka 1976); its feedback part equals the gain without
 preview.
 
@@ -38,13 +39,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 from scipy import linalg, signal
 
 from suspension.score import REFERENCE_BAND_RMS_M_S2, ride_index
 
+from .conditioning import STATE_MAGNITUDE, filter_scales, lq_gain, state_scales, zoh
 from .design_model import DesignModel
+
+#: The magnitude of a previewed road velocity (a control period's mean), m/s.
+PREVIEW_MAGNITUDE_M_S = 0.1
 
 #: Band edges of the ride index's shaping filters, Hz.
 LOWPASS_HZ = 2.0
@@ -105,6 +109,8 @@ class ShapedDesign:
     weights: ScoreWeights
     dt: float
     preview_steps: int = 0
+    #: who the design is for, named in a failed check's message
+    who: str = "H2 design"
     K: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -129,8 +135,13 @@ class ShapedDesign:
         b[:n] = m.B
         g = np.zeros((na, 1))
         g[:n] = m.G
+        #: the states' magnitudes: the plant's physical ones, the filters' RMS under a white
+        #: acceleration of unit intensity, the travel integral's over 1 s (conditioning)
+        t_f = np.concatenate([filter_scales(alp, blp, 1.0), filter_scales(abp, bbp, 1.0)])
+        self.scales = np.concatenate([state_scales(m.states), t_f, [STATE_MAGNITUDE["travel"]]])
         #: the filters alone, discretised: the controller runs them on the measured acceleration
-        self.filter_A, self.filter_B = self._zoh(linalg.block_diag(alp, abp), np.vstack([blp, bbp]))
+        self.filter_A, self.filter_B = zoh(linalg.block_diag(alp, abp), np.vstack([blp, bbp]),
+                                           self.dt, t_f)  # fmt: skip
         if abs(dlp[0, 0]) + abs(dbp[0, 0]) > 1e-12:
             raise RuntimeError("the band filters must be strictly proper")
         z = np.zeros((5, na))
@@ -143,7 +154,7 @@ class ShapedDesign:
         z[4, na - 1] = 1.0 / w.height_ref_m_s
         #: the continuous design plant: (A, B command, G road velocity, weighted outputs)
         self.continuous = (a, b, g, z)
-        ad, bgd = self._zoh(a, np.hstack([b, g]))
+        ad, bgd = zoh(a, np.hstack([b, g]), self.dt, self.scales)
         bd, gd = bgd[:, :1], bgd[:, 1:]
         #: the design plant's outputs (body acceleration, travel, tyre deflection) over its state
         pad = np.zeros(na - n)
@@ -151,6 +162,7 @@ class ShapedDesign:
                                np.eye(na)[m.index("tyre_defl")]])  # fmt: skip
         q = z.T @ z * self.dt
         r = np.array([[self.dt / w.command_ref**2]])
+        t = self.scales
         if n_p:  # the road velocities of the next n_p periods, shifted one a period
             shift = np.eye(n_p, k=1)
             ad = np.block([[ad, gd @ np.eye(1, n_p)], [np.zeros((n_p, na)), shift]])
@@ -159,17 +171,14 @@ class ShapedDesign:
             noise[-1, 0] = 1.0
             q = linalg.block_diag(q, np.zeros((n_p, n_p)))
             self._out = np.hstack([self._out, np.zeros((3, n_p))])
+            t = np.concatenate([t, np.full(n_p, PREVIEW_MAGNITUDE_M_S)])
         else:
             noise = gd
         self.Ad, self.Bd, self.noise = ad, bd, noise
         self.n_aug = na
-        k, _, _ = control.dlqr(ad, bd, q, r, method="scipy")
+        k, _ = lq_gain(self.who, ad, bd, q, r, t, w.command_ref, discrete=True)
         #: the gain over [plant state, filter states, travel integral, road velocities ahead]
         self.K = np.asarray(k)
-
-    def _zoh(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        d = control.c2d(control.ss(a, b, np.eye(a.shape[0]), 0), self.dt, method="zoh")
-        return np.asarray(d.A), np.asarray(d.B)
 
     @property
     def closed_loop(self) -> np.ndarray:

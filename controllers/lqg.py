@@ -77,8 +77,10 @@ class LQG(Controller):
         self.weights = ScoreWeights(travel_ref_m, tyre_ref_N, command_ref, height_ref_m_s,
                                     band_2_6_weight)  # fmt: skip
         self.model = design_model_for(self.actuator, self.car, self.dt, DESIGN_REGULATION)
-        self.design = ShapedDesign(self.model, self.weights, self.dt, preview_steps)
-        self.estimator = KalmanEstimator(self.model, self.dt, design_road, sensor_sigma)
+        self.design = ShapedDesign(self.model, self.weights, self.dt, preview_steps, self.name)
+        self.estimator = KalmanEstimator(
+            self.model, self.dt, design_road, sensor_sigma, who=self.name
+        )
         d = self.design
         k = d.K[0]
         n, nf = d.n_plant, d.n_filter

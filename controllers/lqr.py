@@ -1,10 +1,10 @@
-"""LQR with a Kalman estimator on the sensors the env gives, designed with python-control.
+"""LQR with a Kalman estimator on the sensors the env gives.
 
-The gain comes from ``control.lqr`` on the design model
-(:mod:`~controllers.design_model`: the reduced valve linearised in its
-regulating regime, coil and spool lags included), the estimator from
-``control.lqe`` with the road velocity as the process noise (white for ISO
-8608 roads, its intensity that of the design road) and the env's sensors
+The gain is the continuous LQ gain (:func:`~controllers.conditioning.lq_gain`: scaled
+and checked) on the design model (:mod:`~controllers.design_model`: the reduced valve
+linearised in its regulating regime, coil and spool lags included), the estimator
+:class:`~controllers.estimation.KalmanEstimator`, with the road velocity as the process
+noise (white for ISO 8608 roads, its intensity that of the design road) and the env's sensors
 (body acceleration, travel, travel rate, strut pressure, coil current) as
 measurements; the estimator is discretised at the control period (zero-order
 hold of the measurements) and runs per car.
@@ -22,10 +22,10 @@ from :mod:`controllers.tuning`.
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from .base import Controller, Sensors
+from .conditioning import STATE_MAGNITUDE, lq_gain, state_scales
 from .design_model import design_model_for
 from .estimation import (
     SENSOR_SIGMA,
@@ -86,10 +86,14 @@ class LQR(Controller):
         w = np.diag([1.0, 1.0 / travel_ref_m**2, 1.0 / tyre_ref_N**2, 1.0 / height_ref_m_s**2])
         command_ref = self.command_for_current_share(current_ref_A)
         r = np.array([[1.0 / command_ref**2]])
-        k, _, self.closed_loop_poles = control.lqr(a_aug, b_aug, cz.T @ w @ cz, r, method="scipy")
+        # scaled: the plant's states in their magnitudes, the filtered acceleration in m/s^2,
+        # the travel integral in (travel magnitude) x 1 s
+        t = np.concatenate([state_scales(m.states), [1.0, STATE_MAGNITUDE["travel"]]])
+        k, self.closed_loop_poles = lq_gain(self.name, a_aug, b_aug, cz.T @ w @ cz, r, t,
+                                            command_ref, discrete=False)  # fmt: skip
         self.K, self.K_filter, self.K_height = k[:, :n], float(k[0, n]), float(k[0, n + 1])
         self._alpha = float(np.exp(-wf * self.dt))
-        self.estimator = KalmanEstimator(m, self.dt, design_road, sensor_sigma)
+        self.estimator = KalmanEstimator(m, self.dt, design_road, sensor_sigma, who=self.name)
         self.L = self.estimator.L
         self._u = np.zeros(0)
         self._a_lp = np.zeros(0)

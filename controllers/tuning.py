@@ -97,10 +97,13 @@ def objectives(controllers: list, key: str = "ride_index") -> list[float]:
 
 
 def _build(make: Callable[..., object], params: dict):
-    """``make(**params)``, or None if the design does not exist there (ValueError)."""
+    """``make(**params)``, or None if the design does not exist there (ValueError, or a design
+    solve that fails its checks: :class:`~controllers.conditioning.DesignError`)."""
+    from .conditioning import DesignError
+
     try:
         return make(**params)
-    except ValueError:
+    except (ValueError, DesignError):
         return None
 
 

@@ -1,37 +1,37 @@
 """Physics and measures of the active-suspension testbed.
 
-Importing the package points numba's on-disk cache at a folder keyed by a
-hash of this package's sources. numba keys a cached function by its own
-file only, so a function compiled with an inlined callee from another
-module would otherwise keep running the callee's old code after an edit.
-Set ``NUMBA_CACHE_DIR`` to choose the folder yourself.
+Importing the package keys numba's on-disk cache on the sources each compiled function
+is built from (:mod:`suspension._kernel_cache`): numba alone keys a function by its own
+file only, so a function compiled with an inlined callee from another module would
+otherwise keep running the callee's old code after an edit, and an edit elsewhere (a
+road, a report) recompiles nothing. Set ``NUMBA_CACHE_DIR`` to use numba's own scheme
+in a folder of your choice.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
 from pathlib import Path
+
+from suspension import _kernel_cache
 
 
 def source_digest() -> str:
-    """A hash of this package's sources: what every on-disk cache is keyed by."""
+    """A hash of this package's sources."""
     sources = sorted(Path(__file__).parent.rglob("*.py"))
     return hashlib.sha1(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
 
 
-def cache_dir(kind: str) -> Path:
-    """``~/.cache/suspension-testbed/<kind>/<source digest>`` (``XDG_CACHE_HOME`` honoured)."""
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "suspension-testbed" / kind / source_digest()
+def cache_dir(kind: str, module: str | None = None) -> Path:
+    """``~/.cache/suspension-testbed/<kind>/<digest>`` (``XDG_CACHE_HOME`` honoured).
+
+    The digest is of the sources of ``module`` and of every project module it imports,
+    transitively (:func:`suspension._kernel_cache.sources_digest`: an artefact built by
+    Python code there is rebuilt only when they change), or of the whole package if
+    ``module`` is None.
+    """
+    digest = _kernel_cache.sources_digest([module], False) if module else source_digest()
+    return _kernel_cache.cache_root() / kind / digest
 
 
-def _configure_numba_cache() -> None:
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
-    from numba.core import config
-
-    config.CACHE_DIR = str(cache_dir("numba"))
-
-
-_configure_numba_cache()
+_kernel_cache.install()

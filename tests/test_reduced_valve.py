@@ -355,7 +355,7 @@ def test_a_corrupt_identification_cache_is_rebuilt_not_fatal(tmp_path, monkeypat
 
     params = PlantParams()
     good = rvm.identify_reduced_valve(params)
-    monkeypatch.setattr(rvm, "cache_dir", lambda name: tmp_path / name)
+    monkeypatch.setattr(rvm, "cache_dir", lambda name, module=None: tmp_path / name)
     key = hashlib.sha1(repr(params).encode()).hexdigest()[:16]
     path = tmp_path / "reduced_valve" / f"{key}.json"
     path.parent.mkdir(parents=True)

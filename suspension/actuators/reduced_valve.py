@@ -118,6 +118,7 @@ class ReducedValve(Actuator):
                 "identifying the reduced valve from the full one",
                 5,
                 lambda: ReducedValveParams.from_full(params),
+                "suspension.reduced.valve",
             )
         return self._identified[key]
 
@@ -132,7 +133,7 @@ class ReducedValve(Actuator):
         return reduced_equilibrium(params, self.reduced_valve(params))
 
     def prepare(self) -> None:
-        first_use("compiling reduced_valve kernels", 4, _warm_up)
+        first_use("compiling reduced_valve kernels", 4, _warm_up, __name__)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
         batch, one_thread = reduced_kernels()

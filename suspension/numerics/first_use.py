@@ -17,7 +17,9 @@ from pathlib import Path
 from suspension import cache_dir
 
 
-def first_use(what: str, about_s: float, build: Callable[[], object]) -> object:
+def first_use(
+    what: str, about_s: float, build: Callable[[], object], module: str | None = None
+) -> object:
     """Run ``build``; the first time for these sources, say so on stderr.
 
     Parameters
@@ -28,13 +30,15 @@ def first_use(what: str, about_s: float, build: Callable[[], object]) -> object:
         The time it takes from empty caches on a 2-core machine, s (measured; README).
     build : callable
         Does the work (compiles, identifies) and returns its result.
+    module : str, optional
+        The module whose sources (and what they import) the work is built from: the marker
+        is keyed on them (:func:`suspension.cache_dir`); default the whole package.
     """
-    marker = cache_dir("numba") / f"{what.replace(' ', '_')}.built"
+    folder = cache_dir("first_use", module)
+    marker = folder / f"{what.replace(' ', '_')}.built"
     if marker.exists():
         return build()
-    sys.stderr.write(
-        f"{what}, about {about_s:.0f} s, cached under {cache_dir('numba').parent.parent}\n"
-    )
+    sys.stderr.write(f"{what}, about {about_s:.0f} s, cached under {folder.parent.parent}\n")
     sys.stderr.flush()
     t0 = time.perf_counter()
     out = build()

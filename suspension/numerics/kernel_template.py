@@ -7,7 +7,9 @@ a copy of each such function whose globals hold that model's compiled
 functions, renames it after the model, and compiles it with numba. The model's
 functions are then called directly (numba inlines and optimises across them;
 nothing is converted per call), and numba's on-disk cache keeps each model's
-copy apart (its name is part of the cache entry's name).
+copy apart (its name is part of the cache entry's name), keyed on the modules of the
+templates and of the bound functions and on the bound constants
+(:mod:`suspension._kernel_cache`).
 
 Why not first-class functions (``numba.types.FunctionType`` arguments): every
 call from Python then converts each function argument and every call inside
@@ -18,12 +20,34 @@ reuse their cached code across processes.
 
 from __future__ import annotations
 
+import hashlib
 import types as pytypes
 from collections.abc import Callable
 
+import numpy as np
 from numba import njit, prange
 
+from suspension._kernel_cache import KEY_GLOBAL
 from suspension.numerics.kernel_status import STATUS_CODE, STATUS_OK
+
+
+def _dependencies(templates: list[Callable], bindings: dict) -> tuple[tuple[str, ...], str]:
+    """What a kernel is built from, for its cache key (:mod:`suspension._kernel_cache`): the
+    modules of its templates and bound functions, and a digest of its bound constants
+    (numba freezes global arrays into the compiled code)."""
+    modules = {fn.__module__ for fn in templates}
+    h = hashlib.sha1()
+    for name in sorted(bindings):
+        value = bindings[name]
+        func = getattr(value, "py_func", value)
+        if callable(func) and hasattr(func, "__module__"):
+            modules.add(func.__module__)
+            modules.update(getattr(func, "__globals__", {}).get(KEY_GLOBAL, ((), ""))[0])
+        else:
+            arr = np.asarray(value)
+            h.update(name.encode() + str(arr.dtype).encode() + str(arr.shape).encode())
+            h.update(arr.tobytes())
+    return tuple(sorted(modules)), h.hexdigest()[:16]
 
 
 def instantiate(
@@ -51,6 +75,7 @@ def instantiate(
     for fn in templates:  # each template sees its own module's names
         namespace.update(fn.__globals__)
     namespace.update(bindings)
+    namespace[KEY_GLOBAL] = _dependencies(templates, bindings)
     out: dict[str, object] = {}
     for fn in templates:
         name = f"{fn.__name__.lstrip('_')}__{tag}"

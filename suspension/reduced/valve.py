@@ -226,7 +226,7 @@ def identify_reduced_valve(params) -> ReducedValveParams:
     import json
 
     key = hashlib.sha1(repr(params).encode()).hexdigest()[:16]
-    path = cache_dir("reduced_valve") / f"{key}.json"
+    path = cache_dir("reduced_valve", __name__) / f"{key}.json"
     if path.exists():
         try:
             d = json.loads(path.read_text())

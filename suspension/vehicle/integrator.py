@@ -90,7 +90,7 @@ def step_matrix_plan() -> EliminationPlan:
     on disk beside numba's cache (:func:`suspension.cache_dir`, keyed by the
     sources). The stepper takes it as an argument.
     """
-    path = cache_dir("plans") / "full_valve_step_matrix.npz"
+    path = cache_dir("plans", __name__) / "full_valve_step_matrix.npz"
     if path.exists():
         with np.load(path) as d:
             return EliminationPlan(*(d[k].astype(np.int64) for k in EliminationPlan._fields))

@@ -39,7 +39,7 @@ __all__ = ["LQR", "road_velocity_intensity"]
 #: Defaults produced by controllers.tuning.
 LQR_TRAVEL_REF_M = 1.0
 LQR_TYRE_REF_N = 1.0e4
-LQR_CURRENT_REF_A = 0.55
+LQR_CURRENT_REF_A = 0.6
 LQR_COMFORT_CUTOFF_HZ = 1.5
 LQR_HEIGHT_REF_M_S = 0.05
 

@@ -22,15 +22,16 @@ def source_digest() -> str:
     return hashlib.sha1(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
 
 
-def cache_dir(kind: str, module: str | None = None) -> Path:
+def cache_dir(kind: str, module: str | None = None, compiled_only: bool = False) -> Path:
     """``~/.cache/suspension-testbed/<kind>/<digest>`` (``XDG_CACHE_HOME`` honoured).
 
     The digest is of the sources of ``module`` and of every project module it imports,
     transitively (:func:`suspension._kernel_cache.sources_digest`: an artefact built by
     Python code there is rebuilt only when they change), or of the whole package if
-    ``module`` is None.
+    ``module`` is None. With ``compiled_only``, of the modules its compiled code can use
+    (:func:`suspension._kernel_cache.closure`).
     """
-    digest = _kernel_cache.sources_digest([module], False) if module else source_digest()
+    digest = _kernel_cache.sources_digest([module], compiled_only) if module else source_digest()
     return _kernel_cache.cache_root() / kind / digest
 
 

@@ -96,7 +96,6 @@ def _compiled_in(value) -> bool:
     return isinstance(value, tuple) and any(_compiled_in(v) for v in value)
 
 
-
 @functools.cache
 def direct_imports(name: str, compiled_only: bool = True) -> frozenset[str]:
     """The project modules whose contents compiled code in module ``name`` could use.

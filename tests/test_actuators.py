@@ -41,6 +41,7 @@ def closed_form_skyhook_transmissibility(car: PlantParams, c_sky: float, f_Hz: n
     return np.abs(tyre / ((m_u * s * s + spring + tyre) * zu_per_zs - (spring + c_sky * s)))
 
 
+@pytest.mark.slow
 def test_ideal_force_skyhook_matches_the_closed_form_2dof_transmissibility():
     """Within 2 % from 0.5 to 15 Hz, 0.2 mm road sines (gas spring and damper linear)."""
     car = PlantParams()
@@ -115,6 +116,7 @@ def test_force_commands_are_bounded_by_the_limit_and_the_ideal_one_acts_at_once(
 @pytest.mark.parametrize(
     ("slot", "value"), [("V_BODY", 25.0), ("V_WHEEL", -25.0), ("Z_BODY", 0.3), ("Z_BODY", -0.3)]
 )
+@pytest.mark.slow
 def test_every_kernel_flags_a_car_that_left_physics(name, slot, value):
     """A runaway (travel past a stop by more than 0.1 m, or a speed over 20 m/s) is a failure.
 

@@ -41,6 +41,7 @@ def measured():
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
+@pytest.mark.slow
 def test_the_cards_figures_are_what_the_benchmark_measures(name, measured):
     card = json.loads((AGENTS[name] / "card.json").read_text())
     for sc in SCENARIOS:
@@ -55,6 +56,7 @@ BEAT_CLASSICAL = ("ppo", "ppo_preview")
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
+@pytest.mark.slow
 def test_every_shipped_agent_keeps_the_car_within_the_travel_and_tyre_constraints(name, measured):
     """No run ends early; RMS travel at most 1.2x and handling index at most 1.1x passive's,
     on class C at 20 m/s and B at 30 m/s."""
@@ -67,6 +69,7 @@ def test_every_shipped_agent_keeps_the_car_within_the_travel_and_tyre_constraint
 
 
 @pytest.mark.parametrize("name", BEAT_CLASSICAL)
+@pytest.mark.slow
 def test_the_ppo_agents_beat_passive_and_lqr_within_the_constraints(name, measured):
     """Ride index below passive's and LQR's (LQR's information: the sensors; a preview
     agent's target is 0.6 of passive's), RMS travel at most 1.2x and handling index at most
@@ -86,6 +89,7 @@ def test_the_ppo_agents_beat_passive_and_lqr_within_the_constraints(name, measur
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
+@pytest.mark.slow
 def test_every_agent_is_on_or_above_the_design_models_h2_front(name, measured):
     """The best a linear full-state controller reaches on the design model (with 0.5 s of
     preview for an agent that reads the road ahead): measured 1.16-2.7x of it."""
@@ -102,6 +106,7 @@ def test_every_agent_is_on_or_above_the_design_models_h2_front(name, measured):
         assert _mean(measured, sc, name, "ride_index") >= front_at(front, travel), sc
 
 
+@pytest.mark.slow
 def test_the_best_agent_without_preview_is_at_most_0_9_of_passive(measured):
     plain = [n for n in AGENTS if "preview" not in n]
     for sc in SCENARIOS:

@@ -17,6 +17,8 @@ from benchmarks.ride_comfort import h2_fronts, run_suite, suites
 from controllers.h2 import front_at
 from suspension.vehicle.plant import PlantParams
 
+pytestmark = pytest.mark.slow  # every test here runs the benchmark's roads
+
 NAMES = ["sealed", "passive", "skyhook", "groundhook", "hybrid", "lqr", "lqg", "hinf", "preview"]
 SCENARIOS = ("iso_C_20", "iso_B_30")
 
@@ -69,3 +71,21 @@ def test_every_point_is_on_or_above_the_h2_front(measured, sc):
         front = pts_ahead if n == "preview" else pts_plain
         travel, ride = _mean(runs, sc, n, "travel_rms_m"), _mean(runs, sc, n, "ride_index")
         assert ride >= front_at(front, travel), (n, travel, ride, front_at(front, travel))
+
+
+#: hinf at its defaults, as `python -m benchmarks.readme_figures --write` measured them
+#: (README, "Classical control at its best"): gamma, and on the quick suite's roads the
+#: ride index and RMS travel (m). Before the checked synthesis, gamma was 0.055 on one
+#: machine and 0.255 on another, and the ride index 0.976 against 1.089.
+HINF_GAMMA = 0.2471
+HINF_QUICK = {"iso_C_20": (0.924, 0.0129), "iso_B_30": (0.524, 0.0090)}
+
+
+def test_hinf_is_pinned(measured):
+    from controllers.hinf import HInfinity
+
+    assert HInfinity().gamma == pytest.approx(HINF_GAMMA, rel=0.01)
+    runs, _ = measured
+    for sc, (ride, travel) in HINF_QUICK.items():
+        assert _mean(runs, sc, "hinf", "ride_index") == pytest.approx(ride, rel=0.01), sc
+        assert _mean(runs, sc, "hinf", "travel_rms_m") == pytest.approx(travel, rel=0.02), sc

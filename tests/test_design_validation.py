@@ -45,6 +45,7 @@ def valve_gains():
     return identification_gains()
 
 
+@pytest.mark.slow
 def test_the_identified_constants_are_reproduced(valve_gains):
     found = fit(valve_gains)
     for k, v in IDENTIFIED_DEFAULT_CAR.items():

@@ -59,6 +59,7 @@ def rollout_scalar(env, seed, actions):
 
 
 @pytest.mark.parametrize("actuator", ACTUATORS)
+@pytest.mark.slow
 def test_same_seed_same_actions_same_everything_and_sub_env_k_equals_a_scalar_env(actuator):
     rng = np.random.default_rng(5)
     n_envs, seed = 3, 11

@@ -56,15 +56,18 @@ def assert_kernel_matches_reference(plant, road, duration_s, h=1e-4):
         assert err < 0.01, (slot, err)
 
 
+@pytest.mark.slow
 def test_kernel_matches_the_reference_on_a_random_road(plant):
     assert_kernel_matches_reference(plant, RandomRoad("C", 20.0, 30.0, 0.05, 3), 0.5)
 
 
+@pytest.mark.slow
 def test_kernel_matches_the_reference_on_a_bump(plant):
     # a sharp 3 cm bump: the pilot poppet strikes its seat; error-controlled sub-steps
     assert_kernel_matches_reference(plant, Bump(0.03, 0.5, 10.0, 0.05), 0.4)
 
 
+@pytest.mark.slow
 def test_kernel_at_its_default_step_matches_the_reference(plant):
     # the accuracy bar of the default step, on a road faded in as in the benchmark
     road = FadeIn(RandomRoad("C", 20.0, 30.0, 0.05, 3), 0.3)
@@ -149,6 +152,7 @@ def test_control_period_must_be_a_multiple_of_the_physics_step():
         substeps(0.01, 0.0)
 
 
+@pytest.mark.slow
 def test_a_cavitated_strut_recovers_at_the_default_step(plant):
     """A 5 cm bump at 10 m/s throws the wheel: the strut cavitates, then refills.
 

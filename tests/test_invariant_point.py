@@ -47,6 +47,7 @@ def gains():
     return out
 
 
+@pytest.mark.slow
 def test_the_invariant_point_is_the_closed_form(gains):
     """The full plant linearised at rest (finite differences) against the sine run.
 

@@ -153,6 +153,7 @@ def test_travel_stops_push_back_linearly(plant):
     assert d_acc == pytest.approx(-s.stop_stiffness_N_m * 0.01 / m_s, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_a_large_bump_is_caught_by_the_bump_stop(plant):
     road = Bump(height_m=0.12, length_m=2.0, speed_m_s=8.0, start_s=0.05)
     t = np.linspace(0, 0.6, 601)

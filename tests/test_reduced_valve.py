@@ -346,6 +346,7 @@ def test_a_diverging_car_is_reported_and_the_others_go_on(plant):
     assert car == 1 and "V_BODY" in text
 
 
+@pytest.mark.slow
 def test_a_corrupt_identification_cache_is_rebuilt_not_fatal(tmp_path, monkeypatch):
     import hashlib
     import json

@@ -14,6 +14,7 @@ from envs.vector import ActiveSuspensionVectorEnv
 
 
 @pytest.mark.parametrize("road_class", ["A", "B", "C", "D"])
+@pytest.mark.slow
 def test_dropping_the_car_or_driving_the_current_to_a_limit_never_pays(road_class):
     """16 seeds each: passive; passive that drops to 0 A at 1 s; the current held at
     either limit (0 and 0.8 A). In absolute action mode, so that 0 A and the limits are

@@ -45,6 +45,7 @@ def report(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_report_is_written_with_its_schema_and_figures(report):
     data = json.loads((report / "results.json").read_text())
     assert data["schema"] == ride_comfort.SCHEMA
@@ -67,6 +68,7 @@ def test_report_is_written_with_its_schema_and_figures(report):
 
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium not installed")
+@pytest.mark.slow
 def test_report_renders_in_headless_chromium(report, tmp_path):
     from PIL import Image
 
@@ -88,6 +90,7 @@ def test_unknown_names_list_the_valid_ones(capsys):
     assert "moon" in err and "iso_C_20" in err
 
 
+@pytest.mark.slow
 def test_compare_flags_changes_and_refuses_other_schemas(report, tmp_path, capsys):
     data = json.loads((report / "results.json").read_text())
     a = tmp_path / "a.json"
@@ -106,6 +109,7 @@ def test_compare_flags_changes_and_refuses_other_schemas(report, tmp_path, capsy
     assert "schema" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_several_actuators_give_a_fidelity_table_and_a_car_file_is_taken(tmp_path):
     from suspension.vehicle.car_file import save_car
     from suspension.vehicle.plant import PlantParams
@@ -227,6 +231,7 @@ def test_the_output_folder_is_made_after_the_checks_and_never_overwritten(tmp_pa
     assert (out / "results.json").read_text() == "{}"
 
 
+@pytest.mark.slow
 def test_compare_refuses_what_it_cannot_compare(report, tmp_path, capsys):
     data = json.loads((report / "results.json").read_text())
 

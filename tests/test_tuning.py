@@ -16,6 +16,7 @@ STEP = tuning.FINEST_STEP
 
 
 @pytest.mark.parametrize("name", list(tuning.specs()))
+@pytest.mark.slow
 def test_the_defaults_are_a_converged_optimum(name):
     make, start, key = tuning.specs()[name]
     limits = tuning.LIMITS.get(name, {})

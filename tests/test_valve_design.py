@@ -34,6 +34,7 @@ def _values(study, name):
     return study[0]["sweeps"][name]["values"]
 
 
+@pytest.mark.slow
 def test_the_output_has_the_issues_layout_and_its_charts(study):
     _, out = study
     keys = {"relative_value", "value", "settling_time_s", "overshoot_pct", "dead_zone_A",
@@ -61,6 +62,7 @@ def test_at_least_fourteen_parameters_and_each_nominal_is_the_seed_rig():
         assert vary(name, 1.1)[0] != seed, name  # and a value away from 1 changes the rig
 
 
+@pytest.mark.slow
 def test_the_nominal_point_equals_the_validated_valve_exactly(study):
     """The figures of benchmarks.valve_validation (its experiments, its paper bands)."""
     from benchmarks.valve_validation import PAPER
@@ -81,6 +83,7 @@ def test_the_nominal_point_equals_the_validated_valve_exactly(study):
         assert nom["static_gain_Pa_per_A"] == sm.gain_Pa_per_A
 
 
+@pytest.mark.slow
 def test_static_gain_scales_with_the_solenoid_gain_over_the_seat_area(study):
     """Pilot force balance: P A_seat = k_sol (i - i_dead), so dP/di = k_sol / A_seat."""
     seed = RigParams.seed_paper().valve
@@ -92,11 +95,13 @@ def test_static_gain_scales_with_the_solenoid_gain_over_the_seat_area(study):
             assert r["static_gain_Pa_per_A"] == pytest.approx(k / area, rel=0.05), (name, r)
 
 
+@pytest.mark.slow
 def test_settling_time_grows_with_the_coil_time_constant(study):
     ts = [r["settling_time_s"] for r in _values(study, "coil_time_constant")]
     assert all(b > a for a, b in itertools.pairwise(ts))
 
 
+@pytest.mark.slow
 def test_the_bandwidth_is_the_coil_corner_combined_with_the_rigs_hydraulic_lag():
     """The coil's L/R lag in series with the rest of the linearised rig (its own -3 dB
     corner, from the coil current to P7), as two first-order lags: within 10 %."""
@@ -120,6 +125,7 @@ def test_the_bandwidth_is_the_coil_corner_combined_with_the_rigs_hydraulic_lag()
     assert 1.0 < f_h / f_c  # the hydraulics are the faster of the two
 
 
+@pytest.mark.slow
 def test_a_valve_in_a_limit_cycle_is_reported_as_such():
     """A rigid steel line and no coil lag: the pilot's friction makes the loop hunt."""
     rig = RigParams.seed_paper()

@@ -188,6 +188,7 @@ def test_oil_volume_balance_holds_at_any_state(rig, rng):
 
 
 @pytest.mark.parametrize("current", [0.0, 0.2, 0.362, 0.6])
+@pytest.mark.slow
 def test_steady_state_flows_to_tank_and_load_equal_the_pump(rig, current):
     y = steady_state(rig, current)
     q = np.empty(N_VALVE_FLOWS)
@@ -202,6 +203,7 @@ def test_steady_state_flows_to_tank_and_load_equal_the_pump(rig, current):
 
 
 @pytest.mark.parametrize("current", [0.2, 0.362, 0.6])
+@pytest.mark.slow
 def test_spool_equilibrium_balances_pilot_and_feedback_pressure(rig, current):
     y = steady_state(rig, current)
     # No flow into the dead-end spool chambers at rest: P5 = P2 and P4 = P3.

@@ -32,9 +32,10 @@ def first_use(
         Does the work (compiles, identifies) and returns its result.
     module : str, optional
         The module whose sources (and what they import) the work is built from: the marker
-        is keyed on them (:func:`suspension.cache_dir`); default the whole package.
+        is keyed on them (:func:`suspension.cache_dir`; for a compilation, ``what`` starting
+        with "compiling", on what its compiled code can use); default the whole package.
     """
-    folder = cache_dir("first_use", module)
+    folder = cache_dir("first_use", module, compiled_only=what.startswith("compiling"))
     marker = folder / f"{what.replace(' ', '_')}.built"
     if marker.exists():
         return build()

@@ -71,9 +71,8 @@ def rollout(
         If the state leaves the physical range (which signal, at what time).
     """
     road = road if road is not None else Flat()
-    eq = plant.equilibrium()
-    i = eq.current_A if current_A is None else current_A
-    plant.params.valve.solenoid.check_current("current_A", i)
+    if current_A is not None:  # every input checked before the equilibrium's Newton solve
+        plant.params.valve.solenoid.check_current("current_A", current_A)
     n_sub = substeps(control_period_s, physics_step_s)
     h = control_period_s / n_sub
     n_periods = round(v.positive("duration_s", duration_s) / control_period_s)
@@ -86,6 +85,8 @@ def rollout(
         if not np.all(np.isfinite(y0)):
             bad = [state_names()[i] for i in np.flatnonzero(~np.isfinite(y0))]
             raise ValueError(f"y0 must be finite; not finite: {bad}")
+    eq = plant.equilibrium()
+    i = eq.current_A if current_A is None else current_A
     y = (eq.state if y0 is None else y0).copy()[None, :]
     status = empty_status(1)
     out = np.empty((n_periods, N_PLANT_STATES))

@@ -42,9 +42,10 @@ def agent(tmp_path_factory):
 
 def test_training_writes_a_model_its_normalisation_and_a_card(agent):
     _, _, out = agent
-    for f in ("model.zip", "best_model.zip", "vecnormalize.pkl", "obs_normalisation.npz",
-              "card.json", "monitor.monitor.csv"):  # fmt: skip
+    for f in ("model.zip", "best_model.zip", "obs_normalisation.npz", "card.json",
+              "monitor.monitor.csv"):  # fmt: skip
         assert (out / f).exists(), f
+    assert not list(out.glob("*.pkl"))  # nothing a later load would have to unpickle
     card = json.loads((out / "card.json").read_text())
     assert card["algo"] == "ppo" and card["seed"] == 3 and card["timesteps"] >= 1024
     assert card["action_mode"] == "delta" and card["wall_time_s"] > 0
@@ -125,3 +126,48 @@ def test_an_agent_acts_in_its_own_current_units_whatever_the_envs_delta_range(ag
     seen = obs.copy()
     seen[:, [OBS_SLOT["actuator_state"], OBS_SLOT["last_action"]]] /= 0.4
     np.testing.assert_allclose(adapted.predict(obs)[0], 0.4 * raw.predict(seen)[0], rtol=1e-6)
+
+
+def test_resume_reads_the_run_as_data_and_runs_no_payload(agent, tmp_path, capsys):
+    """A payload planted in the run's model zip (a data entry stable-baselines3's load
+    would unpickle) and a vecnormalize.pkl beside it: the resumed run never runs them; a
+    payload in the weights is refused, naming the file (tests/test_agent_files.py)."""
+    from _payloads import poisoned
+
+    _, cfg, out = agent
+    sentinel = tmp_path / "payload_ran.txt"
+    evil = poisoned(out, tmp_path / "evil", sentinel, "data")
+    (evil / "vecnormalize.pkl").write_bytes(__import__("_payloads").payload(sentinel))
+    before = json.loads((evil / "card.json").read_text())["timesteps"]
+    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "512", "--out",
+                   str(evil), "--resume", "--torch-threads", "1"])  # fmt: skip
+    assert not sentinel.exists()
+    assert json.loads((evil / "card.json").read_text())["timesteps"] >= before + 512
+    bad = poisoned(out, tmp_path / "bad", sentinel, "weights")
+    with pytest.raises(SystemExit):
+        rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "512", "--out",
+                       str(bad), "--resume", "--torch-threads", "1"])  # fmt: skip
+    assert "bad/model.zip: policy.pth is not a file of tensors" in capsys.readouterr().err
+    assert not sentinel.exists()
+
+
+def test_resume_continues_from_the_saved_weights(agent, tmp_path):
+    """The resumed model starts from the run's weights: after set_parameters they equal
+    the saved policy's (read as data)."""
+    import shutil
+
+    from stable_baselines3 import PPO
+
+    from controllers.rl.agent_files import read_model
+
+    _, _, out = agent
+    copy = tmp_path / "agent"
+    shutil.copytree(out, copy)
+    _, saved = read_model(copy / "model.zip")
+    from envs.sb3 import SB3VecEnv
+
+    model = PPO("MlpPolicy", SB3VecEnv(2, actuator="reduced_valve"), device="cpu",
+                n_steps=64, batch_size=64)  # fmt: skip
+    model.set_parameters(str(copy / "model.zip"), exact_match=True, device="cpu")
+    now = model.policy.state_dict()
+    assert all(np.array_equal(now[k].numpy(), v.numpy()) for k, v in saved.items())

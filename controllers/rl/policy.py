@@ -6,12 +6,12 @@ statistics the policy was trained with: mean, variance, clip, epsilon) and
 ``card.json`` (algorithm, configuration, seed, timesteps, wall time, the env keywords
 it was trained on). :class:`SB3Policy` has the controller interface
 (:class:`controllers.base.Controller`'s ``predict`` and ``reset``), so the benchmark
-runs it beside the classical controllers (``ride_comfort --agent DIR``).
+runs it beside the classical controllers (``ride_comfort --agent DIR``). The folder is read
+as data, never unpickled (:mod:`controllers.rl.agent_files`).
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,10 @@ def _algo_class(name: str):
 
 
 class SB3Policy:
-    """A saved agent with the controller interface (module docstring)."""
+    """A saved agent with the controller interface (module docstring).
+
+    ``model`` is the agent's stable-baselines3 policy (its ``predict`` is used).
+    """
 
     def __init__(self, model, obs_mean: np.ndarray, obs_var: np.ndarray, clip_obs: float,
                  epsilon: float, card: dict) -> None:  # fmt: skip
@@ -42,24 +45,29 @@ class SB3Policy:
 
     @classmethod
     def load(cls, path: str | Path) -> SB3Policy:
-        """Load the agent saved in folder ``path``; ValueError naming what is missing."""
+        """Load the agent saved in folder ``path`` as data (:mod:`~controllers.rl.agent_files`:
+        nothing in it is unpickled or run; a shipped agent's files must match the manifest's
+        hashes); :class:`~controllers.rl.agent_files.AgentFileError` naming the file refused."""
+        from . import agent_files as af
+
         folder = Path(path)
         if not folder.is_dir():
-            raise ValueError(f"agent path {folder} is not a folder written by controllers.rl.train")
-        model_file = next((folder / f for f in ("best_model.zip", "model.zip")
-                           if (folder / f).exists()), None)  # fmt: skip
-        norm_file, card_file = folder / "obs_normalisation.npz", folder / "card.json"
-        missing = [str(f.name) for f in (norm_file, card_file) if not f.exists()]
-        if model_file is None or missing:
-            raise ValueError(f"agent folder {folder} lacks {missing or ['model.zip']}")
-        card = json.loads(card_file.read_text())
-        import warnings
+            raise af.AgentFileError(f"agent path {folder} is not a folder written by "
+                                    "controllers.rl.train")  # fmt: skip
+        from controllers.agents import AGENTS_DIR
 
-        with warnings.catch_warnings():  # SB3 2.9 warns on loading an n-step off-policy model
-            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
-            model = _algo_class(card["algo"]).load(model_file, device="cpu")
-        z = np.load(norm_file)
-        return cls(model, z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]), card)
+        if folder.resolve().parent == AGENTS_DIR.resolve():
+            af.check_shipped(folder)
+        missing = [n for n in (af.CARD, af.NORMALISATION) if not (folder / n).is_file()]
+        if missing:
+            raise af.AgentFileError(f"agent folder {folder} lacks {missing}")
+        card = af.read_card(folder / af.CARD)
+        norm = af.read_normalisation(folder / af.NORMALISATION)
+        model_path = af.model_file(folder)
+        kwargs, state = af.read_model(model_path)
+        policy = af.build_policy(model_path, card["algo"], norm["mean"].size, norm["clip_obs"],
+                                 kwargs, state)  # fmt: skip
+        return cls(policy, norm["mean"], norm["var"], norm["clip_obs"], norm["epsilon"], card)
 
     @property
     def preview(self) -> tuple[float, int] | None:

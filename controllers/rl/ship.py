@@ -94,7 +94,21 @@ def ship(run_dir: Path, name: str, model: str = "best", dest: Path = AGENTS_DIR)
         if target.exists():
             shutil.rmtree(target)
         shutil.copytree(stage, target)
+    _record_hashes(Path(dest), target)
     return card
+
+
+def _record_hashes(dest: Path, folder: Path) -> None:
+    """The SHA-256 of each of the shipped agent's files into ``dest/manifest.json``, checked
+    whenever it is loaded (:func:`controllers.rl.agent_files.check_shipped`)."""
+    from .agent_files import manifest_entry
+
+    path = dest / "manifest.json"
+    manifest = json.loads(path.read_text()) if path.exists() else {}
+    manifest[folder.name] = manifest_entry(folder)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(dict(sorted(manifest.items())), indent=1) + "\n")
+    tmp.replace(path)
 
 
 def _git_commit() -> str:

@@ -20,8 +20,9 @@ last model, its normalisation and its step count (its episodes go to the next
 model is replaced only by a better one; ``python -m controllers.rl.curve DIR`` and
 TensorBoard's curve join).
 
-Writes to ``DIR``: ``model.zip``, ``best_model.zip``, ``vecnormalize.pkl`` (to resume),
-``obs_normalisation.npz`` (for :class:`controllers.rl.policy.SB3Policy`), ``card.json``
+Writes to ``DIR``: ``model.zip``, ``best_model.zip``, ``obs_normalisation.npz`` (plain
+arrays: for :class:`controllers.rl.policy.SB3Policy` and to resume; a resumed run reads
+every file as data, never unpickled: :mod:`controllers.rl.agent_files`), ``card.json``
 (algorithm, configuration, seed, timesteps, wall time, the env keywords, the best
 evaluation return), ``evaluations.npz``. TensorBoard logs go to ``DIR/tb`` when
 tensorboard is installed (``pip install -e ".[rl]"``), and a progress bar is shown when
@@ -80,10 +81,21 @@ def _env_kwargs(section: dict) -> dict:
 
 
 def save_normalisation(vecnorm, folder: Path) -> None:
-    """The observation statistics the policy needs at run time, as plain arrays."""
+    """The observation statistics (the policy needs them at run time, a resumed run goes on
+    from them), as plain arrays: never a pickle (:mod:`controllers.rl.agent_files`)."""
     np.savez(folder / "obs_normalisation.npz", mean=vecnorm.obs_rms.mean,
-             var=vecnorm.obs_rms.var, clip_obs=vecnorm.clip_obs,
+             var=vecnorm.obs_rms.var, count=vecnorm.obs_rms.count, clip_obs=vecnorm.clip_obs,
              epsilon=vecnorm.epsilon)  # fmt: skip
+
+
+def _new_model(cls, cfg: dict, venv, seed: int, tb):
+    hp = dict(cfg["hyperparameters"])
+    sigma = hp.pop("action_noise_sigma", None)  # TD3/SAC: Gaussian exploration noise
+    if sigma is not None:
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        hp["action_noise"] = NormalActionNoise(np.zeros(1), np.full(1, float(sigma)))
+    return cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0, tensorboard_log=tb, **hp)
 
 
 def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bool = False,
@@ -110,23 +122,29 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
     cls = _algo_class(algo)
     tb = str(out / "tb") if importlib.util.find_spec("tensorboard") else None
     done_before = 0
-    if resume:
+    norm = {"norm_obs": True, "norm_reward": False, "clip_obs": 10.0} | cfg.get("normalize", {})
+    venv = VecNormalize(venv, gamma=float(cfg["hyperparameters"].get("gamma", 0.99)), **norm)
+    model = _new_model(cls, cfg, venv, seed, tb)
+    if resume:  # read as data, never unpickled (controllers.rl.agent_files)
+        from .agent_files import read_card, read_model, read_normalisation
+
         if not (out / "model.zip").exists():
             raise ValueError(f"--resume: {out} holds no model.zip to continue")
-        venv = VecNormalize.load(str(out / "vecnormalize.pkl"), venv)
-        model = cls.load(out / "model.zip", env=venv, device="cpu", tensorboard_log=tb)
-        done_before = int(model.num_timesteps)
-    else:
-        norm = {"norm_obs": True, "norm_reward": False, "clip_obs": 10.0} | cfg.get("normalize", {})
-        venv = VecNormalize(venv, gamma=float(cfg["hyperparameters"].get("gamma", 0.99)), **norm)
-        hp = dict(cfg["hyperparameters"])
-        sigma = hp.pop("action_noise_sigma", None)  # TD3/SAC: Gaussian exploration noise
-        if sigma is not None:
-            from stable_baselines3.common.noise import NormalActionNoise
-
-            hp["action_noise"] = NormalActionNoise(np.zeros(1), np.full(1, float(sigma)))
-        model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
-                    tensorboard_log=tb, **hp)  # fmt: skip
+        before = read_card(out / "card.json")
+        stats = read_normalisation(out / "obs_normalisation.npz")
+        if stats["mean"].shape != venv.obs_rms.mean.shape:
+            raise ValueError(
+                f"--resume: {out / 'obs_normalisation.npz'} has "
+                f"{stats['mean'].size} observations, this env {venv.obs_rms.mean.size}"
+            )
+        venv.obs_rms.mean, venv.obs_rms.var = stats["mean"], stats["var"]
+        venv.obs_rms.count = stats.get("count", float(before.get("timesteps", 1)))
+        read_model(out / "model.zip")  # plain kwargs and tensors only, or refused naming it
+        # the weights and optimiser states (stable-baselines3 reads them with
+        # weights_only=True and, with load_data=False inside, unpickles no data entry)
+        model.set_parameters(str(out / "model.zip"), exact_match=True, device="cpu")
+        done_before = int(before.get("timesteps", 0))
+        model.num_timesteps = done_before
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False, clip_obs=10.0)
     every = max(int(ev.get("every_steps", 100_000)) // n_envs, 1)
     callbacks = [
@@ -134,7 +152,7 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
                      eval_freq=every, n_eval_episodes=int(ev.get("n_envs", 8)),
                      deterministic=True, verbose=0),
         CheckpointCallback(save_freq=every, save_path=str(out / "checkpoints"),
-                           name_prefix=algo, save_vecnormalize=True),
+                           name_prefix=algo),
     ]  # fmt: skip
     if resume:
         # the evaluation callback starts afresh: keep the evaluations so far (the curve joins
@@ -156,7 +174,6 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
                 progress_bar=progress, tb_log_name=algo)  # fmt: skip
     wall = time.perf_counter() - t0
     model.save(out / "model.zip")
-    venv.save(str(out / "vecnormalize.pkl"))
     save_normalisation(venv, out)
     previous = json.loads((out / "card.json").read_text()) if resume else {}
     card = {

@@ -15,7 +15,10 @@ names the modules of its bound functions and a digest of its bound constants in 
 globals (``__kernel_key__``); they join its key.
 
 The cache lives under ``~/.cache/suspension-testbed/numba`` (``XDG_CACHE_HOME`` honoured;
-``NUMBA_CACHE_DIR`` set by the user replaces this scheme by numba's own).
+``NUMBA_CACHE_DIR`` set by the user replaces this scheme by numba's own). Its files are
+sealed with a digest and checked where read; a damaged one is rebuilt, an unwritable or
+full cache never stops a run, and nothing is ever written into the package's tree
+(:func:`_seal_numba_cache`, :mod:`suspension._artefacts`).
 """
 
 from __future__ import annotations
@@ -206,11 +209,121 @@ def install() -> None:
             self = cls(py_func, py_file)
             try:
                 self.ensure_cache_path()
-            except OSError:
-                return None
+            except OSError as e:
+                if not os.access(self._cache_path, os.R_OK | os.X_OK):
+                    # a cache that cannot even be made: this run's kernels in a folder of
+                    # its own, never in the package's tree
+                    self._cache_path = str(_run_folder() / self._key / Path(self._cache_path).name)
+                    os.makedirs(self._cache_path, exist_ok=True)
+                _art().note(
+                    f"the kernel cache under {cache_root()} cannot be written "
+                    f"({e.strerror or e}): what is not there is compiled every run"
+                )
             return self
 
     impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # renamed in numba 0.60s
     classes = impl._locator_classes
     if not any(c.__name__ == "ClosureKeyedLocator" for c in classes):
         classes.insert(0, ClosureKeyedLocator)
+        _seal_numba_cache(caching)
+
+
+def _art():
+    from suspension import _artefacts
+
+    return _artefacts
+
+
+@functools.cache
+def _run_folder() -> Path:
+    import tempfile
+
+    return Path(tempfile.mkdtemp(prefix="suspension-testbed-kernels-"))
+
+
+def _seal_numba_cache(caching) -> None:
+    """numba's index and data files of the project's functions sealed with a digest and
+    checked where read (:mod:`suspension._artefacts`); a damaged entry is removed and its
+    function recompiled, saying so in one line; an unwritable or full cache is said once
+    and the run goes on (the kernel compiled, not saved)."""
+    import io
+    import pickle
+
+    art = _art()
+    f_cls, c_cls = caching.IndexDataCacheFile, caching.Cache
+    orig = {n: getattr(f_cls, n) for n in ("_save_index", "_load_index", "_save_data",
+                                          "_load_data")}  # fmt: skip
+    load_overload, save_overload = c_cls.load_overload, c_cls.save_overload
+
+    def ours(path) -> bool:
+        p = str(path)
+        return p.startswith(str(cache_root())) or p.startswith(str(_run_folder()))
+
+    def _save_data(self, name, data):
+        if not ours(self._cache_path):
+            return orig["_save_data"](self, name, data)
+        with self._open_for_write(self._data_path(name)) as f:
+            f.write(art.seal(self._dump(data)))
+
+    def _load_data(self, name):
+        if not ours(self._cache_path):
+            return orig["_load_data"](self, name)
+        path = self._data_path(name)
+        with open(path, "rb") as f:
+            return pickle.loads(art.unseal(f.read(), path))
+
+    def _save_index(self, overloads):
+        if not ours(self._cache_path):
+            return orig["_save_index"](self, overloads)
+        head = pickle.dumps(self._version, protocol=-1)
+        with self._open_for_write(self._index_path) as f:
+            f.write(art.seal(head + self._dump((self._source_stamp, overloads))))
+
+    def _load_index(self):
+        if not ours(self._cache_path):
+            return orig["_load_index"](self)
+        try:
+            with open(self._index_path, "rb") as f:
+                raw = f.read()
+        except FileNotFoundError:
+            return {}
+        stream = io.BytesIO(art.unseal(raw, self._index_path))
+        if pickle.load(stream) != self._version:
+            return {}
+        stamp, overloads = pickle.loads(stream.read())
+        return overloads if stamp == self._source_stamp else {}
+
+    def _drop(self) -> None:
+        folder = Path(self._cache_path)
+        index = Path(self._cache_file._index_path)
+        for p in [index, *folder.glob(index.name.replace(".nbi", ".*.nbc"))]:
+            try:
+                p.unlink(missing_ok=True)
+            except OSError:
+                pass
+
+    def _load_overload(self, sig, target_context):
+        try:
+            return load_overload(self, sig, target_context)
+        except Exception as e:  # damaged in any way: garbage, truncated, a flipped byte
+            if not ours(self._cache_path):
+                raise
+            _drop(self)
+            name = getattr(self._py_func, "__qualname__", self._name)
+            art.note(f"the cached kernel {name} was damaged ({type(e).__name__}); "
+                     f"recompiling it into {self._cache_path}")  # fmt: skip
+            return None
+
+    def _save_overload(self, sig, data):
+        try:
+            return save_overload(self, sig, data)
+        except Exception as e:  # read-only, full, or a damaged index in the way
+            if not ours(self._cache_path):
+                raise
+            art.note(f"cannot save compiled kernels under {cache_root()} ({type(e).__name__}: "
+                     f"{e}): they are compiled again next run")  # fmt: skip
+
+    for name, fn in (("_save_data", _save_data), ("_load_data", _load_data),
+                     ("_save_index", _save_index), ("_load_index", _load_index)):  # fmt: skip
+        setattr(f_cls, name, fn)
+    c_cls.load_overload, c_cls.save_overload = _load_overload, _save_overload

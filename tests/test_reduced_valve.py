@@ -364,5 +364,7 @@ def test_a_corrupt_identification_cache_is_rebuilt_not_fatal(tmp_path, monkeypat
         path.write_text(garbage)
         rvm.identify_reduced_valve.cache_clear()
         assert rvm.identify_reduced_valve(params) == good
-        assert "table_currents_A" in json.loads(path.read_text())  # replaced by a good one
+        from suspension._artefacts import read_sealed
+
+        assert "table_currents_A" in json.loads(read_sealed(path))  # replaced by a good one
     rvm.identify_reduced_valve.cache_clear()

@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +54,7 @@ from scipy.optimize import brentq
 
 from suspension import _validate as v
 from suspension import cache_dir
+from suspension._artefacts import DamagedArtefactError, discard, read_sealed, write_sealed
 from suspension.fluid import orifice_flow
 from suspension.reduced.plant import pack_reduced_valve, set_pressure, spool_speed, spool_stage
 from suspension.reduced.steady_state import pilot_pressure_with_draw, valve_steady_state
@@ -227,19 +227,17 @@ def identify_reduced_valve(params) -> ReducedValveParams:
 
     key = hashlib.sha1(repr(params).encode()).hexdigest()[:16]
     path = cache_dir("reduced_valve", __name__) / f"{key}.json"
-    if path.exists():
-        try:
-            d = json.loads(path.read_text())
-            for k in ("table_currents_A", "table_set_pressures_Pa"):
-                d[k] = tuple(d[k])
-            return ReducedValveParams(**d)
-        except (ValueError, TypeError, KeyError, OSError, UnicodeDecodeError):
-            pass  # a corrupt or stale cache file: identify again and replace it
+    try:  # sealed with a digest (suspension._artefacts): a damaged or edited file is rebuilt
+        d = json.loads(read_sealed(path))
+        for k in ("table_currents_A", "table_set_pressures_Pa"):
+            d[k] = tuple(d[k])
+        return ReducedValveParams(**d)
+    except FileNotFoundError:
+        pass
+    except (DamagedArtefactError, ValueError, TypeError, KeyError, OSError) as e:
+        discard(path, f"the reduced valve's identification {path} is unreadable ({e})")
     rv = _identify(params)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(dataclasses.asdict(rv)))
-    tmp.replace(path)  # atomic: parallel processes never read half a file
+    write_sealed(path, json.dumps(dataclasses.asdict(rv)).encode())
     return rv
 
 

@@ -16,13 +16,14 @@ and kept on disk). :func:`rollout_batch` drives ``B`` cars with them.
 from __future__ import annotations
 
 import functools
+import json
 import math
-import os
 
 import numpy as np
 from numba import njit
 
 from suspension import cache_dir
+from suspension._artefacts import DamagedArtefactError, discard, read_sealed, write_sealed
 from suspension.fluid import effective_bulk_modulus
 from suspension.numerics.kernel_status import (  # noqa: F401 (re-exported: the kernel's status API)
     MAX_PRESSURE_PA,
@@ -88,19 +89,22 @@ def step_matrix_plan() -> EliminationPlan:
     The pattern is found at the plant's static equilibrium (a Newton solve and
     a second of work), so it is computed on first use, not at import, and kept
     on disk beside numba's cache (:func:`suspension.cache_dir`, keyed by the
-    sources). The stepper takes it as an argument.
+    sources; sealed with a digest and rebuilt if damaged: :mod:`suspension._artefacts`).
+    The stepper takes it as an argument.
     """
-    path = cache_dir("plans", __name__) / "full_valve_step_matrix.npz"
-    if path.exists():
-        with np.load(path) as d:
-            return EliminationPlan(*(d[k].astype(np.int64) for k in EliminationPlan._fields))
+    path = cache_dir("plans", __name__) / "full_valve_step_matrix.json"
+    try:  # sealed with a digest (suspension._artefacts): a damaged file is rebuilt
+        d = json.loads(read_sealed(path))
+        return EliminationPlan(*(np.array(d[k], dtype=np.int64) for k in EliminationPlan._fields))
+    except FileNotFoundError:
+        pass
+    except (DamagedArtefactError, ValueError, KeyError, TypeError, OSError) as e:
+        discard(path, f"the step matrix's sparsity plan {path} is unreadable ({e})")
     plant = Plant()
     eq = plant.equilibrium()
     plan = plan_elimination(jacobian_pattern(eq.state, eq.inputs, plant.vp, plant.pp))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
-    np.savez(tmp, **plan._asdict())
-    tmp.replace(path)  # atomic: parallel processes never read half a file
+    fields = {k: np.asarray(v).tolist() for k, v in plan._asdict().items()}
+    write_sealed(path, json.dumps(fields).encode())
     return plan
 
 

@@ -1,6 +1,7 @@
 """The coupled plant: equilibrium, conservation, tyre lift-off, stops, linearisation."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -234,3 +235,27 @@ def test_simulate_refuses_a_current_outside_the_rated_range(plant):
     with pytest.raises(ValueError, match=r"current must lie in \[0.0, 0.8\]"):
         plant.simulate(None, np.array([0.0, 0.1]), current=1.5)
     assert U.CURRENT == 0
+
+
+@pytest.mark.parametrize(
+    "toml, field",
+    [
+        ("[car]\ntyre_stiffness_N_m = 220.0\n", r"tyre_stiffness_N_m must lie in \[50000"),
+        ("[car]\ntyre_stiffness_N_m = 1.0\n", r"tyre_stiffness_N_m must lie in \[50000"),
+        ("[car]\nsprung_mass_kg = 4.0e4\n", r"QuarterCarParams\.sprung_mass_kg must lie in"),
+        ("[car]\nsprung_mass_kg = 1900.0\ntyre_stiffness_N_m = 6.0e4\n", r"static deflection"),
+    ],
+    ids=["kN/m typed as N/m", "1 N/m", "40 t corner", "tyre too soft for its load"],
+)  # fmt: skip
+def test_an_implausible_car_is_refused_before_any_run(tmp_path, capsys, toml, field):
+    """The issue's car (a 220 N/m tyre) ran to exit 0 with passive's ride index 0.038."""
+    from benchmarks import ride_comfort
+
+    car = tmp_path / "car.toml"
+    car.write_text(toml)
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as e:
+        ride_comfort.main(["--car", str(car), "--out", str(out)])
+    assert e.value.code == 2
+    assert re.search(field, capsys.readouterr().err)
+    assert not out.exists()  # refused before anything was run or written

@@ -9,6 +9,17 @@ from suspension import _validate as v
 
 #: Standard gravity, m/s^2.
 GRAVITY_M_S2 = 9.80665
+#: Plausible ranges of a corner's parameters, ``(low, high)`` in each field's unit: a small
+#: car to a light truck (Gillespie ch. 5; Jazar ch. 14), Earth's gravity.
+PLAUSIBLE = {
+    "sprung_mass_kg": (50.0, 2000.0),
+    "unsprung_mass_kg": (10.0, 300.0),
+    "tyre_stiffness_N_m": (5.0e4, 2.0e6),
+    "tyre_damping_N_s_m": (0.0, 5.0e3),
+    "gravity_m_s2": (9.7, 9.9),
+}
+#: The tyre's largest plausible static deflection, m (the default corner: 20 mm).
+MAX_STATIC_TYRE_DEFLECTION_M = 0.06
 
 
 @dataclass(frozen=True)
@@ -28,16 +39,25 @@ class QuarterCarParams:
     gravity_m_s2: float = GRAVITY_M_S2
 
     def __post_init__(self) -> None:
+        # plausible ranges for one corner of a road vehicle, from a small car to a light
+        # truck: a value outside is a typing or unit error (220 N/m for 220 kN/m), refused
         v.check_dataclass(
             self,
             {
-                "sprung_mass_kg": (v.positive,),
-                "unsprung_mass_kg": (v.positive,),
-                "tyre_stiffness_N_m": (v.positive,),
-                "tyre_damping_N_s_m": (v.non_negative,),
-                "gravity_m_s2": (v.positive,),
+                "sprung_mass_kg": (v.in_range, *PLAUSIBLE["sprung_mass_kg"]),
+                "unsprung_mass_kg": (v.in_range, *PLAUSIBLE["unsprung_mass_kg"]),
+                "tyre_stiffness_N_m": (v.in_range, *PLAUSIBLE["tyre_stiffness_N_m"]),
+                "tyre_damping_N_s_m": (v.in_range, *PLAUSIBLE["tyre_damping_N_s_m"]),
+                "gravity_m_s2": (v.in_range, *PLAUSIBLE["gravity_m_s2"]),
             },
         )
+        if self.static_tyre_deflection_m > MAX_STATIC_TYRE_DEFLECTION_M:
+            raise ValueError(
+                f"QuarterCarParams: the tyre's static deflection (sprung_mass_kg + "
+                f"unsprung_mass_kg) g / tyre_stiffness_N_m = "
+                f"{1e3 * self.static_tyre_deflection_m:.0f} mm must be at most "
+                f"{1e3 * MAX_STATIC_TYRE_DEFLECTION_M:.0f} mm: a tyre too soft for its load"
+            )
 
     @property
     def static_tyre_load_N(self) -> float:

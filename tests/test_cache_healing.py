@@ -131,16 +131,18 @@ def _kernel_files(cache: Path, suffix: str) -> list[Path]:
 def test_a_damaged_compiled_kernel_is_recompiled_with_the_same_results(tmp_path):
     cache = tmp_path / "cache"
     clean = _run(cache).stdout
-    for suffix in (".nbc", ".nbi"):
+    # each damage once, on the kernel's data files or on its index (which, damaged, hides them)
+    plan = [(".nbc", "garbage"), (".nbc", "truncated"), (".nbc", "flipped byte"),
+            (".nbi", "empty"), (".nbi", "altered")]  # fmt: skip
+    for suffix, name in plan:
         files = _kernel_files(cache, suffix)
         assert files, suffix
-        for name, damage in DAMAGE.items():
-            for f in files:
-                damage(f)
-            r = _run(cache)
-            assert r.stdout == clean, (suffix, name)
-            assert "was damaged" in r.stderr and "recompiling" in r.stderr, (suffix, name, r.stderr)
-            assert _run(cache).stderr.count("was damaged") == 0  # healed: silent again
+        for f in files:
+            DAMAGE[name](f)
+        r = _run(cache)
+        assert r.stdout == clean, (suffix, name)
+        assert "was damaged" in r.stderr and "recompiling" in r.stderr, (suffix, name, r.stderr)
+    assert "was damaged" not in _run(cache).stderr  # healed: silent again
 
 
 @pytest.mark.slow

@@ -77,3 +77,21 @@ class ActionMap:
             low, high = self.command.low, self.command.high
             return np.full_like(rest, low, dtype=float), 2.0 / (high - low), 1.0
         return np.asarray(rest, dtype=float), 1.0 / self.delta, 0.0
+
+
+def checked_actions(actions, n_cars: int) -> np.ndarray:
+    """``actions`` as ``n_cars`` finite real values, or ValueError naming the shape or type.
+
+    Takes ``(n_cars,)`` or ``(n_cars, 1)`` (one car: also a scalar or ``(1, 1)``); refuses any
+    other shape (a ``(1, 2)`` action for two cars is not reshaped), and booleans, complex
+    numbers and strings, which are not normalised commands.
+    """
+    a = np.asarray(actions)
+    if a.dtype.kind not in "iuf":
+        raise ValueError(f"actions must be real numbers (normalised commands in [-1, 1]), got "
+                         f"dtype {a.dtype} ({np.asarray(actions).ravel()[:3]!r}...)")  # fmt: skip
+    ok = {(n_cars,), (n_cars, 1)} | ({(), (1, 1)} if n_cars == 1 else set())
+    if a.shape not in ok:
+        want = f"({n_cars},) or ({n_cars}, 1)" + (" or a scalar" if n_cars == 1 else "")
+        raise ValueError(f"actions must have shape {want}, got {a.shape}")
+    return a.astype(float).reshape(n_cars)

@@ -16,6 +16,7 @@ import numpy as np
 
 from suspension.vehicle.plant import Y
 
+from .action import checked_actions
 from .config import EnvConfig
 from .core import OBS_CLIP, SuspensionBatch
 from .render import draw_quarter_car
@@ -59,27 +60,34 @@ class ActiveSuspensionEnv(gym.Env):
         self._kwargs = kwargs
         self._window = None
         self._started = False
+        #: step() is refused until reset(), and again once the episode has ended
+        self._needs_reset = True
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is not None or not self._started:
             self.core.seed(0, seed)
         self._started = True
+        self._needs_reset = False
         self.core.reset_cars(np.array([0]))
         info = scalar_info(self.core.infos(), 0)
         info["road"] = self.core.road_info[0]
         return self.core.observations()[0], info
 
     def step(self, action):
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.size != 1:
-            raise ValueError(f"action must hold one value, got shape {np.shape(action)}")
+        if self._needs_reset:
+            raise gym.error.ResetNeeded(
+                "call reset() before step()" if not self._started else
+                "the episode has ended (terminated or truncated): call reset() before step()"
+            )  # fmt: skip
+        a = checked_actions(action, 1)
         self.core.step(a)
         c = self.core
         info = scalar_info(c.infos(), 0)
         if c.sim.failed()[0]:
             info["failure"] = c.sim.failures()[0][1]
         obs = c.observations()[0]
+        self._needs_reset = bool(c.terminated[0] or c.truncated[0])
         return obs, float(c.reward[0]), bool(c.terminated[0]), bool(c.truncated[0]), info
 
     def render(self):
@@ -130,9 +138,11 @@ class ActiveSuspensionEnv(gym.Env):
             "render_mode": self.render_mode,
             "core": self.core.state_dict(),
             "started": self._started,
+            "needs_reset": self._needs_reset,
         }
 
     def __setstate__(self, state):
         self.__init__(render_mode=state["render_mode"], **state["kwargs"])
         self.core.load_state_dict(state["core"])
         self._started = state["started"]
+        self._needs_reset = state.get("needs_reset", not self._started)

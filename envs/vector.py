@@ -16,6 +16,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .action import checked_actions
 from .active_suspension import ACTION_SPACE, observation_space
 from .config import EnvConfig
 from .core import SuspensionBatch
@@ -57,11 +58,11 @@ class ActiveSuspensionVectorEnv(VectorEnv):
         return self.core.observations(), self.core.infos()
 
     def step(self, actions):
-        a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
-        if a.shape[1] != 1:
-            raise ValueError(f"actions must be ({self.num_envs}, 1), got {np.shape(actions)}")
+        if not self._started:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = checked_actions(actions, self.num_envs)
         c = self.core
-        c.step(a[:, 0])
+        c.step(a)
         done_before = np.flatnonzero(self._autoreset)
         if done_before.size:
             c.reset_cars(done_before)

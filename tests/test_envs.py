@@ -335,3 +335,39 @@ def test_the_action_spans_each_actuators_command_range(actuator):
                     (0.0, rest)):  # fmt: skip
         _, _, _, _, info = env.step(np.array([a]))
         assert info["command"] == pytest.approx(want)
+
+
+def test_step_is_refused_before_reset_and_after_the_end():
+    env = ActiveSuspensionEnv(actuator="reduced_valve", episode_s=0.05, fade_in_s=0.0)
+    with pytest.raises(gym.error.ResetNeeded, match="call reset"):
+        env.step(np.array([0.0]))  # was a ZeroDivisionError
+    env.reset(seed=1)
+    truncated = False
+    while not truncated:
+        *_, truncated, _ = env.step(np.array([0.0]))
+    assert env.core.step_count == 5
+    with pytest.raises(gym.error.ResetNeeded, match="episode has ended"):
+        env.step(np.array([0.0]))  # the clock ran on past the end before
+    env.reset()
+    env.step(0.0)  # a scalar is one car's action
+    venv = ActiveSuspensionVectorEnv(2, **FAST)
+    with pytest.raises(gym.error.ResetNeeded):
+        venv.step(np.zeros((2, 1)))
+
+
+@pytest.mark.parametrize(
+    "action, n, match",
+    [
+        (np.zeros((1, 2)), 2, r"shape \(2,\) or \(2, 1\), got \(1, 2\)"),
+        (np.zeros(3), 2, r"got \(3,\)"),
+        (np.array(["0.1"]), 1, "real numbers"),
+        (np.array([0.1 + 0.2j]), 1, "real numbers"),
+        (np.array([True]), 1, "real numbers"),
+    ],
+    ids=["(1, 2) for 2 cars", "3 for 2 cars", "string", "complex", "bool"],
+)
+def test_actions_of_the_wrong_shape_or_type_are_refused(action, n, match):
+    env = ActiveSuspensionEnv(**FAST) if n == 1 else ActiveSuspensionVectorEnv(n, **FAST)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(action)

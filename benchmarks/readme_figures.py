@@ -180,8 +180,8 @@ def differences(name: str, readme_table: str, header, rows) -> list[str]:
         for col, (txt, cell) in enumerate(zip(o, r, strict=True)):
             was = [float(x) for x in _NUMBER.findall(txt.replace("*", ""))]
             for k, (v, tol) in enumerate(zip(cell.values, cell.tolerances, strict=True)):
-                # "m +- d" cells: the first figure is the mean, the spread is not compared
-                if k >= len(was) or abs(was[2 * k if "+-" in txt else k] - v) > tol:
+                # "m +- d" cells hold one value, the mean: the spread is not compared
+                if k >= len(was) or abs(was[k] - v) > tol:
                     out.append(f"{name}: {r[0].text} / {header[col]}: README {txt!r}, "
                                f"measured {cell.text!r} (tolerance {tol:.3g})")  # fmt: skip
     return out

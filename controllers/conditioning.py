@@ -17,9 +17,9 @@ machine passed it). So every design here
    small disturbance of every state (:data:`STATE_DISTURBANCE`, in units of the
    state's magnitude), so that no mode (the neutral travel mode) is one the noise
    cannot reach, which the Riccati equation's stabilising solution needs;
-3. **checks what it returns where it is made** (:func:`checked_gain`,
+3. **checks what it returns where it is made** (:func:`checked_stable`,
    :func:`checked_covariance`): gains finite, the closed loop stable, the
-   covariance symmetric positive definite; a failure raises :class:`DesignError`
+   covariance symmetric positive (semi-)definite; a failure raises :class:`DesignError`
    naming the controller and the check.
 """
 
@@ -72,15 +72,18 @@ def _finite(who: str, what: str, arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def checked_covariance(who: str, p: np.ndarray, what: str = "the Riccati solution") -> np.ndarray:
-    """``p`` if finite, symmetric and positive semi-definite (to rounding), else DesignError."""
+def checked_covariance(who: str, p: np.ndarray, what: str = "the Riccati solution",
+                       definite: bool = False) -> np.ndarray:  # fmt: skip
+    """``p`` if finite, symmetric and positive semi-definite (to rounding; ``definite``:
+    positive definite), else DesignError."""
     p = _finite(who, what, p)
     scale = max(float(np.max(np.abs(p))), 1e-300)
     if np.max(np.abs(p - p.T)) > 1e-6 * scale:
         raise DesignError(f"{who}: {what} is not symmetric")
     lam = np.linalg.eigvalsh(0.5 * (p + p.T))
-    if lam.min() < -1e-8 * scale:
-        raise DesignError(f"{who}: {what} is not positive semi-definite "
+    if lam.min() < -1e-8 * scale or (definite and lam.min() <= 0.0):
+        kind = "definite" if definite else "semi-definite"
+        raise DesignError(f"{who}: {what} is not positive {kind} "
                           f"(eigenvalue {lam.min():.3g} of largest {scale:.3g})")  # fmt: skip
     return p
 
@@ -160,9 +163,7 @@ def kalman_gain(who: str, a: np.ndarray, g: np.ndarray, c: np.ndarray, qn: np.nd
     except (np.linalg.LinAlgError, ValueError) as e:
         raise DesignError(f"{who}: the Kalman filter's Riccati equation has no stabilising "
                           f"solution ({e})") from e  # fmt: skip
-    checked_covariance(who, p, "the Kalman filter's error covariance")
-    if np.linalg.eigvalsh(0.5 * (p + p.T)).min() <= 0.0:
-        raise DesignError(f"{who}: the Kalman filter's error covariance is not positive definite")
+    checked_covariance(who, p, "the Kalman filter's error covariance", definite=True)
     l_s = _finite(who, "the Kalman gain", np.linalg.solve(r_s, c_s @ p).T)
     checked_stable(who, a_s - l_s @ c_s, False, "the Kalman filter")
     return l_s * t[:, None] / y_scale[None, :]

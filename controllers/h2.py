@@ -217,14 +217,6 @@ class ShapedDesign:
             "command_rms": float(np.sqrt(k @ sigma @ k)),
         }
 
-    def state_rms(self, road_intensity_m2_s: float) -> np.ndarray:
-        """RMS of each state of the design plant (plant, filters, travel integral) in the
-        full-state closed loop on a road of intensity ``q`` (m^2/s): the states' natural
-        scales."""
-        var_w = _positive("road_intensity_m2_s", road_intensity_m2_s) / self.dt
-        sigma = _dlyap(self.closed_loop, self.noise @ self.noise.T * var_w)
-        return np.sqrt(np.diag(sigma)[: self.n_aug])
-
     def _response(self, acl: np.ndarray, c: np.ndarray, f_Hz: np.ndarray) -> np.ndarray:
         eye = np.eye(acl.shape[0])
         zs = np.exp(2j * np.pi * f_Hz * self.dt)

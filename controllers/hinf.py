@@ -22,7 +22,7 @@ import control
 import numpy as np
 
 from .base import Controller, Sensors
-from .conditioning import DesignError, checked_stable
+from .conditioning import DesignError, checked_stable, scale_system
 from .design_model import design_model_for
 from .estimation import SENSOR_SIGMA, checked_sensor_sigma, road_velocity_intensity
 from .h2 import ScoreWeights, ShapedDesign
@@ -43,8 +43,6 @@ COMPUTED_SIGMA = 1e-3
 STATE_DISTURBANCE = 1e-3
 
 
-#: The controller is the one at this share above the smallest gamma (synthesise).
-GAMMA_MARGIN = 0.0
 #: The bisection on gamma stops when its bracket is within this ratio.
 GAMMA_TOLERANCE = 1e-3
 #: A candidate controller whose X or Y Riccati equation SLICOT estimates worse conditioned
@@ -96,7 +94,7 @@ def _try(a, b, c, d, n_meas: int, gamma: float) -> Synthesis | None:
     return Synthesis(ak, bk, ck, dk, float(gamma), float(gain), poles)
 
 
-def synthesise(who: str, a, b, c, d, n_meas: int, gamma_margin: float = 0.0) -> Synthesis:
+def synthesise(who: str, a, b, c, d, n_meas: int) -> Synthesis:
     """The H-infinity controller of the smallest gamma, found by bisection (one command).
 
     ``(a, b, c, d)`` is the generalised plant in scaled units (inputs ``[w, u]``, outputs
@@ -105,9 +103,7 @@ def synthesise(who: str, a, b, c, d, n_meas: int, gamma_margin: float = 0.0) -> 
     Riccati equations are well conditioned (:data:`RICCATI_RCOND_MIN`), its closed loop is
     stable and that loop's gain, measured on a frequency grid, is within gamma: so the
     result depends on the plant, not on where a library's own gamma iteration happens to
-    stop. With ``gamma_margin`` the controller returned is the one at ``(1 + gamma_margin)``
-    times the smallest gamma (further from the optimum, better conditioned). DesignError if
-    no gamma up to 1e6 gives one.
+    stop. DesignError if no gamma up to 1e6 gives one.
     """
     hi, best = 1.0, None
     while hi <= 1e6:
@@ -126,9 +122,6 @@ def synthesise(who: str, a, b, c, d, n_meas: int, gamma_margin: float = 0.0) -> 
             lo = mid
         else:
             hi, best = mid, cand
-    if gamma_margin > 0:
-        backed = _try(a, b, c, d, n_meas, hi * (1.0 + gamma_margin))
-        best = backed if backed is not None else best
     return best
 
 
@@ -167,7 +160,8 @@ class HInfinity(Controller):
         # rank tests need states of one scale: the gas volume is ~1e-5 m^3, the pressure
         # error ~1e5 Pa), independent of the control period
         t = d.scales
-        a, b, g, cz = a * t[None, :] / t[:, None], b / t[:, None], g / t[:, None], cz * t[None, :]
+        a, b, g = scale_system(t, a, b, g)
+        cz = cz * t[None, :]
         na, ns = a.shape[0], len(sig)
         n, nf = d.n_plant, d.n_filter
         cy = np.vstack([np.hstack([self.model.C, np.zeros((ns, na - n))]), np.eye(na)[n:]])
@@ -191,7 +185,7 @@ class HInfinity(Controller):
         d21 = np.hstack([np.zeros((ny, 1)), np.eye(ny), np.zeros((ny, na))])
         plant = (a, np.hstack([b1, b2]), np.vstack([c1, cy]),
                  np.block([[d11, d12], [d21, np.zeros((ny, 1))]]))  # fmt: skip
-        syn = synthesise(self.name, *plant, n_meas=ny, gamma_margin=GAMMA_MARGIN)
+        syn = synthesise(self.name, *plant, n_meas=ny)
         #: the scaled generalised plant (A, B, C, D; inputs [w, u], outputs [z, y]) and the
         #: number of its performance outputs, and the controller on it
         self.generalised_plant, self.n_performance = plant, nz + 1

@@ -212,7 +212,7 @@ class ForceLag(Actuator):
         return y, 0.0
 
     def prepare(self) -> None:
-        first_use("compiling the RK4 kernels", 3, _warm_up, __name__)
+        first_use("compiling the RK4 kernels", 3, _warm_up, __name__, compiled_only=True)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
         batch, one_thread = rk4_kernels("force_lag", force_lag_rhs, force_lag_project,

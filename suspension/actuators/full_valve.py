@@ -105,7 +105,7 @@ class FullValve(Actuator):
         return y.copy(), i
 
     def prepare(self) -> None:
-        first_use("compiling full_valve kernels", 27, _warm_up, __name__)
+        first_use("compiling full_valve kernels", 27, _warm_up, __name__, compiled_only=True)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
         batch, one_thread = full_valve_kernels()

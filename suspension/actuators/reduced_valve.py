@@ -133,7 +133,7 @@ class ReducedValve(Actuator):
         return reduced_equilibrium(params, self.reduced_valve(params))
 
     def prepare(self) -> None:
-        first_use("compiling reduced_valve kernels", 4, _warm_up, __name__)
+        first_use("compiling reduced_valve kernels", 4, _warm_up, __name__, compiled_only=True)
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
         batch, one_thread = reduced_kernels()

@@ -17,9 +17,8 @@ from pathlib import Path
 from suspension import cache_dir
 
 
-def first_use(
-    what: str, about_s: float, build: Callable[[], object], module: str | None = None
-) -> object:
+def first_use(what: str, about_s: float, build: Callable[[], object], module: str | None = None,
+              compiled_only: bool = False) -> object:  # fmt: skip
     """Run ``build``; the first time for these sources, say so on stderr.
 
     Parameters
@@ -32,10 +31,12 @@ def first_use(
         Does the work (compiles, identifies) and returns its result.
     module : str, optional
         The module whose sources (and what they import) the work is built from: the marker
-        is keyed on them (:func:`suspension.cache_dir`; for a compilation, ``what`` starting
-        with "compiling", on what its compiled code can use); default the whole package.
+        is keyed on them (:func:`suspension.cache_dir`); default the whole package.
+    compiled_only : bool
+        The work is a compilation: the marker is keyed on what the module's compiled code
+        can use (:func:`suspension._kernel_cache.closure`), not on all it imports.
     """
-    folder = cache_dir("first_use", module, compiled_only=what.startswith("compiling"))
+    folder = cache_dir("first_use", module, compiled_only)
     marker = folder / f"{what.replace(' ', '_')}.built"
     if marker.exists():
         return build()

@@ -46,7 +46,7 @@ def test_non_positive_or_non_finite_parameters_are_refused_by_name(cls, field, b
 
 
 def test_coefficients_outside_their_range_are_refused():
-    with pytest.raises(ValueError, match=r"discharge_coefficient must lie in \(0.0, 1.0\]"):
+    with pytest.raises(ValueError, match=r"discharge_coefficient must lie in \(0, 1\]"):
         SpoolParams(discharge_coefficient=1.2)
     with pytest.raises(ValueError, match="entrained_air_fraction"):
         OilParams(entrained_air_fraction=-0.01)
@@ -82,7 +82,7 @@ def test_non_finite_current_is_refused(bad):
 @pytest.mark.parametrize("bad", [-0.1, 0.81, 2.0])
 def test_current_outside_the_rated_range_is_refused(bad):
     rig = ValveTestRig()
-    with pytest.raises(ValueError, match=r"current_A must lie in \[0.0, 0.8\]"):
+    with pytest.raises(ValueError, match=r"current_A must lie in \[0, 0.8\]"):
         step_response(rig, bad)
     with pytest.raises(ValueError, match=r"CurrentProfile.currents_A\[1\] must lie in"):
         rig.simulate(CurrentProfile.step(0.1, 0.0, bad), np.array([0.0, 0.2]))

@@ -232,7 +232,7 @@ def test_inconsistent_plant_is_refused():
 
 
 def test_simulate_refuses_a_current_outside_the_rated_range(plant):
-    with pytest.raises(ValueError, match=r"current must lie in \[0.0, 0.8\]"):
+    with pytest.raises(ValueError, match=r"current must lie in \[0, 0.8\]"):
         plant.simulate(None, np.array([0.0, 0.1]), current=1.5)
     assert U.CURRENT == 0
 
@@ -244,8 +244,14 @@ def test_simulate_refuses_a_current_outside_the_rated_range(plant):
         ("[car]\ntyre_stiffness_N_m = 1.0\n", r"tyre_stiffness_N_m must lie in \[50000"),
         ("[car]\nsprung_mass_kg = 4.0e4\n", r"QuarterCarParams\.sprung_mass_kg must lie in"),
         ("[car]\nsprung_mass_kg = 1900.0\ntyre_stiffness_N_m = 6.0e4\n", r"static deflection"),
+        ("[strut]\npiston_diameter_m = 32.0\n", r"StrutParams\.piston_diameter_m must lie in"),
+        ("[strut]\nbump_travel_m = 0.5\n", r"StrutParams\.bump_travel_m must lie in"),
+        ("[supply]\npump_flow_m3_s = 12.0\n", r"SupplyParams\.pump_flow_m3_s must lie in"),
+        ("[strut]\nprecharge_Pa = 9.0e6\n", r"static strut pressure"),
     ],
-    ids=["kN/m typed as N/m", "1 N/m", "40 t corner", "tyre too soft for its load"],
+    ids=["kN/m typed as N/m", "1 N/m", "40 t corner", "tyre too soft for its load",
+         "32 m bore", "0.5 m to the bump stop", "12 m^3/s pump (L/min)",
+         "precharge above the static pressure"],
 )  # fmt: skip
 def test_an_implausible_car_is_refused_before_any_run(tmp_path, capsys, toml, field):
     """The issue's car (a 220 N/m tyre) ran to exit 0 with passive's ride index 0.038."""

@@ -19,6 +19,16 @@ from suspension.fluid import smooth_pos
 RELIEF_SMOOTHING_PA = 5e3
 
 
+#: Plausible ranges of a supply's parameters, ``(low, high)`` in each field's unit: a
+#: suspension pump of 0.5-60 L/min, a relief set at 2-35 MPa, its override 10 kPa to 5 MPa.
+#: A value outside is a typing or unit error (12 for 12 L/min in m^3/s), refused.
+SUPPLY_PLAUSIBLE = {
+    "pump_flow_m3_s": (0.5 / 60_000.0, 60.0 / 60_000.0),
+    "relief_pressure_Pa": (2e6, 35e6),
+    "relief_override_Pa": (1e4, 5e6),
+}
+
+
 @dataclass(frozen=True)
 class SupplyParams:
     """Pump and relief valve."""
@@ -32,11 +42,7 @@ class SupplyParams:
     def __post_init__(self) -> None:
         v.check_dataclass(
             self,
-            {
-                "pump_flow_m3_s": (v.positive,),
-                "relief_pressure_Pa": (v.positive,),
-                "relief_override_Pa": (v.positive,),
-            },
+            {name: (v.in_range, *bounds) for name, bounds in SUPPLY_PLAUSIBLE.items()},
         )
         if self.relief_override_Pa >= self.relief_pressure_Pa:
             raise ValueError(

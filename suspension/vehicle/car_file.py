@@ -62,14 +62,24 @@ def load_car(path: str | Path) -> PlantParams:
     """Read a car from a ``.json`` or ``.toml`` file (module docstring)."""
     p = Path(path)
     if not p.is_file():
-        raise ValueError(f"car file {str(p)!r} does not exist")
-    if p.suffix == ".json":
-        d = json.loads(p.read_text())
-    elif p.suffix == ".toml":
-        d = tomllib.loads(p.read_text())
-    else:
+        what = "is a folder, not a file" if p.is_dir() else "does not exist"
+        raise ValueError(f"car file {str(p)!r} {what}")
+    if p.suffix not in (".json", ".toml"):
         raise ValueError(f"car file must end in .json or .toml, got {p.name!r}")
+    try:
+        text = p.read_text(encoding="utf-8")
+        d = json.loads(text, parse_constant=_no_constant) if p.suffix == ".json" else (
+            tomllib.loads(text))  # fmt: skip
+    except (OSError, UnicodeDecodeError, ValueError) as e:  # JSON and TOML errors among them
+        raise ValueError(
+            f"car file {str(p)!r} is not readable {p.suffix[1:].upper()} ({e})"
+        ) from None
     return car_from_dict(d)
+
+
+def _no_constant(name: str):
+    """JSON's NaN and Infinity are no car parameter."""
+    raise ValueError(f"{name} is not a number a car can have")
 
 
 def save_car(params: PlantParams, path: str | Path) -> None:

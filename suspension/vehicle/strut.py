@@ -16,6 +16,25 @@ from dataclasses import dataclass
 from suspension import _validate as v
 from suspension.fluid import P_ATM_PA
 
+#: Plausible ranges of a strut's parameters, ``(low, high)`` in each field's unit: from a
+#: motorcycle's strut to a light truck's (a Citroen-class sphere is 0.4-0.5 L at 4-6 MPa).
+#: A value outside is a typing or unit error (a bore of 32 m for 32 mm), refused.
+STRUT_PLAUSIBLE = {
+    "piston_diameter_m": (10e-3, 100e-3),
+    "cylinder_volume_m3": (10e-6, 5e-3),
+    "line_bulk_modulus_Pa": (1e8, 1e11),
+    "accumulator_volume_m3": (50e-6, 5e-3),
+    "precharge_Pa": (0.2e6, 20e6),
+    "gas_polytropic_index": (1.0, 1.67),
+    "damper_diameter_m": (0.3e-3, 20e-3),
+    "damper_transition_pressure_Pa": (1e3, 5e6),
+    "bump_travel_m": (0.01, 0.3),
+    "rebound_travel_m": (0.01, 0.3),
+    "stop_stiffness_N_m": (1e4, 1e7),
+    "stop_damping_N_s_m": (0.0, 1e5),
+    "stop_damping_fade_m": (1e-4, 0.05),
+}
+
 
 @dataclass(frozen=True)
 class StrutParams:
@@ -56,22 +75,8 @@ class StrutParams:
     def __post_init__(self) -> None:
         v.check_dataclass(
             self,
-            {
-                "piston_diameter_m": (v.positive,),
-                "cylinder_volume_m3": (v.positive,),
-                "line_bulk_modulus_Pa": (v.positive,),
-                "accumulator_volume_m3": (v.positive,),
-                "precharge_Pa": (v.positive,),
-                "gas_polytropic_index": (v.in_range, 1.0, 1.67),
-                "damper_diameter_m": (v.positive,),
-                "damper_discharge_coefficient": (v.in_range, 0.0, 1.0, True),
-                "damper_transition_pressure_Pa": (v.positive,),
-                "bump_travel_m": (v.positive,),
-                "rebound_travel_m": (v.positive,),
-                "stop_stiffness_N_m": (v.positive,),
-                "stop_damping_N_s_m": (v.non_negative,),
-                "stop_damping_fade_m": (v.positive,),
-            },
+            {name: (v.in_range, *bounds) for name, bounds in STRUT_PLAUSIBLE.items()}
+            | {"damper_discharge_coefficient": (v.in_range, 0.0, 1.0, True)},
         )
         if self.cylinder_volume_m3 <= self.piston_area_m2 * self.bump_travel_m:
             raise ValueError(

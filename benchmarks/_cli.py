@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from suspension.outputs import check_output_args, write_text_atomic
+
 
 def parser(doc: str, plots_help: str) -> argparse.ArgumentParser:
     """``--json OUT`` and ``--plots DIR``, with the module's docstring as help."""
@@ -15,10 +17,15 @@ def parser(doc: str, plots_help: str) -> argparse.ArgumentParser:
     return ap
 
 
+def parse_args(ap: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """``ap.parse_args(argv)`` with every output option checked before the run
+    (:func:`suspension.outputs.check_output_args`)."""
+    return check_output_args(ap, ap.parse_args(argv))
+
+
 def write_json(path: Path | None, result: dict) -> None:
-    """Write ``result`` to ``path`` (folders made as needed), if a path was given."""
+    """Write ``result`` to ``path`` atomically (folders made as needed), if one was given."""
     if path is None:
         return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2))
+    write_text_atomic(path, json.dumps(result, indent=2))
     print(f"wrote {path}")

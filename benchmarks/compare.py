@@ -20,12 +20,14 @@ are left out of the means and counted in the report.
 from __future__ import annotations
 
 import argparse
+import html
 import json
 import math
 import sys
 from pathlib import Path
 
 from benchmarks.ride_comfort import BANDS, READABLE_SCHEMAS
+from suspension.outputs import prepare_output, write_text_atomic
 
 #: Metrics compared (those of both runs' schemas; schema 1 lacks the score).
 METRIC_KEYS = ("accel_rms_m_s2", "accel_wk_rms_m_s2", "accel_band_rms_m_s2", "travel_rms_m",
@@ -47,29 +49,59 @@ def load_results(path: Path) -> dict:
         got = data.get("schema") if isinstance(data, dict) else type(data).__name__
         raise SchemaError(f"{path}: schema {got!r} is not one of {list(READABLE_SCHEMAS)} "
                           "(benchmarks.ride_comfort)")  # fmt: skip
-    for key in ("runs", "config", "versions"):
+    for key, kind in (("runs", list), ("config", dict), ("versions", dict)):
         if key not in data:
             raise SchemaError(f"{path}: missing top-level key {key!r}")
-    if not isinstance(data["runs"], list) or not data["runs"]:
+        if not isinstance(data[key], kind):
+            raise SchemaError(f"{path}: {key!r} must be a {kind.__name__}, got "
+                              f"{type(data[key]).__name__}")  # fmt: skip
+    if not data["runs"]:
         raise SchemaError(f"{path}: 'runs' must be a non-empty list")
     for i, run in enumerate(data["runs"]):
-        if not isinstance(run, dict):
-            raise SchemaError(f"{path}: run {i} is not an object")
-        for key in ("controller", "scenario", "seed", "metrics"):
-            if key not in run:
-                raise SchemaError(f"{path}: run {i} lacks {key!r}")
-        if run["metrics"] is None:
-            if not run.get("failed"):
-                raise SchemaError(f"{path}: run {i} has no metrics and is not marked failed")
-            continue
-        missing = [k for k in METRIC_KEYS if k not in run["metrics"]]
-        if missing:
-            raise SchemaError(f"{path}: run {i} lacks metric(s) {missing}")
-        for k, x in _flat(run["metrics"]).items():
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-                raise SchemaError(f"{path}: run {i} ({run['controller']}, {run['scenario']}): "
-                                  f"metric {k} is {x!r}, not a finite number")  # fmt: skip
+        _check_run(path, i, run)
     return data
+
+
+#: The fields of a run and their types (``actuator`` and ``failed`` may be absent).
+RUN_FIELDS = {"controller": str, "scenario": str, "seed": int, "actuator": str, "failed": bool}
+
+
+def _check_run(path: Path, i: int, run) -> None:
+    """SchemaError naming the run and the field of ``run`` that is missing or mistyped."""
+    if not isinstance(run, dict):
+        raise SchemaError(f"{path}: run {i} is not an object")
+    for key in ("controller", "scenario", "seed", "metrics"):
+        if key not in run:
+            raise SchemaError(f"{path}: run {i} lacks {key!r}")
+    for key, kind in RUN_FIELDS.items():
+        x = run.get(key)
+        wrong = isinstance(x, bool) != (kind is bool) or not isinstance(x, kind)
+        if key in run and wrong:
+            raise SchemaError(f"{path}: run {i}: {key!r} must be a {kind.__name__}, got {x!r}")
+    where = f"{path}: run {i} ({run['controller']}, {run['scenario']})"
+    metrics = run["metrics"]
+    if metrics is None:
+        if not run.get("failed"):
+            raise SchemaError(f"{path}: run {i} has no metrics and is not marked failed")
+        return
+    if not isinstance(metrics, dict):
+        raise SchemaError(f"{where}: 'metrics' must be an object, got {type(metrics).__name__}")
+    missing = [k for k in METRIC_KEYS if k not in metrics]
+    if missing:
+        raise SchemaError(f"{path}: run {i} lacks metric(s) {missing}")
+    bands = metrics["accel_band_rms_m_s2"]
+    if not isinstance(bands, dict) or any(b not in bands for b in BANDS):
+        raise SchemaError(f"{where}: metric accel_band_rms_m_s2 must be an object of the bands "
+                          f"{list(BANDS)}, got {bands!r}")  # fmt: skip
+    for k, x in _flat(metrics).items():
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            raise SchemaError(f"{where}: metric {k} is {x!r}, not a finite number")
+
+
+def _md(text: str) -> str:
+    """``text`` for a Markdown table cell: HTML's special characters and pipes escaped (a
+    controller named ``<script>`` is shown, never run by a viewer that renders HTML)."""
+    return html.escape(str(text)).replace("|", "\\|")
 
 
 def _flat(metrics: dict) -> dict[str, float]:
@@ -190,30 +222,33 @@ def main(argv: list[str] | None = None) -> list[dict]:
     out = args.out or args.b.parent
     if (out / "compare.md").exists() and not args.force:
         refuse(f"{out / 'compare.md'} exists: give --out elsewhere, or --force")
+    problem = prepare_output(out, "folder")
+    if problem:
+        refuse(f"--out {out}: {problem}")
     rows = compare(a, b)
     failed = {name: sum(bool(r.get("failed")) for r in d["runs"]) for name, d in
               (("A", a), ("B", b))}  # fmt: skip
     only_a = sorted(set(_groups(a)) - set(_groups(b)))
     only_b = sorted(set(_groups(b)) - set(_groups(a)))
     flagged = [r for r in rows if r["flagged"]]
-    lines = [f"# Ride-comfort comparison: {args.a} -> {args.b}", "",
+    lines = [f"# Ride-comfort comparison: {_md(str(args.a))} -> {_md(str(args.b))}", "",
              f"{len(rows)} metrics compared, {len(flagged)} changed beyond the run-to-run "
              "spread (two standard errors over seeds; for one-seed scenarios, any change).", "",
              "| controller | scenario | metric | A | B | change | spread | flagged |",
              "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in rows:
-        lines.append(f"| {r['controller']} | {r['scenario']} | {r['metric']} | {r['a']:.5g} | "
+        lines.append(f"| {_md(r['controller'])} | {_md(r['scenario'])} | {r['metric']} | "
+                     f"{r['a']:.5g} | "
                      f"{r['b']:.5g} | {100 * r['rel']:+.2f} % | {r['spread']:.3g} | "
                      f"{'**yes**' if r['flagged'] else ''} |")  # fmt: skip
     if only_a or only_b:
-        lines += ["", f"Only in A: {only_a}", f"Only in B: {only_b}"]
+        lines += ["", f"Only in A: {_md(str(only_a))}", f"Only in B: {_md(str(only_b))}"]
     if any(failed.values()):
         lines += ["", f"Runs that ended early, left out of the means: A {failed['A']}, "
                   f"B {failed['B']}."]  # fmt: skip
     if diffs:
-        lines += ["", "Settings differ (compared on request): " + "; ".join(diffs)]
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "compare.md").write_text("\n".join(lines) + "\n")
+        lines += ["", "Settings differ (compared on request): " + _md("; ".join(diffs))]
+    write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
     for r in flagged:
         print(f"CHANGED {r['controller']:>10} {r['scenario']:>10} {r['metric']:<28} "
               f"{r['a']:.5g} -> {r['b']:.5g} ({100 * r['rel']:+.2f} %)")  # fmt: skip

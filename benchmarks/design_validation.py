@@ -31,6 +31,7 @@ from controllers.design_validation import (
     sine_gains,
 )
 from suspension.actuators import make_actuator
+from suspension.outputs import check_output_args, write_text_atomic
 from suspension.vehicle.plant import PlantParams
 
 FREQUENCIES_HZ = IDENTIFICATION["frequencies_Hz"]
@@ -122,12 +123,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.design_validation",
                                  description=__doc__)  # fmt: skip
     ap.add_argument("--out", type=Path, default=Path("reports/design_validation"))
-    args = ap.parse_args(argv)
+    args = check_output_args(ap, ap.parse_args(argv))
     result = run()
-    args.out.mkdir(parents=True, exist_ok=True)
     summ = summary(result)
-    (args.out / "design_validation.json").write_text(
-        json.dumps({"frequencies_Hz": FREQUENCIES_HZ, "runs": result, "summary": summ}, indent=1)
+    write_text_atomic(
+        args.out / "design_validation.json",
+        json.dumps({"frequencies_Hz": FREQUENCIES_HZ, "runs": result, "summary": summ}, indent=1),
     )
     plot(result, args.out / "design_validation.png")
     for m, rs in summ.items():

@@ -24,7 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from benchmarks._cli import parser, write_json
+from benchmarks._cli import parse_args, parser, write_json
 from suspension.vehicle.frequency_response import (
     TRANSMISSIBILITY_OUTPUTS,
     linear_gains,
@@ -224,7 +224,7 @@ def plot(curves: dict, result: dict, path: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser(__doc__, "write PNG plots to this folder").parse_args(argv)
+    args = parse_args(parser(__doc__, "write PNG plots to this folder"), argv)
     t0 = time.perf_counter()
     result, curves = run()
     result["wall_time_s"] = time.perf_counter() - t0

@@ -40,6 +40,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from datetime import datetime
+from html import escape
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +48,7 @@ import numpy as np
 from benchmarks import ride_report as rr
 from benchmarks.ride_report import BANDS, mean_metrics  # noqa: F401 (the report's API)
 from suspension.actuators import ACTUATORS, make_actuator
+from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
 from suspension.vehicle.car_file import car_to_dict, load_car
 from suspension.vehicle.plant import PlantParams
 
@@ -233,14 +235,15 @@ def _html_table(header, rows, shade: bool = False) -> str:
             return _shade(c)
         return f"<td>{_md_bold(c)}</td>"
 
-    return ("<table><tr>" + "".join(f"<th>{h}</th>" for h in header) + "</tr>"
+    return ("<table><tr>" + "".join(f"<th>{escape(h)}</th>" for h in header) + "</tr>"
             + "".join("<tr>" + "".join(cell(c) for c in r) + "</tr>" for r in rows)
             + "</table>")  # fmt: skip
 
 
 def _md_bold(text: str) -> str:
-    """Markdown's **bold** as HTML."""
-    parts = text.split("**")
+    """Markdown's **bold** as HTML, the text escaped (a controller or car file named
+    ``<script>`` is shown, never run)."""
+    parts = escape(text).split("**")
     return "".join(f"<b>{p}</b>" if i % 2 else p for i, p in enumerate(parts))
 
 
@@ -261,7 +264,7 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;"
             "padding:3px 6px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
             ".note{font-size:13px;color:#333}</style></head><body>",
-            f"<h1>{title[2:]}</h1><p>{intro}</p>"]  # fmt: skip
+            f"<h1>{escape(title[2:])}</h1><p>{escape(intro)}</p>"]  # fmt: skip
     # --- summary
     md += ["## Summary", ""]
     html.append("<h2>Summary</h2>")
@@ -297,12 +300,12 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             head = f"{a}: {sc.name}: {sc.description} ({len(sc.seeds)} seed(s))"
             rows = rr.summary_rows(ra, names, sc.name)
             md += [f"### {head}", "", verdict, "", *_md_table(rr.SUMMARY_HEADER, rows), ""]
-            html.append(f"<h3>{head}</h3><p>{_md_bold(verdict)}</p>"
+            html.append(f"<h3>{escape(head)}</h3><p>{_md_bold(verdict)}</p>"
                         + _html_table(rr.SUMMARY_HEADER, rows))  # fmt: skip
         fa = figs[a]
         if "tradeoff" in fa:
             name = f"{a}_tradeoff" if several else "tradeoff"
-            (out / f"{name}.png").write_bytes(base64.b64decode(fa["tradeoff"]))
+            write_bytes_atomic(out / f"{name}.png", base64.b64decode(fa["tradeoff"]))
             md += [f"### {a}: trade-off, ride index against RMS travel", "",
                    f"![trade-off]({name}.png)", "", rr.FRONT_NOTE, ""]  # fmt: skip
             html.append(
@@ -341,12 +344,12 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             rows = rr.table_rows(ra, names, sc.name)
             md += [f"### {pre}{sc.name}: {sc.description} ({len(sc.seeds)} seed(s), "
                    f"{sc.duration_s:g} s)", "", *_md_table(rr.DETAIL_HEADER, rows), ""]  # fmt: skip
-            html.append(f"<h3>{pre}{sc.name}: {sc.description}</h3>"
+            html.append(f"<h3>{escape(f'{pre}{sc.name}: {sc.description}')}</h3>"
                         + _html_table(rr.DETAIL_HEADER, rows))  # fmt: skip
             key = f"trace_{sc.name}"
             if key in fa:
                 name = f"{a}_{key}" if several else key
-                (out / f"{name}.png").write_bytes(base64.b64decode(fa[key]))
+                write_bytes_atomic(out / f"{name}.png", base64.b64decode(fa[key]))
                 md += [f"![{name}]({name}.png)", ""]
                 html.append(f"<img src='data:image/png;base64,{fa[key]}'>")
         for key, label in rr.FIGURE_TITLES:
@@ -355,13 +358,13 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
                 note = rr.TRANSMISSIBILITY_NOTE if key == "transmissibility" else ""
                 html.append(f"<h3>{pre}{label}</h3><img src='data:image/png;base64,{fa[key]}'>"
                             + (f"<p class='note'>{note}</p>" if note else ""))  # fmt: skip
-                (out / f"{name}.png").write_bytes(base64.b64decode(fa[key]))
+                write_bytes_atomic(out / f"{name}.png", base64.b64decode(fa[key]))
                 md += [f"### {pre}{label}", "", f"![{label}]({name}.png)", ""]
                 if note:
                     md += [note, ""]
     html.append("</body></html>")
-    (out / "report.md").write_text("\n".join(md))
-    (out / "report.html").write_text("\n".join(html))
+    write_text_atomic(out / "report.md", "\n".join(md))
+    write_text_atomic(out / "report.html", "\n".join(html))
 
 
 def screenshot(html: Path, png: Path) -> bool:
@@ -371,15 +374,23 @@ def screenshot(html: Path, png: Path) -> bool:
         return False
     import tempfile
 
+    part = png.with_name(f".{png.name}.part.png")
     with tempfile.TemporaryDirectory() as profile:
         cmd = [
             exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
             "--no-first-run", "--disable-background-networking", "--disable-component-update",
             "--disable-sync", f"--user-data-dir={profile}", "--hide-scrollbars",
-            "--window-size=1200,5600", f"--screenshot={png}", html.resolve().as_uri(),
+            "--window-size=1200,5600", f"--screenshot={part}", html.resolve().as_uri(),
         ]  # fmt: skip
-        subprocess.run(cmd, capture_output=True, timeout=120, check=False)
-    return png.exists() and png.stat().st_size > 0
+        try:
+            subprocess.run(cmd, capture_output=True, timeout=120, check=False)
+        except subprocess.TimeoutExpired:
+            pass
+    if not (part.exists() and part.stat().st_size > 0):
+        part.unlink(missing_ok=True)
+        return False
+    os.replace(part, png)  # whole or not at all, as the reports
+    return True
 
 
 def print_table(runs, names, suite, actuator: str = "") -> None:
@@ -410,9 +421,7 @@ def print_table(runs, names, suite, actuator: str = "") -> None:
 
 def write_json_atomic(path: Path, data: dict) -> None:
     """Write ``data`` as JSON to ``path`` through a temporary file and a rename."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=list))
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(data, indent=1, default=list))
 
 
 def _split(values: list[str] | None) -> list[str]:
@@ -473,6 +482,8 @@ def main(argv: list[str] | None = None) -> Path:
         ap.error(f"unknown suite {args.suite!r}; suites are {sorted(all_suites)}")
     from controllers.registry import controller_factories, resolve
 
+    if args.controllers is not None and not _split(args.controllers):
+        ap.error("--controllers names none: give at least one, or leave it out for every one")
     names = list(dict.fromkeys(_split(args.controllers) or list(controller_factories())))
     names += [f"agent:{a}" for a in args.agent]
     for n in names:
@@ -494,8 +505,9 @@ def main(argv: list[str] | None = None) -> Path:
     out = args.out or Path("reports") / stamp
     if (out / "results.json").exists() and not args.force:
         ap.error(f"--out {out} holds a results.json already: give another folder, or --force")
-    if out.exists() and not out.is_dir():
-        ap.error(f"--out {out} is a file, not a folder")
+    problem = prepare_output(out, "folder")
+    if problem:
+        ap.error(f"--out {out}: {problem}")
     t0 = time.perf_counter()
     progress = Progress(len(suite) * len(actuators), "starting")
     runs, figs = [], {}
@@ -504,19 +516,20 @@ def main(argv: list[str] | None = None) -> Path:
         runs += ra
         figs[a] = rr.figures(suite, names, ra, traces, make_actuator(a).command(car).unit, car,
                              _linear_body(a, car), h2_fronts(suite, a, car))  # fmt: skip
-    out.mkdir(parents=True, exist_ok=True)
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s} for s in suite]  # fmt: skip
     config = {"schema": SCHEMA, "suite": args.suite, "actuators": actuators,
               "car": str(args.car) if args.car is not None else "default corner",
               "car_params": car_to_dict(car), "controllers": names, "written": stamp,
               "scenarios": scenarios}  # fmt: skip
+    # results.json last: a folder holds one only when its reports are whole (each file is
+    # written atomically), so a run killed on the way can be run again without --force
+    write_reports(out, suite, names, runs, figs, config)
+    shot = screenshot(out / "report.html", out / "report.png")
     write_json_atomic(
         out / "results.json",
         {"schema": SCHEMA, "runs": runs, "config": config, "versions": versions()},
     )
-    write_reports(out, suite, names, runs, figs, config)
-    shot = screenshot(out / "report.html", out / "report.png")
     for a in actuators:
         print_table([r for r in runs if r["actuator"] == a], names, suite,
                     a if len(actuators) > 1 else "")  # fmt: skip

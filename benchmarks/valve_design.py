@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from suspension.outputs import check_output_args, write_text_atomic
 from suspension.valve_design import (
     PARAMETERS,
     car_measures,
@@ -305,7 +306,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--span", type=float, default=0.2, help="relative span (default 0.2)")
     ap.add_argument("--values", type=int, default=5, help="values per parameter, odd (5)")
     ap.add_argument("--workers", type=int, default=2, help="processes for the rig runs (2)")
-    args = ap.parse_args(argv)
+    args = check_output_args(ap, ap.parse_args(argv))
     names = [n for part in args.params or list(PARAMETERS) for n in part.split(",") if n]
     bad = [n for n in names if n not in PARAMETERS]
     if bad or not names:
@@ -330,15 +331,13 @@ def main(argv: list[str] | None = None) -> dict:
     result["bode"] = {k: b for k, b in bode.items()
                       if k == "nominal" or k.split("@")[0] in plotted}  # fmt: skip
     if args.plots:
-        args.plots.mkdir(parents=True, exist_ok=True)
         if {0.9, 1.1} <= set(np.round(rels, 12)):
             plot_tornados(result["sweeps"], args.plots)
-        (args.plots / "elasticities.md").write_text(elasticity_table(elast))
+        write_text_atomic(args.plots / "elasticities.md", elasticity_table(elast))
         plot_bode(result, plotted, rels, args.plots / "bode.png")
         print(f"wrote the charts to {args.plots}")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=1, allow_nan=False))
+        write_text_atomic(args.json, json.dumps(result, indent=1, allow_nan=False))
         print(f"wrote {args.json}")
     n_values = sum(len(s["values"]) for s in result["sweeps"].values())
     flagged = [(n, r["relative_value"], r["status"]) for n, s in result["sweeps"].items()

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from benchmarks._cli import parser, write_json
+from benchmarks._cli import parse_args, parser, write_json
 from suspension.rig.experiments import static_characteristic, step_response
 from suspension.rig.plotting import (
     plot_static_characteristic,
@@ -123,7 +123,7 @@ def _table(result: dict) -> tuple[str, bool]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser(__doc__, "write PNG plots (Figs. 5, 6, 10) to this folder").parse_args(argv)
+    args = parse_args(parser(__doc__, "write PNG plots (Figs. 5, 6, 10) to this folder"), argv)
     t0 = time.perf_counter()
     result, static, step = run()
     result["wall_time_s"] = time.perf_counter() - t0

@@ -21,7 +21,14 @@ import numpy as np
 
 from envs.action import ActionMap
 from envs.config import EnvConfig
-from envs.observation import OBS_SLOT, PRESSURE_SCALE_PA, SENSOR_SCALES
+from envs.observation import (
+    N_SENSOR_OBS,
+    OBS_SLOT,
+    PRESSURE_SCALE_PA,
+    SENSOR_SCALES,
+    checked_episode_start,
+    checked_observations,
+)
 from suspension.actuators import ForceMap, make_actuator
 from suspension.vehicle.plant import PlantParams
 
@@ -64,6 +71,11 @@ class Sensors:
 class Controller(ABC):
     """A classical controller with stable-baselines3's policy interface."""
 
+    #: its name in the registry (messages name it)
+    name = "controller"
+    #: observation slots it reads (an env with preview or full state gives more)
+    observation_slots = N_SENSOR_OBS
+
     def __init__(self, config: EnvConfig | None = None) -> None:
         self.config = config if config is not None else EnvConfig()
         self.car: PlantParams = self.config.car
@@ -92,18 +104,8 @@ class Controller(ABC):
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Actions for observations, as ``stable_baselines3`` policies give them."""
-        obs = np.asarray(observation, dtype=float)
-        if obs.ndim not in (1, 2) or obs.size == 0:
-            raise ValueError(f"observation must be (d,) or (N, d), got shape {obs.shape}")
-        if not np.all(np.isfinite(obs)):
-            raise ValueError("observation must be finite (the env never gives NaN or inf)")
-        single = obs.ndim == 1
-        o = np.atleast_2d(obs)
-        starts = (
-            np.zeros(o.shape[0], dtype=bool)
-            if episode_start is None
-            else np.broadcast_to(np.asarray(episode_start, dtype=bool), (o.shape[0],))
-        )
+        o, single = checked_observations(observation, self.observation_slots, self.name)
+        starts = checked_episode_start(episode_start, o.shape[0], self.name)
         sensors = Sensors.from_obs(o, self.action_map, self.rest_command)
         command = self.act(sensors, starts)
         action = self.action_map.to_action(command, self.rest_command)

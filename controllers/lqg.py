@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.observation import N_SENSOR_OBS, PREVIEW_SCALE_M
+from envs.observation import N_SENSOR_OBS, PREVIEW_SCALE_M, checked_observations
 
 from .base import Controller, HeightHold, Sensors
 from .design_model import design_model_for
@@ -171,15 +171,17 @@ class Preview(LQG):
         # road elevation ahead at every period from the samples: z_steps = P z_points
         self._interp = np.stack([np.interp(t_steps, t_pts, e) for e in np.eye(points + 1)], 1)
         self._reads = c.preview_s == horizon_s and c.preview_points == points
+        self.observation_slots = N_SENSOR_OBS + points
         self._obs = np.zeros((0, points))
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        o = np.atleast_2d(np.asarray(observation, dtype=float))
         p = self.preview[1]
-        if not self._reads or o.shape[1] < N_SENSOR_OBS + p:
-            raise ValueError(f"preview reads {p} road samples over {self.preview[0]} s: give "
-                             f"it an env with preview_s={self.preview[0]}, "
-                             f"preview_points={p}")  # fmt: skip
+        if not self._reads or np.shape(observation)[-1:] < (N_SENSOR_OBS + p,):
+            raise ValueError(f"preview: an observation of shape {np.shape(observation)}; it "
+                             f"reads {N_SENSOR_OBS} sensors and {p} road samples over "
+                             f"{self.preview[0]} s: give it an env with preview_s="
+                             f"{self.preview[0]}, preview_points={p}")  # fmt: skip
+        o, _ = checked_observations(observation, self.observation_slots, self.name)
         self._obs = o[:, N_SENSOR_OBS : N_SENSOR_OBS + p] * PREVIEW_SCALE_M
         return super().predict(observation, state, episode_start, deterministic)
 

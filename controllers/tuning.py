@@ -257,7 +257,11 @@ def main(argv: list[str] | None = None) -> None:
 
     ap = argparse.ArgumentParser(prog="python -m controllers.tuning", description=__doc__)
     ap.add_argument("names", nargs="*", default=list(specs()), help="controllers to tune")
-    for name in ap.parse_args(argv).names:
+    names = ap.parse_args(argv).names
+    bad = [n for n in names if n not in specs()]
+    if bad:
+        ap.error(f"no tuning for {bad}: the tuned controllers are {sorted(specs())}")
+    for name in names:
         t = tune(name)
         print(f"{name}: {t.params}  criterion {t.objective:.4f}  ({t.evaluations} candidates; "
               f"ended: {t.ended})", flush=True)  # fmt: skip

@@ -64,6 +64,9 @@ class ActiveSuspensionEnv(gym.Env):
         self._needs_reset = True
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        ok = isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0
+        if seed is not None and not ok:
+            raise ValueError(f"seed must be None or an int >= 0, got {seed!r}")
         super().reset(seed=seed)
         if seed is not None or not self._started:
             self.core.seed(0, seed)

@@ -18,7 +18,7 @@ from suspension.road import ISO8608_CLASSES, ROADS, Road, make_road
 from suspension.vehicle.car_file import load_car
 from suspension.vehicle.plant import PlantParams
 
-from .action import ACTION_MODES
+from .action import ACTION_MODES, ActionMap
 
 #: Default reward weights: each term is dimensionless and near 1 for passive (envs/core.py).
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
@@ -28,6 +28,15 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "power": 0.05,
     "chatter": 0.0,
 }
+
+
+#: The control period's range, s: 0.1 ms to 50 ms (an ECU's loop; 50 ms still resolves the
+#: 2-6 Hz band, a 2 s period is a typing error).
+CONTROL_PERIOD_RANGE_S = (1e-4, 0.05)
+#: The smallest physics step, s (the full valve's default is 50 us).
+MIN_PHYSICS_STEP_S = 1e-6
+#: The longest episode, s (an hour; the env tabulates the episode's road and noise).
+MAX_EPISODE_S = 3600.0
 
 
 @dataclass(frozen=True)
@@ -148,10 +157,11 @@ class EnvConfig:
         if not (0 < lo <= hi <= 60.0):
             raise ValueError(f"speed_range_m_s must satisfy 0 < low <= high <= 60, got {(lo, hi)}")
         object.__setattr__(self, "speed_range_m_s", (lo, hi))
-        v.positive("control_period_s", self.control_period_s)
+        v.in_range("control_period_s", self.control_period_s, *CONTROL_PERIOD_RANGE_S)
         if self.physics_step_s is not None:
-            v.positive("physics_step_s", self.physics_step_s)
-        v.positive("episode_s", self.episode_s)
+            v.in_range("physics_step_s", self.physics_step_s, MIN_PHYSICS_STEP_S,
+                       CONTROL_PERIOD_RANGE_S[1])  # fmt: skip
+        v.in_range("episode_s", self.episode_s, 0.0, MAX_EPISODE_S, lo_open=True)
         v.non_negative("fade_in_s", self.fade_in_s)
         v.in_range("vehicle_randomisation", self.vehicle_randomisation, 0.0, 0.3)
         v.in_range("sensor_noise", self.sensor_noise, 0.0, 1.0)
@@ -176,9 +186,10 @@ class EnvConfig:
             k: v.non_negative(f"reward_weights[{k!r}]", x) for k, x in self.reward_weights.items()
         }
         object.__setattr__(self, "reward_weights", weights)
-        v.positive("comfort_band_m", self.comfort_band_m)
-        v.positive("stop_impact_speed_m_s", self.stop_impact_speed_m_s)
-        v.positive("max_lift_off_s", self.max_lift_off_s)
+        stops = min(self.car.strut.bump_travel_m, self.car.strut.rebound_travel_m)
+        v.in_range("comfort_band_m", self.comfort_band_m, 0.0, stops, lo_open=True, hi_open=True)
+        v.in_range("stop_impact_speed_m_s", self.stop_impact_speed_m_s, 0.0, 5.0, lo_open=True)
+        v.in_range("max_lift_off_s", self.max_lift_off_s, 0.0, 10.0, lo_open=True)
         if not isinstance(self.road_kwargs, dict):
             raise ValueError(f"road_kwargs must be a dict, got {self.road_kwargs!r}")
         if self.road_kwargs and not (isinstance(self.road, str) and self.road in ROADS):
@@ -206,6 +217,9 @@ class EnvConfig:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         if self.delta_range is not None:
             v.positive("delta_range", self.delta_range)
+            actuator = self.actuator if isinstance(self.actuator, Actuator) else make_actuator(
+                self.actuator)  # fmt: skip
+            ActionMap.for_command(actuator.command(self.car), self.action_mode, self.delta_range)
         n_steps = self.episode_s / self.control_period_s
         if abs(n_steps - round(n_steps)) > 1e-9 * n_steps:
             raise ValueError(

@@ -72,3 +72,36 @@ NOISY_SCALES = np.array(
 #: Time constant of the ECU's leaky integrator for the body velocity, s.
 VELOCITY_ESTIMATE_TAU_S = 1.0
 PREVIEW_SCALE_M = 0.05
+
+
+def checked_observations(observation, n_needed: int, who: str) -> tuple[np.ndarray, bool]:
+    """``observation`` as a float (N, d) array and whether it was one (d,) observation.
+
+    What every controller's ``predict`` takes: one observation ``(d,)`` or a batch
+    ``(N, d)``, N >= 1, of finite real numbers, ``d >= n_needed`` (the slots ``who``
+    reads: an env with preview or full state gives more, read from the front). Anything
+    else is a ValueError that names ``who``, the shape and what it reads (a (9, 1)
+    column, a (5,) slice, strings, NaN), never an IndexError from inside it.
+    """
+    o = np.asarray(observation)
+    if o.dtype.kind not in "iuf":
+        raise ValueError(f"{who}: observation must be real numbers, got dtype {o.dtype}")
+    if o.ndim not in (1, 2) or o.shape[-1] < n_needed or (o.ndim == 2 and o.shape[0] == 0):
+        raise ValueError(f"{who}: observation must be (d,) or (N, d) with N >= 1 and d >= "
+                         f"{n_needed} (the slots it reads), got shape {o.shape}")  # fmt: skip
+    o = o.astype(float)
+    if not np.all(np.isfinite(o)):
+        raise ValueError(f"{who}: observation must be finite (the env never gives NaN or inf)")
+    return np.atleast_2d(o), o.ndim == 1
+
+
+def checked_episode_start(episode_start, n: int, who: str) -> np.ndarray:
+    """``episode_start`` (None, a bool or n of them) as an (n,) bool array; ValueError
+    naming ``who`` otherwise."""
+    if episode_start is None:
+        return np.zeros(n, dtype=bool)
+    e = np.asarray(episode_start)
+    if e.dtype.kind not in "biuf" or e.size not in (1, n) or e.ndim > 1:
+        raise ValueError(f"{who}: episode_start must be a bool or {n} of them (one per "
+                         f"observation), got {e.shape} of {e.dtype}")  # fmt: skip
+    return np.broadcast_to(e.astype(bool).reshape(-1), (n,)).copy()

@@ -18,9 +18,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from .action import checked_actions
 from .active_suspension import ACTION_SPACE, observation_space, scalar_info
 from .config import EnvConfig
 from .core import SuspensionBatch
@@ -42,12 +44,10 @@ class SB3VecEnv(VecEnv):
     """``num_envs`` quarter cars as one stable-baselines3 ``VecEnv`` (keywords: EnvConfig)."""
 
     def __init__(self, num_envs: int = 8, **kwargs: Any) -> None:
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.config = EnvConfig.from_kwargs(**kwargs)
-        self.core = SuspensionBatch(self.config, int(num_envs))
+        self.core = SuspensionBatch(self.config, num_envs)  # num_envs checked there
         self.render_mode = None
-        super().__init__(int(num_envs), observation_space(self.core.obs_dim), ACTION_SPACE)
+        super().__init__(self.core.n_cars, observation_space(self.core.obs_dim), ACTION_SPACE)
         self._actions = np.zeros(self.num_envs)
         self._started = False
 
@@ -62,9 +62,11 @@ class SB3VecEnv(VecEnv):
         return self.core.observations()
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=float).reshape(self.num_envs)
+        self._actions = checked_actions(actions, self.num_envs)
 
     def step_wait(self):
+        if not self._started:
+            raise gym.error.ResetNeeded("call reset() before step()")
         c = self.core
         c.step(self._actions)
         obs = c.observations()

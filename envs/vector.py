@@ -28,13 +28,11 @@ class ActiveSuspensionVectorEnv(VectorEnv):
     metadata: ClassVar[dict] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, render_mode: str | None = None, **kwargs: Any) -> None:
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if render_mode is not None:
             raise ValueError("the vector env does not render; render a scalar env instead")
         self.config = EnvConfig.from_kwargs(**kwargs)
-        self.num_envs = int(num_envs)
-        self.core = SuspensionBatch(self.config, self.num_envs)
+        self.core = SuspensionBatch(self.config, num_envs)  # num_envs checked there
+        self.num_envs = self.core.n_cars
         self.single_observation_space = observation_space(self.core.obs_dim)
         self.single_action_space = ACTION_SPACE
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from envs.observation import checked_episode_start, checked_observations
+
 ALGOS = ("ppo", "sac", "td3")
 
 
@@ -136,15 +138,15 @@ class SB3Policy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Actions for observations (scalar or batched), deterministically by default."""
-        obs = np.asarray(observation, dtype=float)
-        if not np.all(np.isfinite(obs)):
-            raise ValueError("observation must be finite (the env never gives NaN or inf)")
         n = self.observation_size
-        if obs.shape[-1] < n:
+        if np.shape(observation)[-1:] < (n,) and np.ndim(observation) in (1, 2):
             raise ValueError(
-                f"agent {self.name} reads {n} observations, got {obs.shape[-1]}"
+                f"agent {self.name} reads {n} observations, got {np.shape(observation)[-1]}"
                 + (f": give the env preview_s={self.preview[0]}" if self.preview else "")
             )
+        obs2, single = checked_observations(observation, n, f"agent {self.name}")
+        checked_episode_start(episode_start, obs2.shape[0], f"agent {self.name}")
+        obs = obs2[0] if single else obs2
         obs = obs[..., :n]  # an env with preview or full state: the slots this agent reads
         r = getattr(self, "_ratio", 1.0)
         if r != 1.0:  # the env's action units to the agent's, and back

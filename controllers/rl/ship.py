@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from controllers.agents import AGENTS_DIR
+from controllers.rl.agent_files import read_card
 
 #: The card's per-scenario figures: metric keys of ``controllers.evaluation.metrics``.
 CARD_METRICS = ("ride_index", "handling_index", "travel_rms_m", "accel_wk_rms_m_s2",
@@ -66,12 +67,12 @@ def ship(run_dir: Path, name: str, model: str = "best", dest: Path = AGENTS_DIR)
     """Copy the agent into ``dest/name`` with its scores in the card; returns the card."""
     run_dir = Path(run_dir)
     src = run_dir / ("best_model.zip" if model == "best" else "model.zip")
+    if not name.isidentifier():
+        raise ValueError(f"--name must be a Python identifier (a controller's name), got {name!r}")
     for f in (src, run_dir / "obs_normalisation.npz", run_dir / "card.json"):
         if not f.exists():
             raise ValueError(f"{run_dir} lacks {f.name}: not written by controllers.rl.train")
-    if not name.isidentifier():
-        raise ValueError(f"--name must be a Python identifier (a controller's name), got {name!r}")
-    card = json.loads((run_dir / "card.json").read_text())
+    card = read_card(run_dir / "card.json")
     with tempfile.TemporaryDirectory() as tmp:
         stage = Path(tmp) / name
         stage.mkdir()

@@ -47,6 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
+from suspension.outputs import check_output_args
+
 from .policy import ALGOS, _algo_class
 
 CONFIG_DIR = Path(__file__).parent / "configs"
@@ -222,8 +224,13 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"--timesteps must be >= 1, got {steps}")
     if args.seed < 0:
         ap.error(f"--seed must be >= 0, got {args.seed}")
+    if args.torch_threads is not None and args.torch_threads < 1:
+        ap.error(f"--torch-threads must be >= 1, got {args.torch_threads}")
     if (args.out / "model.zip").exists() and not args.resume:
         ap.error(f"--out {args.out} holds a trained model: give --resume, or another folder")
+    if args.resume and not (args.out / "model.zip").exists():
+        ap.error(f"--resume: --out {args.out} holds no model.zip to continue from")
+    check_output_args(ap, args)
     try:
         return train(args.algo, cfg, int(steps), args.seed, args.out, args.resume,
                      args.torch_threads)  # fmt: skip

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from envs.core import END_OUT_OF_RANGE, END_STOP_STRIKE
 from envs.vector import ActiveSuspensionVectorEnv
 from suspension.metrics import SEED_BANDS_HZ, band_rms, comfort_label
 from suspension.score import handling_index, ride_index, travel_use
@@ -57,7 +58,6 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
     starts = np.ones(n_s, dtype=bool)
     ended_at = np.full(n_c * n_s, n)
     reasons = [""] * (n_c * n_s)
-    bump = env.core.bump_m
     for k in range(n):
         actions = np.concatenate(
             [c.predict(obs[j * n_s : (j + 1) * n_s], episode_start=starts)[0]
@@ -68,7 +68,7 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
         rec["r"][k] = reward
         for b in np.flatnonzero(terminated & (ended_at == n)):
             ended_at[b] = k + 1
-            reasons[b] = _end_reason(env, info, b, bump[b])
+            reasons[b] = _end_reason(env, info, b)
         rec["a"][k] = info["body_accel_m_s2"]
         rec["wk"][k] = info["accel_wk_m_s2"] ** 2
         rec["s"][k] = info["travel_m"]
@@ -104,12 +104,18 @@ def merge(parts: list[tuple[list[int], Traces]], n_seeds: int) -> Traces:
     return Traces(time_s=t, end_reason=[reasons[k] for k in order], **cat)
 
 
-def _end_reason(env: ActiveSuspensionVectorEnv, info: dict, b: int, bump_m: float) -> str:
+def _end_reason(env: ActiveSuspensionVectorEnv, info: dict, b: int) -> str:
     """Why car ``b``'s episode was terminated, in words."""
     if info["diverged"][b]:
         why = dict(env.core.sim.failures()).get(int(b), "left the physical range")
         return f"diverged: {why}"
-    if info["travel_m"][b] <= -bump_m:
+    cause = int(info["end_cause"][b])
+    if cause == END_OUT_OF_RANGE:
+        v_body = info["body_velocity_m_s"][b]
+        v_wheel = v_body - info["travel_rate_m_s"][b]
+        return (f"outside the model's range: travel {1e3 * info['travel_m'][b]:.0f} mm, body "
+                f"{v_body:+.1f} m/s, wheel {v_wheel:+.1f} m/s")  # fmt: skip
+    if cause == END_STOP_STRIKE:
         return (f"bump-stop strike at {abs(info['travel_rate_m_s'][b]):.2f} m/s "
                 f"(travel {1e3 * info['travel_m'][b]:.0f} mm)")  # fmt: skip
     return f"tyre off the road for more than {env.config.max_lift_off_s:g} s"

@@ -40,13 +40,15 @@ accelerations grow with the square root of both, so it keeps passive's cost near
 class A to H (1 on fixed roads).
 
 Termination never pays: the step on which an episode is terminated (a stop strike, the
-tyre off the road, divergence) costs its own cost plus :data:`TERMINATION_STEP_COST` for
-every step the episode had left. That is the cap of a step's cost, so ending an episode
-early costs at least as much as playing it out in the worst way the reward can price;
-no state is so bad that ending the episode from it pays. (Before, with terms capped at 100
-each and termination at 10 per step, a car in a bad state paid less by striking its bump
-stop than by driving on, and PPO learned to do it: 70 % of its training episodes ended
-early.)
+tyre off the road, the car outside the model's range: :data:`STOP_PENETRATION_LIMIT_M`
+past a stop, the body or wheel faster than :data:`BODY_SPEED_LIMIT_M_S`,
+:data:`WHEEL_SPEED_LIMIT_M_S`; divergence; ``info["end_cause"]`` says which) costs its own
+cost plus :data:`TERMINATION_STEP_COST` for every step the episode had left. That is the
+cap of a step's cost, so ending an episode early costs at least as much as playing it out
+in the worst way the reward can price; no state is so bad that ending the episode from it
+pays. (Before, with terms capped at 100 each and termination at 10 per step, a car in a bad
+state paid less by striking its bump stop than by driving on, and PPO learned to do it:
+70 % of its training episodes ended early.)
 
 The ISO 2631 Wk-weighted acceleration (online, bilinear) is in ``info["accel_wk_m_s2"]``
 for the benchmark's Wk column; it is no longer a reward term.
@@ -105,6 +107,24 @@ TRAVEL_REF_M = 0.0111
 SEVERITY_REF_GD0_M3 = 256e-6
 SEVERITY_REF_SPEED_M_S = 20.0
 ROAD_DX_M = 0.05
+#: The car has left the range the model describes, and the episode is terminated (as a stop
+#: strike), when its travel is more than this past a stop, m: the stop, a 2e5 N/m rubber,
+#: would carry 6 kN more than the strut, 1.4 times the corner's static load, and is solid
+#: beyond (in the benchmark's roads, classes A-D, a strike reaches 2 cm);
+STOP_PENETRATION_LIMIT_M = 0.03
+#: or its body faster than this, m/s (a body launched: its free fall from 0.46 m; on
+#: classes A-D random actions stay below 1 m/s);
+BODY_SPEED_LIMIT_M_S = 3.0
+#: or its wheel faster than this, m/s (on classes A-D below 2 m/s; a point-contact tyre on
+#: classes G-H at 40 m/s meets road rates of several m/s that no tyre follows).
+WHEEL_SPEED_LIMIT_M_S = 5.0
+#: Why an episode was terminated (``info["end_cause"]``): not, a bump-stop strike (the
+#: bump stop met faster than ``stop_impact_speed_m_s``), the tyre off the road for longer
+#: than ``max_lift_off_s``, the car outside the model's range (the limits above), or the
+#: kernel's own range checks (``info["diverged"]``: a state the integrator cannot follow).
+END_NONE, END_STOP_STRIKE, END_LIFT_OFF, END_OUT_OF_RANGE, END_DIVERGED = range(5)
+END_CAUSES = ("", "bump-stop strike", "tyre off the road", "outside the model's range",
+              "diverged")  # fmt: skip
 #: The chatter term's reference change of the command over one control period: 10 mA for
 #: a current; for a force, this fraction of its range.
 CHATTER_REF_A = 0.01
@@ -186,11 +206,13 @@ def _post_step(
     stop_speed,
     max_lift_s,
     bump_m,
+    rebound_m,
     weights,
     obs,
     terms,
     reward,
     terminated,
+    end_cause,
 ):
     """Observation, reward terms and termination of every car after a step (compiled)."""
     alpha = math.exp(-dt / VELOCITY_ESTIMATE_TAU_S)
@@ -203,6 +225,7 @@ def _post_step(
         if failed[b]:
             reward[b] = -STEP_COST_CAP - TERMINATION_STEP_COST * remaining[b]
             terminated[b] = True
+            end_cause[b] = END_DIVERGED
             for j in range(terms.shape[1]):
                 terms[b, j] = 0.0
             wk_out[b] = 0.0
@@ -246,7 +269,15 @@ def _post_step(
         else:
             lift_off_s[b] = 0.0
         hit = travel <= -bump_m[b] and rate < -stop_speed
-        terminated[b] = hit or lift_off_s[b] > max_lift_s
+        past_stop = max(-bump_m[b] - travel, travel - rebound_m[b])
+        v_body = out[b, Y.BODY_VELOCITY]
+        v_wheel = v_body - rate
+        outside = (past_stop > STOP_PENETRATION_LIMIT_M or abs(v_body) > BODY_SPEED_LIMIT_M_S
+                   or abs(v_wheel) > WHEEL_SPEED_LIMIT_M_S)  # fmt: skip
+        lifted = lift_off_s[b] > max_lift_s
+        terminated[b] = hit or lifted or outside
+        end_cause[b] = (END_OUT_OF_RANGE if outside else END_STOP_STRIKE if hit
+                        else END_LIFT_OFF if lifted else END_NONE)  # fmt: skip
         if terminated[b]:
             r -= TERMINATION_STEP_COST * remaining[b]
         reward[b] = r
@@ -271,13 +302,37 @@ def _gather_windows(z, dz, start, z_out, dz_out):
             dz_out[b, j] = dz[b, s + j]
 
 
+#: The most memory an env's tables of its episodes' road and sensor noise may take, bytes.
+MAX_EPISODE_TABLES_BYTES = 4 * 2**30
+
+
+def checked_num_envs(num_envs, config: EnvConfig, default_step_s: float) -> int:
+    """``num_envs`` as an int >= 1 whose episode tables fit :data:`MAX_EPISODE_TABLES_BYTES`
+    (road at every physics sample, noise and preview at every control step), else a
+    ValueError naming ``num_envs`` and ``episode_s`` (not a MemoryError from numpy)."""
+    if isinstance(num_envs, (bool, np.bool_)) or not isinstance(num_envs, (int, np.integer)):
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    step = config.physics_step_s or default_step_s
+    per_step = 2 * math.ceil(config.control_period_s / step - 1e-9) + 8 + config.preview_points
+    need = int(num_envs) * (config.episode_steps + 1) * per_step * 8
+    if need > MAX_EPISODE_TABLES_BYTES:
+        raise ValueError(
+            f"num_envs={num_envs} cars of episode_s={config.episode_s:g} s would tabulate "
+            f"{need / 2**30:.1f} GiB of road and noise (at most "
+            f"{MAX_EPISODE_TABLES_BYTES / 2**30:.0f} GiB): fewer cars or shorter episodes"
+        )
+    return int(num_envs)
+
+
 class SuspensionBatch:
     """``n_cars`` ActiveSuspension episodes advanced together."""
 
     def __init__(self, config: EnvConfig, n_cars: int) -> None:
         self.config = c = config
-        self.n_cars = n_cars
         self.model = make_actuator(c.actuator)
+        self.n_cars = n_cars = checked_num_envs(n_cars, c, self.model.default_step_s)
         self.car: PlantParams = c.car
         self.sim = BatchSimulator(
             self.model, n_cars, car=self.car,
@@ -328,6 +383,8 @@ class SuspensionBatch:
         self.rest = np.tile(self.sim.rest_state, (n_cars, 1))
         self.rest_command = np.full(n_cars, self.sim.rest_command)
         self.bump_m = np.full(n_cars, self.car.strut.bump_travel_m)
+        self.rebound_m = np.full(n_cars, self.car.strut.rebound_travel_m)
+        self.end_cause = np.zeros(n_cars, dtype=np.int64)
         self.weights = np.array([c.reward_weights[k] for k in REWARD_TERMS])
         self.obs = np.zeros((n_cars, self.obs_dim))
         self.terms = np.zeros((n_cars, len(REWARD_TERMS)))
@@ -458,6 +515,7 @@ class SuspensionBatch:
         self.p_static[b] = params.static_pressure_Pa
         self.f_static[b] = params.car.static_tyre_load_N
         self.bump_m[b] = params.strut.bump_travel_m
+        self.rebound_m[b] = params.strut.rebound_travel_m
 
     # --- stepping --------------------------------------------------------------------
 
@@ -495,14 +553,15 @@ class SuspensionBatch:
             self.v_est, self.memory, self.lift_off_s, failed, self.p_static, self.f_static,
             *self.action_map.state_normalisation(self.rest_command),
             self.dt, self.config.comfort_band_m, self.config.stop_impact_speed_m_s,
-            self.config.max_lift_off_s, self.bump_m, self.weights,
-            obs, self.terms, self.reward, self.terminated,
+            self.config.max_lift_off_s, self.bump_m, self.rebound_m, self.weights,
+            obs, self.terms, self.reward, self.terminated, self.end_cause,
         )  # fmt: skip
         sel = rows if cars is None else np.asarray(cars)
         if cars is not None:  # a reset: its observation, no reward, not terminated
             self.reward[sel] = 0.0
             self.terms[sel] = 0.0
             self.terminated[sel] = False
+            self.end_cause[sel] = END_NONE
         full = self.obs
         full[sel, :N_SENSOR_OBS] = obs[sel]
         col = N_SENSOR_OBS
@@ -522,7 +581,8 @@ class SuspensionBatch:
         "road_z", "road_dz", "road_ctrl", "road_preview", "rngs", "noise", "step_count",
         "command_now", "prev_command", "action", "v_est", "memory", "lift_off_s", "wk_zi",
         "p_static", "f_static",
-        "rest", "rest_command", "bump_m", "obs", "terms", "reward", "terminated", "truncated",
+        "rest", "rest_command", "bump_m", "rebound_m", "end_cause", "obs", "terms", "reward",
+        "terminated", "truncated",
         "road_info", "_out", "lo_zi", "band_zi", "severity", "accel_wk",
     )  # fmt: skip
     _SIM_STATE = ("y", "t", "status")
@@ -574,4 +634,5 @@ class SuspensionBatch:
             "accel_wk_m_s2": self.accel_wk.copy(),
             "road_severity": self.severity.copy(),
             "diverged": self.sim.failed().copy(),
+            "end_cause": self.end_cause.copy(),
         }

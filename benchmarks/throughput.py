@@ -9,7 +9,8 @@ from level), the static current held, the default control period of 10 ms.
 - batched: the full kernel on N = 256 and N = 4096 cars (a shorter stretch
   of the same road, so that each case takes seconds), and the reduced one at N = 256;
 - the environments (``"env"``): the full-model scalar env, and the batched
-  env with the reduced model at N = 256, at the default 10 ms control period;
+  env with the reduced model at N = 256, at the default 10 ms control period; and a
+  randomised full-valve fleet of 64 cars, resets included (:func:`randomised_fleet_rate`);
 - the environments under load (``"env_under_load"``): the same two env cases with two
   CPU-bound processes running beside them, as the library runs them and with one numba
   thread, alternated under the same load (:func:`env_rates_under_load`);
@@ -39,7 +40,7 @@ import time
 
 import numpy as np
 
-from benchmarks._cli import parser, write_json
+from benchmarks._cli import parse_args, parser, write_json
 from suspension.road import FadeIn, RandomRoad, Road
 from suspension.simulator import BatchSimulator
 from suspension.vehicle.plant import Y
@@ -188,6 +189,30 @@ def env_rates(n_steps_scalar: int = 1000, n_steps_batched: int = 1000) -> dict:
     return {"full_scalar_sim_s_per_s": scalar, "reduced_n256_steps_per_s": batched}
 
 
+def randomised_fleet_rate(n_cars: int = 64, n_steps: int = 200) -> float:
+    """Car-steps per wall second of a randomised full-valve fleet, resets included.
+
+    ``n_cars`` cars of the full valve, each drawn +-20 % around the default corner at every
+    reset (``vehicle_randomisation=0.2``), in 1 s episodes on class C at 20 m/s, so that
+    ``n_steps`` steps hold two resets of the whole fleet (every car's rest state solved
+    anew: :func:`suspension.actuators.full_valve.full_valve_rest`); the kernels compiled and
+    the default corner's rest solved before the clock starts.
+    """
+    from envs.vector import ActiveSuspensionVectorEnv
+
+    env = ActiveSuspensionVectorEnv(n_cars, actuator="full_valve", vehicle_randomisation=0.2,
+                                    episode_s=1.0, road_classes=("C",),
+                                    speed_range_m_s=(20.0, 20.0))  # fmt: skip
+    env.reset(seed=0)
+    env.step(np.zeros((n_cars, 1), np.float32))
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    env.reset(seed=1)
+    for _ in range(n_steps):
+        env.step(rng.uniform(-1.0, 1.0, (n_cars, 1)).astype(np.float32))
+    return n_cars * n_steps / (time.perf_counter() - t0)
+
+
 #: A CPU-bound loop that ends by itself when its parent is gone (killed before its cleanup).
 _BUSY_LOOP = "import os\nparent = os.getppid()\nwhile os.getppid() == parent:\n    pass\n"
 
@@ -320,7 +345,7 @@ def max_rel_error(out: np.ndarray, ref: dict[str, np.ndarray]) -> float:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    args = parser(__doc__, "unused").parse_args(argv)
+    args = parse_args(parser(__doc__, "unused"), argv)
     plant = Plant()
     road = benchmark_road()
     n = round(DURATION_S / CONTROL_PERIOD_S)
@@ -364,6 +389,7 @@ def main(argv: list[str] | None = None) -> dict:
     result["batched"] = batched
     print("environments ...", flush=True)
     result["env"] = env_rates()
+    result["env"]["randomised_full_n64_car_steps_per_s"] = randomised_fleet_rate()
     print("environments under load (two CPU-bound processes beside them) ...", flush=True)
     result["env_under_load"] = env_rates_under_load()
     result["cartpole_steps_per_s"] = cartpole_steps_per_s()
@@ -404,6 +430,8 @@ def _print_table(r: dict) -> None:
     e = r["env"]
     print(f"{'env, full, 1 car (sim-s per s)':<34} {fmt(e['full_scalar_sim_s_per_s']):>11}")
     print(f"{'env, reduced, N = 256 (steps/s)':<34} {fmt(e['reduced_n256_steps_per_s']):>11}")
+    fleet = e.get("randomised_full_n64_car_steps_per_s")
+    print(f"{'env, full, 64 random cars (steps/s)':<34} {fmt(fleet):>11}")
     u = r["env_under_load"]
     print(
         f"under load, full env, 1 car: {fmt(u['full_scalar_sim_s_per_s'])} sim-s/s, one thread "

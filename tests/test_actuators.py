@@ -155,3 +155,31 @@ def test_an_unknown_actuator_is_refused_with_the_valid_names():
         ForceLag(bandwidth_Hz=0.0)
     with pytest.raises(ValueError, match="force_limit_N"):
         ForceLag(force_limit_N=-1.0)
+
+
+def test_a_randomised_cars_rest_from_the_anchor_is_the_rig_guessed_equilibrium():
+    """A randomised car's rest starts its Newton solve from the default corner's (about 1 ms)
+    instead of the valve's steady state on the rig (2.4 s): the same equilibrium, to the
+    solver's tolerance, for cars +-30 % around the default."""
+    import dataclasses
+
+    from suspension.actuators.full_valve import full_valve_rest
+    from suspension.vehicle.plant import N_INPUTS, PlantParams, U
+    from suspension.vehicle.plant_model import Plant
+
+    p0 = PlantParams()
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        f = rng.uniform(0.7, 1.3, 3)
+        car = dataclasses.replace(p0, car=dataclasses.replace(
+            p0.car, sprung_mass_kg=400 * f[0], tyre_stiffness_N_m=220e3 * f[1]),
+            strut=dataclasses.replace(p0.strut, precharge_Pa=1.6e6 * f[2]))  # fmt: skip
+        y, i = full_valve_rest(car)
+        eq = Plant(car).equilibrium()  # from the rig's guess
+        assert abs(i - eq.current_A) < 1e-5
+        assert np.all(np.abs(y - eq.state) <= 0.1 * Plant(car).scale)
+        u = np.zeros(N_INPUTS)
+        u[U.CURRENT] = i
+        plant = Plant(car)
+        rates = plant.rhs(y, u) * plant._residual_weights(y)  # 1 = each equation's tolerance
+        assert np.max(np.abs(rates)) < 1.0

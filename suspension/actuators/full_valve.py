@@ -58,11 +58,39 @@ def full_outputs_serial(y, current_A, road_m, road_rate_m_s, p, out):
         _full_outputs_one(y[b], current_A[b], road_m[b], road_rate_m_s[b], p[b], out[b])
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=4096)
 def full_valve_rest(params: PlantParams) -> tuple[np.ndarray, float]:
-    """Rest state and current of the full plant (a Newton solve; cached per car)."""
+    """Rest state and current of the full plant (a Newton solve; cached per car).
+
+    The first guess of a car's Newton solve is the rest of the *anchor* car of its valve
+    and supply (:func:`_anchor_rest`: the default corner on them), a solve of about 1 ms;
+    only the anchor itself, a car whose Newton solve fails from it, or a valve and supply
+    that cannot carry the default corner start from the valve's steady state on the test
+    rig (a stiff simulation of about 2.4 s). Either way the result is the equilibrium to
+    the solver's tolerance (``tests/test_actuators.py`` compares them), so a randomised
+    fleet's resets cost milliseconds, not seconds per car.
+    """
+    anchor = _anchor_rest(params.valve, params.supply)
+    if anchor is not None and params != anchor[0]:
+        try:
+            eq = Plant(params).equilibrium(rig_state=anchor[1])
+            return eq.state.copy(), eq.current_A
+        except RuntimeError:  # too far from the anchor: the rig's guess below
+            pass
     eq = Plant(params).equilibrium()
     return eq.state.copy(), eq.current_A
+
+
+@functools.lru_cache(maxsize=16)
+def _anchor_rest(valve, supply) -> tuple[PlantParams, np.ndarray] | None:
+    """The default corner on ``valve`` and ``supply`` and its rest state, or None if they
+    cannot carry it."""
+    try:
+        anchor = PlantParams(valve=valve, supply=supply)
+    except ValueError:
+        return None
+    eq = Plant(anchor).equilibrium()
+    return anchor, eq.state.copy()
 
 
 def valve_command(params: PlantParams) -> Command:

@@ -10,15 +10,15 @@ on another checkout.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import io
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from _cli_call import CliError, cli
+from _entry_point_cases import ENTRY_POINT_GROUPS
 
 NAN, INF = math.nan, math.inf
 
@@ -288,57 +288,34 @@ def _rollout_cases() -> list:
     ]  # fmt: skip
 
 
-def _cli(module: str, *argv: str):
-    """A CLI's main with ``argv``: SystemExit(2) expected, its stderr kept for the message."""
-
-    def call():
-        import importlib
-
-        main = importlib.import_module(module).main
-        err = io.StringIO()
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            try:
-                main(list(argv))
-            except SystemExit as e:
-                raise _CliError(e.code, err.getvalue()) from None
-
-    return call
-
-
-class _CliError(Exception):
-    def __init__(self, code, message: str) -> None:
-        super().__init__(message)
-        self.code = code
-
-
 def _cli_cases(tmp: Path) -> list:
     rc, soak, cmp = "benchmarks.ride_comfort", "benchmarks.soak", "benchmarks.compare"
     out = str(tmp / "never")
     return [
-        ("ride_comfort --suite moon", _cli(rc, "--suite", "moon", "--out", out), ["suite"]),
-        ("ride_comfort --controllers magic", _cli(rc, "--controllers", "magic", "--out", out),
+        ("ride_comfort --suite moon", cli(rc, "--suite", "moon", "--out", out), ["suite"]),
+        ("ride_comfort --controllers magic", cli(rc, "--controllers", "magic", "--out", out),
          ["magic"]),
-        ("ride_comfort --controllers x:Y", _cli(rc, "--controllers", "no_mod_xyz:Y", "--out",
+        ("ride_comfort --controllers x:Y", cli(rc, "--controllers", "no_mod_xyz:Y", "--out",
                                                 out), ["no_mod_xyz"]),
-        ("ride_comfort --scenarios moon", _cli(rc, "--scenarios", "moon", "--out", out),
+        ("ride_comfort --scenarios moon", cli(rc, "--scenarios", "moon", "--out", out),
          ["moon"]),
-        ("ride_comfort --actuator magic", _cli(rc, "--actuator", "magic", "--out", out),
+        ("ride_comfort --actuator magic", cli(rc, "--actuator", "magic", "--out", out),
          ["actuator"]),
-        ("ride_comfort --car missing", _cli(rc, "--car", str(tmp / "missing.json"), "--out",
+        ("ride_comfort --car missing", cli(rc, "--car", str(tmp / "missing.json"), "--out",
                                             out), ["car"]),
-        ("ride_comfort --valve-model", _cli(rc, "--valve-model", "full"), ["--actuator"]),
-        ("soak --steps 0", _cli(soak, "--steps", "0"), ["--steps"]),
-        ("soak --steps nan", _cli(soak, "--steps", "nan"), ["--steps"]),
-        ("soak --cars 0", _cli(soak, "--cars", "0"), ["--cars"]),
-        ("soak --actuator magic", _cli(soak, "--actuator", "magic"), ["--actuator"]),
-        ("compare missing files", _cli(cmp, str(tmp / "a.json"), str(tmp / "b.json")),
+        ("ride_comfort --valve-model", cli(rc, "--valve-model", "full"), ["--actuator"]),
+        ("soak --steps 0", cli(soak, "--steps", "0"), ["--steps"]),
+        ("soak --steps nan", cli(soak, "--steps", "nan"), ["--steps"]),
+        ("soak --cars 0", cli(soak, "--cars", "0"), ["--cars"]),
+        ("soak --actuator magic", cli(soak, "--actuator", "magic"), ["--actuator"]),
+        ("compare missing files", cli(cmp, str(tmp / "a.json"), str(tmp / "b.json")),
          ["a.json"]),
     ]  # fmt: skip
 
 
 def all_cases(tmp: Path) -> list:
     groups = (_param_cases, _env_cases, _vector_cases, _simulator_cases, _measure_cases,
-              _road_cases, _controller_cases, _rollout_cases)  # fmt: skip
+              _road_cases, _controller_cases, _rollout_cases, *ENTRY_POINT_GROUPS)  # fmt: skip
     cases = []
     for g in groups:
         try:
@@ -349,16 +326,21 @@ def all_cases(tmp: Path) -> list:
 
 
 def classify(call, names: list[str]) -> tuple[str, str]:
-    """``("clear" | "cryptic" | "silent", message)`` of one case."""
+    """``("clear" | "cryptic" | "silent", message)`` of one case.
+
+    Clear errors are ValueError and TypeError, and gymnasium's ResetNeeded (its own error
+    for a step before ``reset()`` or after the end)."""
+    from gymnasium.error import ResetNeeded
+
     if call is None:
         return "cryptic", "API missing"
     try:
         call()
-    except _CliError as e:
+    except CliError as e:
         msg = str(e)
         named = any(n.lower() in msg.lower() for n in names)
         return ("clear" if e.code == 2 and named else "cryptic"), msg.strip()[-300:]
-    except (ValueError, TypeError) as e:
+    except (ValueError, TypeError, ResetNeeded) as e:
         msg = str(e)
         return ("clear" if any(n.lower() in msg.lower() for n in names) else "cryptic"), msg
     except Exception as e:

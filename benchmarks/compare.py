@@ -26,13 +26,9 @@ import math
 import sys
 from pathlib import Path
 
-from benchmarks.ride_comfort import BANDS, READABLE_SCHEMAS
+from benchmarks.ride_comfort import BANDS
+from suspension import metric_table
 from suspension.outputs import prepare_output, write_text_atomic
-
-#: Metrics compared (those of both runs' schemas; schema 1 lacks the score).
-METRIC_KEYS = ("accel_rms_m_s2", "accel_wk_rms_m_s2", "accel_band_rms_m_s2", "travel_rms_m",
-               "travel_max_m", "tyre_load_rms_ratio", "energy_J")  # fmt: skip
-SCORE_KEYS = ("ride_index", "handling_index", "travel_use")
 
 
 class SchemaError(ValueError):
@@ -45,9 +41,10 @@ def load_results(path: Path) -> dict:
         data = json.loads(Path(path).read_text())
     except (OSError, json.JSONDecodeError, UnicodeDecodeError) as e:
         raise SchemaError(f"{path}: not a readable JSON file ({e})") from None
-    if not isinstance(data, dict) or data.get("schema") not in READABLE_SCHEMAS:
+    readable = metric_table.readable_schemas()
+    if not isinstance(data, dict) or data.get("schema") not in readable:
         got = data.get("schema") if isinstance(data, dict) else type(data).__name__
-        raise SchemaError(f"{path}: schema {got!r} is not one of {list(READABLE_SCHEMAS)} "
+        raise SchemaError(f"{path}: schema {got!r} is not one of {list(readable)} "
                           "(benchmarks.ride_comfort)")  # fmt: skip
     for key, kind in (("runs", list), ("config", dict), ("versions", dict)):
         if key not in data:
@@ -57,8 +54,9 @@ def load_results(path: Path) -> dict:
                               f"{type(data[key]).__name__}")  # fmt: skip
     if not data["runs"]:
         raise SchemaError(f"{path}: 'runs' must be a non-empty list")
+    version = metric_table.version_of(data["schema"])
     for i, run in enumerate(data["runs"]):
-        _check_run(path, i, run)
+        _check_run(path, i, run, version)
     return data
 
 
@@ -66,7 +64,7 @@ def load_results(path: Path) -> dict:
 RUN_FIELDS = {"controller": str, "scenario": str, "seed": int, "actuator": str, "failed": bool}
 
 
-def _check_run(path: Path, i: int, run) -> None:
+def _check_run(path: Path, i: int, run, version: int) -> None:
     """SchemaError naming the run and the field of ``run`` that is missing or mistyped."""
     if not isinstance(run, dict):
         raise SchemaError(f"{path}: run {i} is not an object")
@@ -86,16 +84,28 @@ def _check_run(path: Path, i: int, run) -> None:
         return
     if not isinstance(metrics, dict):
         raise SchemaError(f"{where}: 'metrics' must be an object, got {type(metrics).__name__}")
-    missing = [k for k in METRIC_KEYS if k not in metrics]
+    own = [m for m in metric_table.METRICS if m.since <= version]  # what its schema holds
+    missing = [m.key for m in own if m.key not in metrics]
     if missing:
         raise SchemaError(f"{path}: run {i} lacks metric(s) {missing}")
-    bands = metrics["accel_band_rms_m_s2"]
-    if not isinstance(bands, dict) or any(b not in bands for b in BANDS):
-        raise SchemaError(f"{where}: metric accel_band_rms_m_s2 must be an object of the bands "
-                          f"{list(BANDS)}, got {bands!r}")  # fmt: skip
-    for k, x in _flat(metrics).items():
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-            raise SchemaError(f"{where}: metric {k} is {x!r}, not a finite number")
+    for m in metric_table.METRICS:
+        if m.key not in metrics:
+            continue
+        x = metrics[m.key]
+        if m.kind == "bands":
+            if not isinstance(x, dict) or any(b not in x for b in BANDS):
+                raise SchemaError(f"{where}: metric {m.key} must be an object of the bands "
+                                  f"{list(BANDS)}, got {x!r}")  # fmt: skip
+            values = {f"{m.key}[{b}]": x[b] for b in BANDS}
+        elif m.kind == "number":
+            values = {m.key: x}
+        else:
+            if not isinstance(x, str):
+                raise SchemaError(f"{where}: metric {m.key} must be a string, got {x!r}")
+            continue
+        for k, y in values.items():
+            if isinstance(y, bool) or not isinstance(y, (int, float)) or not math.isfinite(y):
+                raise SchemaError(f"{where}: metric {k} is {y!r}, not a finite number")
 
 
 def _md(text: str) -> str:
@@ -105,15 +115,22 @@ def _md(text: str) -> str:
 
 
 def _flat(metrics: dict) -> dict[str, float]:
-    out = {}
-    for k in (*SCORE_KEYS, *METRIC_KEYS):
-        if k not in metrics:
-            continue
-        if k == "accel_band_rms_m_s2":
-            out.update({f"accel_band_rms_m_s2[{b}]": metrics[k].get(b) for b in BANDS})
-        else:
-            out[k] = metrics[k]
-    return out
+    return metric_table.flat(metrics)
+
+
+def _version(data: dict) -> int:
+    return metric_table.version_of(data["schema"])
+
+
+def newer_metrics(a: dict, b: dict) -> list[str]:
+    """The metrics that the runs of one file carry and the other's lack (a file written
+    before they were declared: its schema is older)."""
+
+    def keys(data: dict) -> set[str]:
+        return {k for r in data["runs"] if r["metrics"] for k in r["metrics"]}
+
+    ka, kb = keys(a), keys(b)
+    return [m.key for m in metric_table.METRICS if (m.key in ka) != (m.key in kb)]
 
 
 def settings(data: dict) -> dict:
@@ -243,6 +260,13 @@ def main(argv: list[str] | None = None) -> list[dict]:
                      f"{'**yes**' if r['flagged'] else ''} |")  # fmt: skip
     if only_a or only_b:
         lines += ["", f"Only in A: {_md(str(only_a))}", f"Only in B: {_md(str(only_b))}"]
+    newer = newer_metrics(a, b)
+    if newer:
+        lines += [
+            "",
+            f"Not compared: {newer}, newer than the older run's schema (version "
+            f"{min(_version(a), _version(b))}); that run was written before them.",
+        ]
     if any(failed.values()):
         lines += ["", f"Runs that ended early, left out of the means: A {failed['A']}, "
                   f"B {failed['B']}."]  # fmt: skip
@@ -252,6 +276,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
     for r in flagged:
         print(f"CHANGED {r['controller']:>10} {r['scenario']:>10} {r['metric']:<28} "
               f"{r['a']:.5g} -> {r['b']:.5g} ({100 * r['rel']:+.2f} %)")  # fmt: skip
+    if newer:
+        print(f"not compared: {newer}, in one run only (written before them)")
     print(
         f"{len(flagged)} of {len(rows)} metrics changed beyond the spread; wrote {out}/compare.md"
     )

@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
+from suspension import metric_table
 from suspension.metrics import SEED_BANDS_HZ
-from suspension.score import REFERENCE_BAND_RMS_M_S2
 
 BANDS = tuple(SEED_BANDS_HZ)
 #: A controller is admissible for "best" if its RMS travel and handling index are
@@ -44,42 +44,27 @@ FRONT_NOTE = (
     "README), not a proof about the nonlinear car; every point measured so far lies on or "
     "above it (1.09-3.2x)."
 )
-COLUMNS = (
-    ("ride index", "-", "body-acceleration RMS in 0-2 Hz and 2-6 Hz, each over its reference "
-     f"(passive on ISO 8608 class C at 20 m/s: {REFERENCE_BAND_RMS_M_S2['0-2Hz']} and "
-     f"{REFERENCE_BAND_RMS_M_S2['2-6Hz']} m/s^2), root mean square of the two; lower is better, "
-     "1.0 = passive on the reference road (suspension/score.py)"),
-    ("handling index", "-", "RMS dynamic tyre load over the static load; lower is better"),
-    ("Wk RMS", "m/s^2", "ISO 2631-1 Wk-weighted RMS body acceleration (seated, vertical), from "
-     "the env's online filter at the 100 Hz control rate (bilinear, gain within 1 % of the "
-     "standard's to 10 Hz, -7 % at 16 Hz, -13 % at 20 Hz). About three quarters of it comes "
-     "from 6-20 Hz, where no controller of this slow-active system acts: a comfort controller "
-     "that halves 0-2 Hz moves it by a few per cent"),
-    ("VDV", "m/s^1.75", "vibration dose value of the Wk-weighted acceleration (ISO 2631-1 6.3.2)"),
-    ("comfort", "", "ISO 2631-1 Annex C reaction to the Wk RMS"),
-    ("RMS travel", "mm", "suspension travel from the static position (positive in rebound), RMS"),
-    ("travel use", "-", "RMS travel over the travel to the nearer stop (70 mm bump, 80 mm rebound "
-     "on the default car)"),
-    ("band columns", "m/s^2", "body-acceleration RMS in 0-2 Hz (the valve follows the current), "
-     "2-6 Hz (the spool regulates), 6-20 Hz (wheel hop; no controller acts)"),
-    ("energy", "J", "hydraulic energy delivered to the strut (valve) or the actuator's work"),
-    ("RMS command", "A or N", "the actuator's command about its mean (coil current, or force), "
-     "and its 6-20 Hz part: chatter there helps no ride band and wears the valve"),
+#: Report entries that are not metrics (each metric's own is in suspension.metric_table).
+NOTES = (
     ("ended early", "", "runs whose episode was terminated (bump-stop strike, tyre off the road "
-     "for 0.2 s, divergence): the run counts as failed for its controller and scenario, is "
-     "scored on its own samples up to the end only (none if under 2 s are left after the "
-     "1 s lead-in), and the controller cannot be the scenario's best"),
+     "for 0.2 s, the car outside the model's range, divergence): the run counts as failed for "
+     "its controller and scenario, is scored on its own samples up to the end only (none if "
+     "under 2 s are left after the 1 s lead-in), and the controller cannot be the scenario's "
+     "best"),
 )  # fmt: skip
+
+
+def definitions() -> list[tuple[str, str, str]]:
+    """``(label, unit, definition)`` of every metric (the metric table's order), then the
+    notes: the report's list of definitions."""
+    return [(m.label, m.unit, m.definition) for m in metric_table.METRICS] + list(NOTES)
 
 
 # --- statistics ----------------------------------------------------------------------
 
 
 def _flat(m: dict) -> dict[str, float]:
-    out = {k: float(x) for k, x in m.items() if isinstance(x, (int, float))}
-    for b, x in m.get("accel_band_rms_m_s2", {}).items():
-        out[f"band_{b}"] = float(x)
-    return out
+    return metric_table.flat(m)
 
 
 def select(runs: list[dict], controller: str, scenario: str) -> list[dict]:
@@ -100,7 +85,7 @@ def stats(runs: list[dict], controller: str, scenario: str) -> dict:
             xs = np.array([m[k] for m in scored])
             mean[k] = float(xs.mean())
             sd[k] = float(xs.std(ddof=1)) if xs.size > 1 else 0.0
-    labels = [r["metrics"]["comfort_label"] for r in rs if r["metrics"] is not None]
+    labels = [r["metrics"].get("comfort_label", "") for r in rs if r["metrics"] is not None]
     label = max(set(labels), key=labels.count) if labels else ""
     return {"n": len(rs), "failed": [r for r in rs if r["failed"]], "mean": mean, "sd": sd,
             "label": label}  # fmt: skip
@@ -158,18 +143,21 @@ def ended_early_cell(s: dict) -> str:
     return f"**{len(s['failed'])}/{s['n']} FAILED** (" + "; ".join(parts) + ")"
 
 
-SUMMARY_HEADER = ["controller", "ride index", "handling index", "Wk RMS m/s^2", "RMS travel mm",
-                  "travel use", "comfort (ISO 2631)", "ended early"]  # fmt: skip
+def summary_header() -> list[str]:
+    """The summary table's header: the controller, the metric table's summary columns,
+    ended early."""
+    return ["controller", *(h for _, h, _ in metric_table.columns("summary")), "ended early"]
 
 
 def summary_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[str]]:
-    """Per controller: ride and handling index, Wk RMS, travel: mean +- spread over seeds."""
+    """Per controller: its summary metrics, mean +- spread over seeds, and its failures."""
     rows = []
     for n in names:
         s = stats(runs, n, scenario)
-        rows.append([n, _pm(s, "ride_index"), _pm(s, "handling_index"),
-                     _pm(s, "accel_wk_rms_m_s2"), _pm(s, "travel_rms_m", 1e3, ".1f"),
-                     _pm(s, "travel_use"), s["label"], ended_early_cell(s)])  # fmt: skip
+        cells = [n]
+        for key, _, m in metric_table.columns("summary"):
+            cells.append(s["label"] if m.kind == "label" else _pm(s, key, m.scale, m.fmt))
+        rows.append([*cells, ended_early_cell(s)])
     return rows
 
 
@@ -177,13 +165,9 @@ def _pct(x: float, ref: float) -> str:
     return "" if ref == 0 or not math.isfinite(ref) else f"{100 * (x / ref - 1):+.1f} %"
 
 
-DETAIL_COLS = ["band_0-2Hz", "band_2-6Hz", "band_6-20Hz", "accel_wk_rms_m_s2", "vdv_m_s1_75",
-               "travel_rms_m", "travel_max_m", "tyre_load_rms_ratio", "energy_J",
-               "command_rms", "command_6_20Hz_rms"]  # fmt: skip
-DETAIL_HEADER = ["controller", "0-2 Hz accel m/s^2", "2-6 Hz accel m/s^2", "6-20 Hz accel m/s^2",
-                 "Wk RMS m/s^2 (mostly 6-20 Hz)", "VDV m/s^1.75", "RMS travel m",
-                 "max travel m", "handling index", "energy J", "RMS command (A or N)",
-                 "its 6-20 Hz part", "ended early"]  # fmt: skip
+def detail_header() -> list[str]:
+    """The detailed table's header: the metric table's detail columns."""
+    return ["controller", *(h for _, h, _ in metric_table.columns("detail")), "ended early"]
 
 
 def table_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[str]]:
@@ -193,11 +177,11 @@ def table_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[s
     for n in names:
         s = stats(runs, n, scenario)
         cells = [n]
-        for c in DETAIL_COLS:
+        for c, _, m in metric_table.columns("detail"):
             if c not in s["mean"]:
                 cells.append("n/a")
                 continue
-            txt = f"{s['mean'][c]:.4g}"
+            txt = f"{m.scale * s['mean'][c]:{m.fmt}}"
             if n != "passive" and c in ref:
                 txt += f" ({_pct(s['mean'][c], ref[c])})"
             cells.append(txt)
@@ -258,7 +242,7 @@ def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | Non
     """
     import matplotlib.pyplot as plt
 
-    rand = [sc for sc in suite if sc.kind == "random"]
+    rand = [sc for sc in suite if "tradeoff" in sc.figures]
     if not rand:
         return None
     fig, axes = plt.subplots(
@@ -307,7 +291,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
     t = tradeoff_figure(suite, names, runs, fronts)
     if t:
         figs["tradeoff"] = t
-    rand = [sc for sc in suite if sc.kind == "random"]
+    rand = [sc for sc in suite if "bands" in sc.figures]
     if rand:
         fig, axes = plt.subplots(1, len(rand), figsize=(4.2 * len(rand), 3.2), squeeze=False)
         for ax, sc in zip(axes[0], rand, strict=True):
@@ -322,7 +306,9 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
             ax.set_title(sc.description)
         axes[0][0].legend(fontsize=8)
         figs["bands"] = _png(fig)
-        sc = rand[0]
+    psd_scenarios = [sc for sc in suite if "psd" in sc.figures]
+    if psd_scenarios:
+        sc = psd_scenarios[0]
         tr = traces[sc.name]
         fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
         fig, ax = plt.subplots(figsize=(7, 3.6))
@@ -346,7 +332,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         ax.set_title(f"{sc.description}, mean over {len(sc.seeds)} seeds")
         ax.legend(fontsize=8)
         figs["psd"] = _png(fig)
-    for sc in (s for s in suite if s.kind == "bump"):
+    for sc in (s for s in suite if "trace" in s.figures):
         tr = traces[sc.name]
         fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
         for j, n in enumerate(names):
@@ -361,7 +347,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         axes[0].set_title(sc.description)
         axes[0].legend(fontsize=8)
         figs[f"trace_{sc.name}"] = _png(fig)
-    for sc in (s for s in suite if s.kind == "sweep"):
+    for sc in (s for s in suite if "transmissibility" in s.figures):
         tr = traces[sc.name]
         fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
         fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))

@@ -14,8 +14,8 @@ import numpy as np
 
 from envs.core import END_OUT_OF_RANGE, END_STOP_STRIKE
 from envs.vector import ActiveSuspensionVectorEnv
-from suspension.metrics import SEED_BANDS_HZ, band_rms, comfort_label
-from suspension.score import handling_index, ride_index, travel_use
+from suspension import metric_table
+from suspension.metric_table import Segment
 from suspension.vehicle.plant import PlantParams
 
 from .base import Controller
@@ -133,46 +133,25 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
     step, never on the samples of the episode that the autoreset started after
     it; None if less than :data:`MIN_SCORED_S` of it is left after the lead-in
     (or, for a whole run, fewer than two samples).
-    The score (:mod:`suspension.score`: ``ride_index``, ``handling_index``,
-    ``travel_use``) is among the keys, with the ISO 2631-1 Wk RMS (from the env's
-    online filter, :func:`envs.core.wk_sos`), the VDV and the comfort label.
-    Travel is measured from the static position, positive in rebound.
-    ``command_rms`` is the RMS of the actuator's command about its mean (A or N) and
-    ``command_6_20Hz_rms`` its part in 6-20 Hz, where no controller helps the ride:
-    chatter that wears a valve.
+    The metrics are those of :data:`suspension.metric_table.METRICS`, each declared
+    there once with its definition (the score, ``ride_index``, ``handling_index`` and
+    ``travel_use``, among them).
     """
     dt = tr.time_s[1] - tr.time_s[0]
-    fs = 1.0 / dt
     k0 = round(skip_s / dt)
     k1 = int(tr.ended_at[car])
     ended_early = k1 < tr.time_s.size
     if k1 - k0 < 2 or (ended_early and (k1 - k0) * dt < MIN_SCORED_S - 1e-9):
         return None
-    a = tr.body_accel_m_s2[k0:k1, car]
-    s = tr.travel_m[k0:k1, car]
-    f = tr.tyre_load_N[k0:k1, car]
-    wk_sq = tr.accel_wk_sq[k0:k1, car]
-    load = params.car.static_tyre_load_N
-    bands = {name: float(band_rms(a, fs, lo, hi)) for name, (lo, hi) in SEED_BANDS_HZ.items()}
-    wk = float(np.sqrt(np.mean(wk_sq)))
-    travel = float(np.sqrt(np.mean(s**2)))
-    tyre = float(np.sqrt(np.mean((f - load) ** 2)))
-    return {
-        "ride_index": ride_index(bands),
-        "handling_index": handling_index(tyre, load),
-        "travel_use": travel_use(travel, params.strut.bump_travel_m, params.strut.rebound_travel_m),
-        "accel_rms_m_s2": float(np.sqrt(np.mean(a**2))),
-        "accel_wk_rms_m_s2": wk,
-        "vdv_m_s1_75": float((np.sum(wk_sq**2) * dt) ** 0.25),
-        "comfort_label": comfort_label(wk),
-        "accel_band_rms_m_s2": bands,
-        "travel_rms_m": travel,
-        "travel_max_m": float(np.max(np.abs(s))),
-        "tyre_load_rms_ratio": tyre / load,
-        "energy_J": float(np.sum(tr.power_W[k0:k1, car]) * dt),
-        "command_rms": float(np.std(tr.command[k0:k1, car])),
-        "command_6_20Hz_rms": float(band_rms(tr.command[k0:k1, car], fs, 6.0, 20.0)),
-    }
+    cut = slice(k0, k1)
+    segment = Segment(
+        dt_s=dt, body_accel_m_s2=tr.body_accel_m_s2[cut, car], accel_wk_sq=tr.accel_wk_sq[cut, car],
+        travel_m=tr.travel_m[cut, car], tyre_load_N=tr.tyre_load_N[cut, car],
+        power_W=tr.power_W[cut, car], command=tr.command[cut, car],
+        static_tyre_load_N=params.car.static_tyre_load_N,
+        bump_travel_m=params.strut.bump_travel_m, rebound_travel_m=params.strut.rebound_travel_m,
+    )  # fmt: skip
+    return metric_table.compute(segment)
 
 
 def score(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
@@ -193,10 +172,11 @@ def score(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
                         "failed": True})  # fmt: skip
             continue
         ms = [metrics(tr, c, params) for c in cars]
-        mean = {k: float(np.mean([m[k] for m in ms])) for k in ms[0]
-                if k not in ("accel_band_rms_m_s2", "comfort_label")}  # fmt: skip
-        mean["accel_band_rms_m_s2"] = {
-            b: float(np.mean([m["accel_band_rms_m_s2"][b] for m in ms])) for b in SEED_BANDS_HZ
-        }
+        mean = {}
+        for m in metric_table.METRICS:
+            if m.kind == "number":
+                mean[m.key] = float(np.mean([x[m.key] for x in ms]))
+            elif m.kind == "bands":
+                mean[m.key] = {b: float(np.mean([x[m.key][b] for x in ms])) for b in ms[0][m.key]}
         out.append(mean)
     return out

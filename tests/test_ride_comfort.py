@@ -7,6 +7,7 @@ import pytest
 
 from benchmarks import compare, ride_comfort
 from benchmarks.ride_comfort import Scenario, run_suite
+from suspension import metric_table
 
 MINI = [
     Scenario("iso_C_20", {"road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}, (1, 2), 2.0),
@@ -50,7 +51,7 @@ def test_report_is_written_with_its_schema_and_figures(report):
     data = json.loads((report / "results.json").read_text())
     assert data["schema"] == ride_comfort.SCHEMA
     run = data["runs"][0]
-    assert set(ride_comfort.METRIC_KEYS) <= set(run["metrics"])
+    assert {m.key for m in metric_table.METRICS} == set(run["metrics"])
     assert set(run["metrics"]["accel_band_rms_m_s2"]) == {"0-2Hz", "2-6Hz", "6-20Hz"}
     assert {"ride_index", "handling_index", "travel_use"} <= set(run["metrics"])
     html = (report / "report.html").read_text()

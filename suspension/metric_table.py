@@ -1,0 +1,214 @@
+"""Every metric of a run, declared once: key, label, unit, definition, computation, schema.
+
+A run's metrics (:func:`compute`), the ride-comfort report's summary and detail columns
+and its definitions, :mod:`benchmarks.compare`'s keys and the results file's schema
+check all come from :data:`METRICS`. Adding a metric is one :class:`Metric` in
+:data:`METRICS` (or :func:`register` at run time) with ``since`` one above the present
+schema version: the results schema (:func:`schema`) follows, files written before it
+lack the metric legitimately, and ``compare`` says so instead of refusing them.
+
+A metric is computed on a :class:`Segment`: the scored samples of one run (after its
+lead-in, up to its end; :func:`controllers.evaluation.metrics` cuts them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from suspension.metrics import SEED_BANDS_HZ, band_rms, comfort_label
+from suspension.score import REFERENCE_BAND_RMS_M_S2, handling_index, ride_index, travel_use
+
+SCHEMA_PREFIX = "suspension-testbed/ride-comfort/"
+
+
+@dataclass(frozen=True)
+class Segment:
+    """The scored samples of one run, each (n,), at the control period ``dt_s``."""
+
+    dt_s: float
+    body_accel_m_s2: np.ndarray
+    accel_wk_sq: np.ndarray  # the env's online Wk-weighted acceleration, squared, (m/s^2)^2
+    travel_m: np.ndarray  # from the static position, positive in rebound
+    tyre_load_N: np.ndarray
+    power_W: np.ndarray  # the actuator's power draw (the valve's supply draw), W
+    command: np.ndarray  # the actuator's command (A or N)
+    static_tyre_load_N: float
+    bump_travel_m: float
+    rebound_travel_m: float
+
+    @property
+    def fs_Hz(self) -> float:
+        return 1.0 / self.dt_s
+
+    def bands(self) -> dict[str, float]:
+        """Body-acceleration RMS in the seed's bands (0-2, 2-6, 6-20 Hz), m/s^2."""
+        return {name: float(band_rms(self.body_accel_m_s2, self.fs_Hz, lo, hi))
+                for name, (lo, hi) in SEED_BANDS_HZ.items()}  # fmt: skip
+
+    def wk_rms(self) -> float:
+        return float(np.sqrt(np.mean(self.accel_wk_sq)))
+
+    def travel_rms(self) -> float:
+        return float(np.sqrt(np.mean(self.travel_m**2)))
+
+    def tyre_rms(self) -> float:
+        return float(np.sqrt(np.mean((self.tyre_load_N - self.static_tyre_load_N) ** 2)))
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One metric (module docstring).
+
+    ``kind`` is ``"number"`` (a float), ``"label"`` (a string, never compared) or
+    ``"bands"`` (a dict of the seed's bands, shown and compared per band as
+    ``band_<name>``). ``summary`` and ``detail`` put it in the report's summary and
+    detail tables, shown times ``scale`` with ``fmt``; ``since`` is the results schema
+    version from which every run carries it.
+    """
+
+    key: str
+    label: str
+    unit: str
+    definition: str
+    compute: Callable[[Segment], Any]
+    kind: str = "number"
+    summary: bool = False
+    detail: bool = True
+    since: int = 1
+    scale: float = 1.0
+    fmt: str = ".3f"
+
+    def header(self) -> str:
+        return f"{self.label} {self.unit}".strip() if self.unit not in ("", "-") else self.label
+
+
+_REF = REFERENCE_BAND_RMS_M_S2
+METRICS: list[Metric] = [
+    Metric("ride_index", "ride index", "-",
+           "body-acceleration RMS in 0-2 Hz and 2-6 Hz, each over its reference (passive on "
+           f"ISO 8608 class C at 20 m/s: {_REF['0-2Hz']} and {_REF['2-6Hz']} m/s^2), root mean "
+           "square of the two; lower is better, 1.0 = passive on the reference road "
+           "(suspension/score.py)",
+           lambda s: ride_index(s.bands()), summary=True, detail=False, since=2),
+    Metric("handling_index", "handling index", "-",
+           "RMS dynamic tyre load over the static load; lower is better",
+           lambda s: handling_index(s.tyre_rms(), s.static_tyre_load_N), summary=True,
+           detail=False, since=2),
+    Metric("travel_use", "travel use", "-",
+           "RMS travel over the travel to the nearer stop (70 mm bump, 80 mm rebound on the "
+           "default car)",
+           lambda s: travel_use(s.travel_rms(), s.bump_travel_m, s.rebound_travel_m),
+           summary=True, detail=False, since=2),
+    Metric("accel_band_rms_m_s2", "accel", "m/s^2",
+           "body-acceleration RMS in 0-2 Hz (the valve follows the current), 2-6 Hz (the spool "
+           "regulates), 6-20 Hz (wheel hop; no controller acts)",
+           Segment.bands, kind="bands", fmt=".4g"),
+    Metric("accel_rms_m_s2", "RMS accel", "m/s^2", "body-acceleration RMS, unweighted",
+           lambda s: float(np.sqrt(np.mean(s.body_accel_m_s2**2))), detail=False),
+    Metric("accel_wk_rms_m_s2", "Wk RMS", "m/s^2",
+           "ISO 2631-1 Wk-weighted RMS body acceleration (seated, vertical), from the env's "
+           "online filter at the 100 Hz control rate (bilinear, gain within 1 % of the "
+           "standard's to 10 Hz, -7 % at 16 Hz, -13 % at 20 Hz). About three quarters of it "
+           "comes from 6-20 Hz, where no controller of this slow-active system acts: a comfort "
+           "controller that halves 0-2 Hz moves it by a few per cent",
+           Segment.wk_rms, summary=True, fmt=".4g"),
+    Metric("vdv_m_s1_75", "VDV", "m/s^1.75",
+           "vibration dose value of the Wk-weighted acceleration (ISO 2631-1 6.3.2)",
+           lambda s: float((np.sum(s.accel_wk_sq**2) * s.dt_s) ** 0.25), since=3, fmt=".4g"),
+    Metric("comfort_label", "comfort (ISO 2631)", "",
+           "ISO 2631-1 Annex C reaction to the Wk RMS",
+           lambda s: comfort_label(s.wk_rms()), kind="label", summary=True, detail=False,
+           since=3),
+    Metric("travel_rms_m", "RMS travel", "mm",
+           "suspension travel from the static position (positive in rebound), RMS",
+           Segment.travel_rms, summary=True, scale=1e3, fmt=".1f"),
+    Metric("travel_max_m", "max travel", "mm", "the largest |travel| from the static position",
+           lambda s: float(np.max(np.abs(s.travel_m))), scale=1e3, fmt=".1f"),
+    Metric("tyre_load_rms_ratio", "dynamic tyre load", "-",
+           "RMS dynamic tyre load over the static load (the handling index, here with its "
+           "change against passive)",
+           lambda s: s.tyre_rms() / s.static_tyre_load_N, fmt=".4g"),
+    Metric("energy_J", "energy", "J",
+           "hydraulic energy delivered to the strut (valve) or the actuator's work",
+           lambda s: float(np.sum(s.power_W) * s.dt_s), fmt=".4g"),
+    Metric("command_rms", "RMS command", "A or N",
+           "the actuator's command about its mean (coil current, or force)",
+           lambda s: float(np.std(s.command)), since=3, fmt=".4g"),
+    Metric("command_6_20Hz_rms", "its 6-20 Hz part", "A or N",
+           "the command's RMS in 6-20 Hz: chatter there helps no ride band and wears the valve",
+           lambda s: float(band_rms(s.command, s.fs_Hz, 6.0, 20.0)), since=3, fmt=".4g"),
+]  # fmt: skip
+
+
+def register(metric: Metric) -> None:
+    """Add ``metric`` (a user's own) to :data:`METRICS`; ValueError if its key is taken."""
+    if any(m.key == metric.key for m in METRICS):
+        raise ValueError(f"metric {metric.key!r} is declared already")
+    if metric.kind not in ("number", "label", "bands"):
+        raise ValueError(f"metric kind must be number, label or bands, got {metric.kind!r}")
+    METRICS.append(metric)
+
+
+def metric(key: str) -> Metric:
+    for m in METRICS:
+        if m.key == key:
+            return m
+    raise KeyError(f"no metric {key!r}; the metrics are {[m.key for m in METRICS]}")
+
+
+def schema_version() -> int:
+    """The results schema's version: the newest metric's ``since``."""
+    return max(m.since for m in METRICS)
+
+
+def schema() -> str:
+    """The results schema of a run written now (``suspension-testbed/ride-comfort/N``)."""
+    return f"{SCHEMA_PREFIX}{schema_version()}"
+
+
+def readable_schemas() -> tuple[str, ...]:
+    """Every schema a results file may have and still be read (1 to the present one)."""
+    return tuple(f"{SCHEMA_PREFIX}{n}" for n in range(1, schema_version() + 1))
+
+
+def version_of(schema_name: str) -> int:
+    """The version number of a readable schema name."""
+    return int(schema_name[len(SCHEMA_PREFIX) :])
+
+
+def compute(segment: Segment) -> dict[str, Any]:
+    """Every metric of one run's scored samples, by key."""
+    return {m.key: m.compute(segment) for m in METRICS}
+
+
+def flat(metrics: dict) -> dict[str, float]:
+    """A run's numeric metrics, bands flattened as ``band_<name>`` (labels left out)."""
+    out: dict[str, float] = {}
+    for m in METRICS:
+        if m.key not in metrics:
+            continue
+        x = metrics[m.key]
+        if m.kind == "bands":
+            out.update({f"band_{b}": float(v) for b, v in x.items()})
+        elif m.kind == "number":
+            out[m.key] = float(x)
+    return out
+
+
+def columns(table: str) -> list[tuple[str, str, Metric]]:
+    """The report's columns of ``table`` ("summary" or "detail"): ``(flat key, header,
+    metric)``, bands one column each."""
+    out = []
+    for m in METRICS:
+        if not getattr(m, table):
+            continue
+        if m.kind == "bands":
+            out += [(f"band_{b}", f"{b.replace('Hz', ' Hz')} {m.label} {m.unit}", m)
+                    for b in SEED_BANDS_HZ]  # fmt: skip
+        else:
+            out.append((m.key, m.header(), m))
+    return out

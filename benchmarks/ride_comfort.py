@@ -38,7 +38,6 @@ import shutil
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from datetime import datetime
 from html import escape
 from pathlib import Path
@@ -47,57 +46,28 @@ import numpy as np
 
 from benchmarks import ride_report as rr
 from benchmarks.ride_report import BANDS, mean_metrics  # noqa: F401 (the report's API)
+from benchmarks.suite_files import (
+    Scenario,
+    SuiteError,
+    builtin_suites,
+    load_suite,
+    with_overrides,
+)
+from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
 from suspension.vehicle.car_file import car_to_dict, load_car
 from suspension.vehicle.plant import PlantParams
 
-SCHEMA = "suspension-testbed/ride-comfort/2"
-#: Schemas that :mod:`benchmarks.compare` still reads (1: before the score and failed runs).
-READABLE_SCHEMAS = ("suspension-testbed/ride-comfort/1", SCHEMA)
-METRIC_KEYS = ("ride_index", "handling_index", "travel_use", "accel_rms_m_s2",
-               "accel_wk_rms_m_s2", "vdv_m_s1_75", "accel_band_rms_m_s2", "travel_rms_m",
-               "travel_max_m", "tyre_load_rms_ratio", "energy_J")  # fmt: skip
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """One road condition: env keywords, seeds, duration."""
-
-    name: str
-    env: dict
-    seeds: tuple[int, ...]
-    duration_s: float
-    kind: str = "random"  # random | bump | sweep
-    description: str = ""
-    extra: dict = field(default_factory=dict)
-
-
-def _iso(cls: str, speed: float, seeds, duration: float = 10.0) -> Scenario:
-    return Scenario(
-        f"iso_{cls}_{speed:g}", {"road_classes": (cls,), "speed_range_m_s": (speed, speed)},
-        tuple(seeds), duration, "random", f"ISO 8608 class {cls} at {speed:g} m/s",
-    )  # fmt: skip
+#: The results file's schema (``suspension.metric_table.schema``: the newest metric's
+#: version) and the schemas :mod:`benchmarks.compare` still reads.
+SCHEMA = metric_table.schema()
+READABLE_SCHEMAS = metric_table.readable_schemas()
 
 
 def suites() -> dict[str, list[Scenario]]:
-    """The benchmark's suites, by name."""
-    bump = Scenario("bump", {"road": "bump", "road_kwargs": {"height_m": 0.05, "length_m": 0.5,
-                    "speed_m_s": 10.0, "start_s": 1.0}}, (0,), 3.0, "bump",
-                    "a 5 cm raised-cosine bump, 0.5 m long, at 10 m/s")  # fmt: skip
-    pothole = Scenario("pothole", {"road": "pothole", "road_kwargs": {"depth_m": 0.04,
-                       "length_m": 0.5, "speed_m_s": 10.0, "start_s": 1.0}}, (0,), 3.0, "bump",
-                       "a 4 cm pothole, 0.5 m long, at 10 m/s")  # fmt: skip
-    sweep = Scenario("sine_sweep", {"road": "sine_sweep", "road_kwargs": {"amplitude_m": 0.005,
-                     "f_start_Hz": 0.3, "f_end_Hz": 20.0, "duration_s": 20.0}}, (0,), 22.0,
-                     "sweep", "a 5 mm sine sweep from 0.3 to 20 Hz over 20 s, then 2 s at rest"
-                     )  # fmt: skip
-    quick = [_iso("C", 20.0, (1, 2, 3)), _iso("B", 30.0, (1, 2)), bump, pothole, sweep]
-    standard = [
-        _iso("C", 20.0, range(1, 9)), _iso("B", 30.0, range(1, 9)), _iso("D", 15.0, range(1, 9)),
-        _iso("A", 40.0, range(1, 5)), bump, pothole, sweep,
-    ]  # fmt: skip
-    return {"quick": quick, "standard": standard}
+    """The built-in suites by name, read from their files (``benchmarks/suites/*.toml``)."""
+    return {name: load_suite(path) for name, path in builtin_suites().items()}
 
 
 class Progress:
@@ -155,8 +125,7 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
                              "diverged": bool(tr.diverged[k]),
                              "ended_early_at_s": float(tr.time_s[ended - 1]) if failed else None,
                              "end_reason": tr.end_reason[k],
-                             "metrics": metrics(tr, k, params, skip_s=0.5 if sc.kind != "random"
-                                                else 1.0)})  # fmt: skip
+                             "metrics": metrics(tr, k, params, skip_s=sc.lead_in_s)})  # fmt: skip
         if progress:
             progress.update(1, f"{actuator}: {sc.name}")
     return runs, traces
@@ -299,9 +268,9 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
                 )
             head = f"{a}: {sc.name}: {sc.description} ({len(sc.seeds)} seed(s))"
             rows = rr.summary_rows(ra, names, sc.name)
-            md += [f"### {head}", "", verdict, "", *_md_table(rr.SUMMARY_HEADER, rows), ""]
+            md += [f"### {head}", "", verdict, "", *_md_table(rr.summary_header(), rows), ""]
             html.append(f"<h3>{escape(head)}</h3><p>{_md_bold(verdict)}</p>"
-                        + _html_table(rr.SUMMARY_HEADER, rows))  # fmt: skip
+                        + _html_table(rr.summary_header(), rows))  # fmt: skip
         fa = figs[a]
         if "tradeoff" in fa:
             name = f"{a}_tradeoff" if several else "tradeoff"
@@ -315,12 +284,12 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             )
     # --- definitions
     md += ["## Definitions", "", "Baselines: " + rr.BASELINES, "", "Columns:", ""]
-    md += [f"- **{n}** ({u}): {d}" if u else f"- **{n}**: {d}" for n, u, d in rr.COLUMNS]
+    md += [f"- **{n}** ({u}): {d}" if u else f"- **{n}**: {d}" for n, u, d in rr.definitions()]
     md.append("")
     html.append("<h2>Definitions</h2><p class='note'>Baselines: " + _md_bold(rr.BASELINES)
                 + "</p><ul class='note'>"
                 + "".join(f"<li><b>{n}</b>{f' ({u})' if u else ''}: {d}</li>"
-                          for n, u, d in rr.COLUMNS) + "</ul>")  # fmt: skip
+                          for n, u, d in rr.definitions()) + "</ul>")  # fmt: skip
     if several:
         header, rows = rr.fidelity_rows(runs, names, suite, actuators)
         fid = ("Each controller's change against passive on each actuator. ideal_force and "
@@ -343,9 +312,10 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
         for sc in suite:
             rows = rr.table_rows(ra, names, sc.name)
             md += [f"### {pre}{sc.name}: {sc.description} ({len(sc.seeds)} seed(s), "
-                   f"{sc.duration_s:g} s)", "", *_md_table(rr.DETAIL_HEADER, rows), ""]  # fmt: skip
+                   f"{sc.duration_s:g} s)", "", *_md_table(rr.detail_header(), rows),
+                   ""]  # fmt: skip
             html.append(f"<h3>{escape(f'{pre}{sc.name}: {sc.description}')}</h3>"
-                        + _html_table(rr.DETAIL_HEADER, rows))  # fmt: skip
+                        + _html_table(rr.detail_header(), rows))  # fmt: skip
             key = f"trace_{sc.name}"
             if key in fa:
                 name = f"{a}_{key}" if several else key
@@ -428,9 +398,53 @@ def _split(values: list[str] | None) -> list[str]:
     return [x for part in values or [] for x in part.split(",") if x]
 
 
+def _ints(ap: argparse.ArgumentParser, flag: str, values: list[str] | None) -> list[int] | None:
+    if values is None:
+        return None
+    try:
+        out = [int(x) for x in _split(values)]
+    except ValueError:
+        ap.error(f"{flag} must be integers >= 0, got {values}")
+    if not out or any(x < 0 for x in out):
+        ap.error(f"{flag} must be integers >= 0, got {values}")
+    return out
+
+
+def _floats(ap: argparse.ArgumentParser, flag: str,
+            values: list[str] | None) -> list[float] | None:  # fmt: skip
+    if values is None:
+        return None
+    try:
+        out = [float(x) for x in _split(values)]
+    except ValueError:
+        ap.error(f"{flag} must be numbers, got {values}")
+    if not out:
+        ap.error(f"{flag} names none")
+    return out
+
+
 def main(argv: list[str] | None = None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--suite", default="quick", help="quick (default) or standard")
+    ap.add_argument(
+        "--suite",
+        default="quick",
+        help="quick (default), standard, or a suite file (benchmarks/suite_files.py)",
+    )
+    ap.add_argument(
+        "--seeds",
+        nargs="+",
+        default=None,
+        help="road seeds of every random-road scenario (integers >= 0)",
+    )
+    ap.add_argument(
+        "--speeds",
+        nargs="+",
+        default=None,
+        help="speeds, m/s: the random-road scenarios become one per class and speed",
+    )
+    ap.add_argument("--road-classes", nargs="+", default=None,
+                    help="ISO 8608 classes: the random-road scenarios become one per class and "
+                         "speed")  # fmt: skip
     ap.add_argument(
         "--controllers",
         nargs="+",
@@ -477,9 +491,12 @@ def main(argv: list[str] | None = None) -> Path:
         car = load_car(args.car) if args.car is not None else PlantParams()
     except (ValueError, OSError) as e:
         ap.error(f"--car: {e}")
-    all_suites = suites()
-    if args.suite not in all_suites:
-        ap.error(f"unknown suite {args.suite!r}; suites are {sorted(all_suites)}")
+    try:
+        suite = with_overrides(load_suite(args.suite), _ints(ap, "--seeds", args.seeds),
+                               _floats(ap, "--speeds", args.speeds),
+                               _split(args.road_classes) or None)  # fmt: skip
+    except SuiteError as e:
+        ap.error(f"--suite: {e}")
     from controllers.registry import controller_factories, resolve
 
     if args.controllers is not None and not _split(args.controllers):
@@ -493,7 +510,6 @@ def main(argv: list[str] | None = None) -> Path:
             ap.error(str(e))
     if "passive" not in names:
         names = ["passive", *names]  # the reference every change is measured against
-    suite = all_suites[args.suite]
     if args.scenarios is not None:
         wanted = _split(args.scenarios)
         valid = [sc.name for sc in suite]
@@ -517,8 +533,9 @@ def main(argv: list[str] | None = None) -> Path:
         figs[a] = rr.figures(suite, names, ra, traces, make_actuator(a).command(car).unit, car,
                              _linear_body(a, car), h2_fronts(suite, a, car))  # fmt: skip
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
-                  "seeds": list(s.seeds), "duration_s": s.duration_s} for s in suite]  # fmt: skip
-    config = {"schema": SCHEMA, "suite": args.suite, "actuators": actuators,
+                  "seeds": list(s.seeds), "duration_s": s.duration_s, "lead_in_s": s.lead_in_s,
+                  "figures": list(s.figures)} for s in suite]  # fmt: skip
+    config = {"schema": metric_table.schema(), "suite": args.suite, "actuators": actuators,
               "car": str(args.car) if args.car is not None else "default corner",
               "car_params": car_to_dict(car), "controllers": names, "written": stamp,
               "scenarios": scenarios}  # fmt: skip
@@ -528,7 +545,7 @@ def main(argv: list[str] | None = None) -> Path:
     shot = screenshot(out / "report.html", out / "report.png")
     write_json_atomic(
         out / "results.json",
-        {"schema": SCHEMA, "runs": runs, "config": config, "versions": versions()},
+        {"schema": metric_table.schema(), "runs": runs, "config": config, "versions": versions()},
     )
     for a in actuators:
         print_table([r for r in runs if r["actuator"] == a], names, suite,
@@ -543,7 +560,7 @@ def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
               preview_s: float = 0.5) -> dict:  # fmt: skip
     """Per random-road scenario, the design model's H2 fronts without and with ``preview_s``
     of road preview (:func:`controllers.h2.h2_front`), as (RMS travel, ride index) points."""
-    from controllers.design_model import design_model_for
+    from controllers.design_choice import design_model_for
     from controllers.estimation import road_velocity_intensity
     from controllers.h2 import FRONT_WEIGHTS, h2_front
     from controllers.lqg import DESIGN_REGULATION

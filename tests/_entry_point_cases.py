@@ -58,13 +58,12 @@ def _files() -> Path:
 
 def _results(root: Path) -> None:
     """A good results.json (schema and one run) and damaged copies of it."""
-    from benchmarks.ride_comfort import SCHEMA
+    from suspension import metric_table
+    from suspension.metrics import SEED_BANDS_HZ
 
-    metrics = {"accel_rms_m_s2": 1.0, "accel_wk_rms_m_s2": 0.5,
-               "accel_band_rms_m_s2": {"0-2Hz": 0.3, "2-6Hz": 0.4, "6-20Hz": 0.1},
-               "travel_rms_m": 0.01,
-               "travel_max_m": 0.03, "tyre_load_rms_ratio": 0.2, "energy_J": 1.0,
-               "ride_index": 1.0, "handling_index": 1.0, "travel_use": 0.3}  # fmt: skip
+    SCHEMA = metric_table.schema()
+    dummy = {"bands": {b: 0.3 for b in SEED_BANDS_HZ}, "label": "not uncomfortable"}
+    metrics = {m.key: dummy.get(m.kind, 0.01) for m in metric_table.METRICS}
     run = {"controller": "passive", "scenario": "iso_C_20", "seed": 1, "actuator": "full_valve",
            "failed": False, "metrics": metrics}  # fmt: skip
     good = {"schema": SCHEMA, "runs": [run], "versions": {},
@@ -305,7 +304,7 @@ def _lazy_cli(module: str, *argv):
 
 def cli_cases() -> list:
     rc, cmp, soak = "benchmarks.ride_comfort", "benchmarks.compare", "benchmarks.soak"
-    train, ship, curve = "controllers.rl.train", "controllers.rl.ship", "controllers.rl.curve"
+    train, ship, curve = "controllers.rl.train", "benchmarks.ship_agent", "controllers.rl.curve"
     out = lambda: _f("never")  # noqa: E731 (a path made lazily)
     under_file = lambda: _f("a_file/out")  # noqa: E731
     good = lambda: _f("good.json")  # noqa: E731
@@ -336,6 +335,18 @@ def cli_cases() -> list:
         ("ride_comfort --out a file", ride("--out", lambda: _f("a_file")), ["--out"]),
         ("ride_comfort --out in a read-only place", ride("--out", "/proc/never"), ["--out"]),
         ("ride_comfort --suite ''", _lazy_cli(rc, "--suite", "", "--out", out), ["suite"]),
+        ("ride_comfort --suite not a suite", _lazy_cli(rc, "--suite", lambda: _f("field.toml"),
+                                                       "--out", out), ["field.toml"]),
+        ("ride_comfort --suite missing file", _lazy_cli(rc, "--suite", lambda: _f("no.toml"),
+                                                        "--out", out), ["no.toml"]),
+        ("ride_comfort --seeds -1", _lazy_cli(rc, "--seeds", "-1", "--out", out), ["--seeds"]),
+        ("ride_comfort --seeds x", _lazy_cli(rc, "--seeds", "x", "--out", out), ["--seeds"]),
+        ("ride_comfort --speeds fast", _lazy_cli(rc, "--speeds", "fast", "--out", out),
+         ["--speeds"]),
+        ("ride_comfort --speeds 100", _lazy_cli(rc, "--speeds", "100", "--out", out),
+         ["speed_range_m_s"]),
+        ("ride_comfort --road-classes Z", _lazy_cli(rc, "--road-classes", "Z", "--out", out),
+         ["road_classes"]),
         ("ride_comfort --car syntax", car("syntax.toml"), ["syntax.toml"]),
         ("ride_comfort --car unknown table", car("table.toml"), ["wheel"]),
         ("ride_comfort --car unknown field", car("field.toml"), ["sprung_mass"]),

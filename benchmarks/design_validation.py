@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.design_model import design_model_for
+from controllers.design_choice import design_model_for
 from controllers.design_validation import (
     IDENTIFICATION,
     height_hold_gains,

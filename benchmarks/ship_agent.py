@@ -1,4 +1,4 @@
-"""Ship a trained agent: ``python -m controllers.rl.ship RUN_DIR --name NAME``.
+"""Ship a trained agent: ``python -m benchmarks.ship_agent RUN_DIR --name NAME``.
 
 Copies the agent that :mod:`controllers.rl.train` wrote in ``RUN_DIR`` (its best
 evaluated model by default, ``--model final`` for the last one) with its observation
@@ -55,7 +55,7 @@ def quick_suite_scores(agent_dir: Path, actuator: str = "full_valve") -> dict:
 def config_file_of(card: dict) -> str | None:
     """The repository's config file (``controllers/rl/configs/*.toml``) the agent was trained
     with, found by content, or None if none of them is it (the card then says so)."""
-    from .train import CONFIG_DIR, load_config
+    from controllers.rl.train import CONFIG_DIR, load_config
 
     for path in sorted(CONFIG_DIR.glob("*.toml")):
         if load_config(path) == card.get("config"):
@@ -102,7 +102,7 @@ def ship(run_dir: Path, name: str, model: str = "best", dest: Path = AGENTS_DIR)
 def _record_hashes(dest: Path, folder: Path) -> None:
     """The SHA-256 of each of the shipped agent's files into ``dest/manifest.json``, checked
     whenever it is loaded (:func:`controllers.rl.agent_files.check_shipped`)."""
-    from .agent_files import manifest_entry
+    from controllers.rl.agent_files import manifest_entry
 
     path = dest / "manifest.json"
     manifest = json.loads(path.read_text()) if path.exists() else {}

@@ -52,7 +52,6 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from suspension.actuators import Actuator
 from suspension.reduced.valve import ReducedValveParams
 from suspension.vehicle.plant import PlantParams, pack_plant_params
 
@@ -221,26 +220,3 @@ IDENTIFIED_DEFAULT_CAR = {
     "damper_resistance_Pa_s_m3": 3.75e9, "gas_stiffness_Pa_m3": 7.368e10,
     "set_pressure_slope_Pa_A": 1.516e7, "coil_time_constant_s": 0.135,
 }  # fmt: skip
-
-
-def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: float,
-                     regulation: str = "derived") -> DesignModel:  # fmt: skip
-    """The design model of ``actuator`` in ``car``: by its command (current or force).
-
-    ``regulation`` (valve actuators): ``"derived"``, the reduced valve's secant at
-    :data:`E_TYP_PA` (module docstring), or ``"identified"``, its constants fitted to the
-    full-valve car's describing functions (:func:`controllers.design_validation.identify`;
-    stored for the default car, identified on first use for another, about 20 s).
-    """
-    if regulation not in ("derived", "identified"):
-        raise ValueError(f"regulation must be 'derived' or 'identified', got {regulation!r}")
-    if actuator.command(car).name == "current":
-        if regulation == "derived":
-            return design_model(car)
-        if car == PlantParams():
-            return design_model(car, **IDENTIFIED_DEFAULT_CAR)
-        from .design_validation import identify
-
-        return design_model(car, **identify(car))
-    lag = getattr(actuator, "time_constant_s", 0.0)
-    return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)

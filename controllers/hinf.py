@@ -23,7 +23,7 @@ import numpy as np
 
 from .base import Controller, Sensors
 from .conditioning import DesignError, checked_stable, scale_system
-from .design_model import design_model_for
+from .design_choice import design_model_for
 from .estimation import SENSOR_SIGMA, checked_sensor_sigma, road_velocity_intensity
 from .h2 import ScoreWeights, ShapedDesign
 

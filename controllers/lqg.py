@@ -24,7 +24,7 @@ import numpy as np
 from envs.observation import N_SENSOR_OBS, PREVIEW_SCALE_M, checked_observations
 
 from .base import Controller, HeightHold, Sensors
-from .design_model import design_model_for
+from .design_choice import design_model_for
 from .estimation import SENSOR_SIGMA, KalmanEstimator
 from .h2 import ScoreWeights, ShapedDesign
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from .base import Controller, Sensors
 from .conditioning import STATE_MAGNITUDE, lq_gain, state_scales
-from .design_model import design_model_for
+from .design_choice import design_model_for
 from .estimation import (
     SENSOR_SIGMA,
     KalmanEstimator,

@@ -224,7 +224,8 @@ def _road_cases() -> list:
 
 def _controller_cases() -> list:
     from controllers import LQG, LQR, HInfinity, Hybrid, Passive, Preview, Sealed, Skyhook
-    from controllers.design_model import design_model, design_model_for
+    from controllers.design_choice import design_model_for
+    from controllers.design_model import design_model
     from controllers.design_validation import sine_gains
     from controllers.h2 import ScoreWeights, ShapedDesign
     from controllers.registry import resolve

@@ -4,7 +4,7 @@ stable-baselines3's ``load`` unpickles the ``":serialized:"`` entries of a ``mod
 (cloudpickle: any code), and ``VecNormalize.load`` is a plain pickle, so loading an agent
 folder that way runs whatever its author put there. Here a folder is read as data:
 
-- ``card.json``: JSON, its algorithm one of :data:`~controllers.rl.policy.ALGOS`;
+- ``card.json``: JSON, its algorithm one of :data:`~controllers.rl.algos.ALGOS`;
 - ``obs_normalisation.npz``: plain arrays (``allow_pickle=False``), finite, with a
   non-negative variance and a positive ``epsilon`` and ``clip_obs``;
 - ``model.zip``: only two members, the ``policy_kwargs`` entry of its ``data`` (plain JSON,
@@ -28,6 +28,10 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from controllers.agents import manifest_path, read_manifest
+
+from .algos import ALGOS, algo_class
 
 #: The policy keyword arguments an agent may declare, with their JSON types.
 POLICY_KWARGS = {
@@ -63,8 +67,6 @@ def model_file(folder: Path) -> Path:
 
 def read_card(path: Path) -> dict:
     """``card.json`` as a dict, its ``algo`` checked."""
-    from .policy import ALGOS
-
     try:
         card = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
@@ -158,9 +160,7 @@ def build_policy(path: Path, algo: str, n_obs: int, clip_obs: float, kwargs: dic
     import torch
     from gymnasium import spaces
 
-    from .policy import _algo_class
-
-    cls = _algo_class(algo).policy_aliases["MlpPolicy"]
+    cls = algo_class(algo).policy_aliases["MlpPolicy"]
     obs_space = spaces.Box(-clip_obs, clip_obs, (n_obs,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
     try:
@@ -177,30 +177,12 @@ def build_policy(path: Path, algo: str, n_obs: int, clip_obs: float, kwargs: dic
     return policy
 
 
-def manifest_path() -> Path:
-    from controllers.agents import AGENTS_DIR
-
-    return AGENTS_DIR / "manifest.json"
-
-
-def read_manifest() -> dict[str, dict[str, str]]:
-    """``{agent: {file: sha256}}`` of the shipped agents (empty if there is no manifest)."""
-    p = manifest_path()
-    if not p.exists():
-        return {}
-    try:
-        m = json.loads(p.read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise AgentFileError(f"{p}: not readable JSON ({e})") from e
-    return m if isinstance(m, dict) else {}
-
-
 def check_shipped(folder: Path) -> None:
     """A folder under ``controllers/agents`` must be in the manifest with every file's hash."""
     entry = read_manifest().get(folder.name)
     if entry is None:
         raise AgentFileError(f"{folder}: not a shipped agent (no entry in {manifest_path()}); "
-                             "ship it with python -m controllers.rl.ship")  # fmt: skip
+                             "ship it with python -m benchmarks.ship_agent")  # fmt: skip
     for name, digest in entry.items():
         f = folder / name
         if not f.is_file() or sha256(f) != digest:

@@ -18,16 +18,7 @@ import numpy as np
 
 from envs.observation import checked_episode_start, checked_observations
 
-ALGOS = ("ppo", "sac", "td3")
-
-
-def _algo_class(name: str):
-    import stable_baselines3 as sb3
-
-    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
-    if name not in classes:
-        raise ValueError(f"algo must be one of {ALGOS}, got {name!r}")
-    return classes[name]
+from .algos import ALGOS, algo_class  # noqa: F401 (ALGOS: the package's API)
 
 
 class SB3Policy:

@@ -49,7 +49,7 @@ import numpy as np
 
 from suspension.outputs import check_output_args
 
-from .policy import ALGOS, _algo_class
+from .algos import ALGOS, algo_class
 
 CONFIG_DIR = Path(__file__).parent / "configs"
 
@@ -121,7 +121,7 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
     ev = cfg["eval"]
     eval_env = VecMonitor(SB3VecEnv(int(ev.get("n_envs", 8)), **(env_kw | _env_kwargs(ev))))
     eval_env.seed(int(ev.get("seed", 100_000)))
-    cls = _algo_class(algo)
+    cls = algo_class(algo)
     tb = str(out / "tb") if importlib.util.find_spec("tensorboard") else None
     done_before = 0
     norm = {"norm_obs": True, "norm_reward": False, "clip_obs": 10.0} | cfg.get("normalize", {})

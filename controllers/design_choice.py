@@ -1,0 +1,38 @@
+"""Which design model a model-based controller designs on, by its actuator.
+
+The valve actuators (commanded in current) get the valve's regulating model
+(:func:`controllers.design_model.design_model`), derived from the reduced valve or
+identified from the full valve's describing functions
+(:func:`controllers.design_validation.identify`); the force actuators the sealed strut
+behind the force lag (:func:`controllers.design_model.force_design_model`). Kept apart
+from both so that the model and its validation import neither each other nor this.
+"""
+
+from __future__ import annotations
+
+from suspension.actuators import Actuator
+from suspension.vehicle.plant import PlantParams
+
+from .design_model import IDENTIFIED_DEFAULT_CAR, DesignModel, design_model, force_design_model
+from .design_validation import identify
+
+
+def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: float,
+                     regulation: str = "derived") -> DesignModel:  # fmt: skip
+    """The design model of ``actuator`` in ``car``: by its command (current or force).
+
+    ``regulation`` (valve actuators): ``"derived"``, the reduced valve's secant at
+    :data:`E_TYP_PA` (module docstring), or ``"identified"``, its constants fitted to the
+    full-valve car's describing functions (:func:`controllers.design_validation.identify`;
+    stored for the default car, identified on first use for another, about 20 s).
+    """
+    if regulation not in ("derived", "identified"):
+        raise ValueError(f"regulation must be 'derived' or 'identified', got {regulation!r}")
+    if actuator.command(car).name == "current":
+        if regulation == "derived":
+            return design_model(car)
+        if car == PlantParams():
+            return design_model(car, **IDENTIFIED_DEFAULT_CAR)
+        return design_model(car, **identify(car))
+    lag = getattr(actuator, "time_constant_s", 0.0)
+    return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)

@@ -56,7 +56,7 @@ from benchmarks.suite_files import (
 from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
-from suspension.vehicle.car_file import car_to_dict, load_car
+from suspension.vehicle.car_file import actuator_parameters, car_to_dict, load_car
 from suspension.vehicle.plant import PlantParams
 
 #: The results file's schema (``suspension.metric_table.schema``: the newest metric's
@@ -227,6 +227,10 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
     intro = (f"Written {config['written']}; controllers: {', '.join(names)}; car: "
              f"{config['car']}. Values are means +- spread (sample standard deviation) over "
              "seeds; every controller meets the same roads.")  # fmt: skip
+    not_run = [f"on {a}: " + "; ".join(why for why in per.values())
+               for a, per in config.get("not_run", {}).items() if per]  # fmt: skip
+    if not_run:
+        intro += " Not run (the actuator lacks what they need): " + " | ".join(not_run) + "."
     md = [title, "", intro, ""]
     html = ["<!doctype html><html><head><meta charset='utf-8'><title>Ride-comfort report</title>",
             "<style>body{font-family:sans-serif;max-width:1150px;margin:2em auto}"
@@ -394,6 +398,25 @@ def write_json_atomic(path: Path, data: dict) -> None:
     write_text_atomic(path, json.dumps(data, indent=1, default=list))
 
 
+def refusals(names: list[str], actuators: list[str]) -> dict[str, dict[str, str]]:
+    """``{controller: {actuator: why}}``: the controllers that cannot drive an actuator, by
+    what they need of it (:func:`controllers.base.unmet`: capabilities, never names). A
+    baseline that runs on its own plant (``sealed``) is never refused."""
+    from controllers.base import unmet
+    from controllers.registry import resolve
+
+    out: dict[str, dict[str, str]] = {}
+    for n in names:
+        _, f = resolve(n)
+        if getattr(f, "runs_on_actuator", None):
+            continue
+        for a in actuators:
+            why = unmet(n, getattr(f, "requires", ()), a)
+            if why:
+                out.setdefault(n, {})[a] = why
+    return out
+
+
 def _split(values: list[str] | None) -> list[str]:
     return [x for part in values or [] for x in part.split(",") if x]
 
@@ -460,8 +483,9 @@ def main(argv: list[str] | None = None) -> Path:
         "--actuator",
         nargs="+",
         default=["full_valve"],
-        help=f"actuator model(s), one or several of {sorted(ACTUATORS)} (default: full_valve); "
-        "with several, the report adds the fidelity table",
+        help=f"actuator model(s), one or several of {sorted(ACTUATORS)} (default: full_valve), "
+        "each with its parameters if wanted (semi_active:c_max_N_s_m=3000,time_constant_s=0.02)"
+        "; with several, the report adds the fidelity table",
     )
     ap.add_argument("--car", type=Path, default=None,
                     help="a car file (.json or .toml: see suspension.vehicle.car_file); "
@@ -483,14 +507,25 @@ def main(argv: list[str] | None = None) -> Path:
     args = ap.parse_args(argv)
     if args.valve_model is not None:
         ap.error("--valve-model is gone: use --actuator full_valve or --actuator reduced_valve")
-    actuators = list(dict.fromkeys(_split(args.actuator)))
-    bad = [a for a in actuators if a not in ACTUATORS]
-    if bad or not actuators:
-        ap.error(f"unknown actuator(s) {bad}; actuators are {sorted(ACTUATORS)}")
+    # "a,b" names two; "name:key=value,key=value" is one with its parameters
+    parts = [[p] if ":" in p else _split([p]) for p in args.actuator]
+    actuators = list(dict.fromkeys(x for part in parts for x in part))
+    if not actuators:
+        ap.error(f"--actuator names none; actuators are {sorted(ACTUATORS)}")
+    for a in actuators:
+        try:
+            make_actuator(a)
+        except ValueError as e:
+            ap.error(f"--actuator: {e}")
     try:
         car = load_car(args.car) if args.car is not None else PlantParams()
+        own = actuator_parameters(args.car) if args.car is not None else {}
     except (ValueError, OSError) as e:
         ap.error(f"--car: {e}")
+    # an actuator named bare takes the car file's [actuator.NAME] parameters
+    actuators = [a if ":" in a or a not in own
+                 else f"{a}:" + ",".join(f"{k}={x}" for k, x in own[a].items())
+                 for a in actuators]  # fmt: skip
     try:
         suite = with_overrides(load_suite(args.suite), _ints(ap, "--seeds", args.seeds),
                                _floats(ap, "--speeds", args.speeds),
@@ -510,6 +545,14 @@ def main(argv: list[str] | None = None) -> Path:
             ap.error(str(e))
     if "passive" not in names:
         names = ["passive", *names]  # the reference every change is measured against
+    refused = refusals(names, actuators)
+    named = set(_split(args.controllers)) | {f"agent:{a}" for a in args.agent}
+    for n, per in refused.items():
+        if n in named and len(per) == len(actuators):
+            ap.error(next(iter(per.values())))
+    for a in actuators:
+        for n in [n for n in names if a in refused.get(n, {})]:
+            print(f"not run on {a}: {refused[n][a]}", file=sys.stderr)
     if args.scenarios is not None:
         wanted = _split(args.scenarios)
         valid = [sc.name for sc in suite]
@@ -528,9 +571,10 @@ def main(argv: list[str] | None = None) -> Path:
     progress = Progress(len(suite) * len(actuators), "starting")
     runs, figs = [], {}
     for a in actuators:
-        ra, traces = run_suite(suite, names, a, car, progress)
+        ran = [n for n in names if a not in refused.get(n, {})]
+        ra, traces = run_suite(suite, ran, a, car, progress)
         runs += ra
-        figs[a] = rr.figures(suite, names, ra, traces, make_actuator(a).command(car).unit, car,
+        figs[a] = rr.figures(suite, ran, ra, traces, make_actuator(a).command(car).unit, car,
                              _linear_body(a, car), h2_fronts(suite, a, car))  # fmt: skip
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s, "lead_in_s": s.lead_in_s,
@@ -538,6 +582,8 @@ def main(argv: list[str] | None = None) -> Path:
     config = {"schema": metric_table.schema(), "suite": args.suite, "actuators": actuators,
               "car": str(args.car) if args.car is not None else "default corner",
               "car_params": car_to_dict(car), "controllers": names, "written": stamp,
+              "not_run": {a: {n: refused[n][a] for n in refused if a in refused[n]}
+                          for a in actuators},
               "scenarios": scenarios}  # fmt: skip
     # results.json last: a folder holds one only when its reports are whole (each file is
     # written atomically), so a run killed on the way can be run again without --force
@@ -567,6 +613,8 @@ def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
     from envs.config import EnvConfig
 
     dt = EnvConfig().control_period_s
+    if make_actuator(actuator).capabilities.design_model is None:
+        return {}  # no linear model to bound it with
     model = design_model_for(make_actuator(actuator), car, dt, DESIGN_REGULATION)
     out = {}
     for sc in suite:
@@ -585,8 +633,8 @@ def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
 
 def _linear_body(actuator: str, car: PlantParams):
     """z_body / z_road of the plant linearised at rest (valve actuators), or None."""
-    if actuator not in ("full_valve", "reduced_valve"):
-        return None
+    if make_actuator(actuator).capabilities.commands != "pressure":
+        return None  # the linearised plant is the valve's
     from suspension.vehicle.linearize import linearize
     from suspension.vehicle.plant import Y
     from suspension.vehicle.plant_model import Plant

@@ -7,9 +7,11 @@ It is built from the env's configuration (:class:`envs.config.EnvConfig`: its
 actuator and car), never from an env's private attributes; :class:`Sensors`
 undoes the observation's normalisation (:mod:`envs.observation`). A
 controller asks for a strut force; the actuator's own map
-(:meth:`~suspension.actuators.base.Actuator.force_map`: the valve's static
-characteristic for the valves, the identity for the force actuators) turns it
-into the actuator's command, so every controller runs on every actuator.
+(:meth:`~suspension.actuators.base.Actuator.realiser`: the valve's static
+characteristic for the valves, the identity for the force actuators, the clipped
+damping for a damper) turns it into the actuator's command. A controller declares what
+it needs of the actuator (:attr:`Controller.requires`: capabilities, never names or
+units); built for an actuator without them it refuses, naming both (:func:`unmet`).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from envs.observation import (
     checked_episode_start,
     checked_observations,
 )
-from suspension.actuators import ForceMap, make_actuator
+from suspension.actuators import Actuator, Realiser, make_actuator
 from suspension.vehicle.plant import PlantParams
 
 
@@ -68,6 +70,30 @@ class Sensors:
         )
 
 
+#: What a controller can need of an actuator: each a test of its capabilities and the
+#: words of a refusal.
+REQUIREMENTS = {
+    "design_model": (lambda c: c.design_model is not None, "a linear design model"),
+    "supplies_power": (lambda c: c.supplies_power, "to supply power"),
+    "sealed_at_rest": (lambda c: c.sealed_at_rest, "the sealed strut's plant at rest"),
+}
+
+
+def unmet(name: str, requires, actuator: Actuator | str, runs_on: str | None = None) -> str:
+    """Why controller ``name``, needing ``requires``, cannot drive ``actuator`` ("" if it
+    can): a message that names both."""
+    model = make_actuator(actuator)
+    caps = model.capabilities
+    missing = [REQUIREMENTS[r][1] for r in requires if not REQUIREMENTS[r][0](caps)]
+    if not missing:
+        return ""
+    hint = f" (run it on {runs_on!r})" if runs_on else ""
+    return (
+        f"{name} needs {' and '.join(missing)}; the actuator {model.name!r} (its command "
+        f"sets {caps.commands}) has none{hint}"
+    )
+
+
 class Controller(ABC):
     """A classical controller with stable-baselines3's policy interface."""
 
@@ -75,16 +101,23 @@ class Controller(ABC):
     name = "controller"
     #: observation slots it reads (an env with preview or full state gives more)
     observation_slots = N_SENSOR_OBS
+    #: what it needs of the actuator, among :data:`REQUIREMENTS`
+    requires: tuple[str, ...] = ()
 
     def __init__(self, config: EnvConfig | None = None) -> None:
         self.config = config if config is not None else EnvConfig()
         self.car: PlantParams = self.config.car
         self.actuator = make_actuator(self.config.actuator)
-        self.force_map: ForceMap = self.actuator.force_map(self.car)
-        self.command = self.force_map.command
+        runs_on = getattr(self, "runs_on_actuator", None)
+        why = unmet(self.name, self.requires, self.actuator, runs_on)
+        if why:
+            raise ValueError(why)
+        self.realiser: Realiser = self.actuator.realiser(self.car)
+        self.command = self.realiser.command
         self.dt = self.config.control_period_s
         c = self.config
-        self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range)
+        self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range,
+                                                self.actuator.default_delta(self.car))  # fmt: skip
         #: the env's rest command of this car (what a delta action is an offset from)
         self.rest_command = float(self.actuator.rest(self.car)[1])
 

@@ -9,7 +9,7 @@
   with the height hold;
 
 Each asks for a strut force and turns it into the actuator's command through
-the actuator's own map (:attr:`~controllers.base.Controller.force_map`: the
+the actuator's own realiser (:attr:`~controllers.base.Controller.realiser`: the
 valve's static characteristic, or the identity for a force actuator); a slow
 ride height hold (:class:`~controllers.base.HeightHold`) is added to every
 one, the passive car included, since a pressure-controlled strut at a
@@ -56,14 +56,7 @@ class Sealed(Controller):
     #: the actuator model that, commanded nothing, is this plant (the benchmark runs
     #: a controller that names one on that actuator, on the same roads)
     runs_on_actuator = "ideal_force"
-
-    def __init__(self, config=None) -> None:
-        super().__init__(config)
-        if self.command.name != "force":
-            raise ValueError(
-                f"sealed is the sealed strut: build it for an env with actuator="
-                f"{self.runs_on_actuator!r} (or force_lag), not {self.actuator.name!r}"
-            )
+    requires = ("sealed_at_rest",)
 
     def act(self, s: Sensors, episode_start: np.ndarray) -> np.ndarray:
         return np.zeros_like(s.travel_m)
@@ -80,13 +73,16 @@ class Passive(Controller):
         if not (height_stiffness_N_m >= 0):
             raise ValueError(f"height_stiffness_N_m must be >= 0, got {height_stiffness_N_m}")
         k = height_stiffness_N_m
-        self.height = HeightHold(k, 0.5 * k) if height_hold else None
+        # an actuator that supplies no power (a damper) cannot hold a ride height: the gas
+        # spring does
+        holds = height_hold and self.actuator.capabilities.supplies_power
+        self.height = HeightHold(k, 0.5 * k) if holds else None
 
     def act(self, s: Sensors, episode_start: np.ndarray) -> np.ndarray:
-        f = np.zeros_like(s.travel_m)
-        if self.height is not None:
-            f = f + self.height.force(s.travel_m, episode_start, self.dt)
-        return self.force_map.command_for_force(f)
+        if self.height is None:
+            return np.full_like(s.travel_m, self.realiser.passive_command)
+        f = self.height.force(s.travel_m, episode_start, self.dt)
+        return self.realiser.realise(f, s.travel_rate_m_s)
 
     def reset(self) -> None:
         if self.height is not None:
@@ -116,7 +112,7 @@ class Hybrid(Passive):
         f = self.alpha * (-self.c_sky * v_body) + (1 - self.alpha) * self.c_ground * v_wheel
         if self.height is not None:
             f = f + self.height.force(s.travel_m, episode_start, self.dt)
-        return self.force_map.command_for_force(f)
+        return self.realiser.realise(f, s.travel_rate_m_s)
 
 
 class Skyhook(Hybrid):

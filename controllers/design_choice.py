@@ -19,7 +19,7 @@ from .design_validation import identify
 
 def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: float,
                      regulation: str = "derived") -> DesignModel:  # fmt: skip
-    """The design model of ``actuator`` in ``car``: by its command (current or force).
+    """The design model of ``actuator`` in ``car``: by its capabilities' design family.
 
     ``regulation`` (valve actuators): ``"derived"``, the reduced valve's secant at
     :data:`E_TYP_PA` (module docstring), or ``"identified"``, its constants fitted to the
@@ -28,11 +28,16 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
     """
     if regulation not in ("derived", "identified"):
         raise ValueError(f"regulation must be 'derived' or 'identified', got {regulation!r}")
-    if actuator.command(car).name == "current":
+    family = actuator.capabilities.design_model
+    if family == "valve":
         if regulation == "derived":
             return design_model(car)
         if car == PlantParams():
             return design_model(car, **IDENTIFIED_DEFAULT_CAR)
         return design_model(car, **identify(car))
-    lag = getattr(actuator, "time_constant_s", 0.0)
-    return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)
+    if family == "force":
+        lag = actuator.design_lag_s()
+        return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)
+    raise ValueError(f"the actuator {actuator.name!r} has no design model (its command sets "
+                     f"{actuator.capabilities.commands}): a model-based controller cannot "
+                     "design on it")  # fmt: skip

@@ -104,7 +104,7 @@ def sine_gains(
         raise ValueError(f"amplitude must keep the command within [{lo:g}, {hi:g}] "
                          f"{sim.command.unit} about its rest {i0:.3f}, got "
                          f"{amplitude}")  # fmt: skip
-    fmap = make_actuator(actuator).force_map(prm)
+    fmap = make_actuator(actuator).realiser(prm)
     k_h, ki_h, _ = height_hold_gains(actuator, prm)
     hold = HeightHold(k_h, ki_h)
     t_end = settle_s + measure_periods / f.min()
@@ -122,7 +122,7 @@ def sine_gains(
         t0 = sim.t[0]
         extra = np.zeros(f.size)
         if height_hold:
-            extra = fmap.command_for_force(hold.force(travel, starts, control_period_s))
+            extra = fmap.realise(hold.force(travel, starts, control_period_s), 0.0)
             extra = extra - fmap.rest_command
             starts[:] = False
         if input_name == "road":
@@ -160,13 +160,13 @@ def sine_gains(
 
 def height_hold_gains(actuator: str = "full_valve", car: PlantParams | None = None):
     """``(k, k_i, dc/dF)``: passive's height hold (N/m, N/(m s)) and the slope of the
-    actuator's force map at rest (command per N), for closing it around a linear model."""
+    actuator's realiser at rest (command per N), for closing it around a linear model."""
     from .classical import PASSIVE_HEIGHT_N_M
 
     prm = car if car is not None else PlantParams()
-    fmap = make_actuator(actuator).force_map(prm)
+    fmap = make_actuator(actuator).realiser(prm)
     df = 1.0
-    up, down = fmap.command_for_force(np.array([df, -df]))
+    up, down = fmap.realise(np.array([df, -df]), 0.0)
     slope = float((up - down) / (2 * df))
     return PASSIVE_HEIGHT_N_M, 0.5 * PASSIVE_HEIGHT_N_M, slope
 

@@ -138,6 +138,7 @@ class HInfinity(Controller):
     """The H-infinity controller of the module docstring."""
 
     name = "hinf"
+    requires = ("design_model",)
 
     def __init__(self, config=None, travel_ref_m: float = HINF_TRAVEL_REF_M,
                  tyre_ref_N: float = HINF_TYRE_REF_N, current_ref_A: float = HINF_CURRENT_REF_A,

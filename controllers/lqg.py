@@ -55,6 +55,7 @@ class LQG(Controller):
     """H2 state feedback on the estimated state (module docstring)."""
 
     name = "lqg"
+    requires = ("design_model",)
 
     def __init__(self, config=None, travel_ref_m: float = LQG_TRAVEL_REF_M,
                  tyre_ref_N: float = LQG_TYRE_REF_N, current_ref_A: float = LQG_CURRENT_REF_A,
@@ -112,7 +113,7 @@ class LQG(Controller):
             du -= w @ self.K_w
         if self.height is not None:
             f_hold = self.height.force(s.travel_m, episode_start, self.dt)
-            du += self.force_map.command_for_force(f_hold) - self.force_map.rest_command
+            du += self.realiser.realise(f_hold, s.travel_rate_m_s) - self.realiser.rest_command
         command = np.clip(i0 + du, self.command.low, self.command.high)
         self._u = command - i0
         return command

@@ -48,6 +48,7 @@ class LQR(Controller):
     """State feedback from the estimated state of the design model."""
 
     name = "lqr"
+    requires = ("design_model",)
 
     def __init__(self, config=None, travel_ref_m: float = LQR_TRAVEL_REF_M,
                  tyre_ref_N: float = LQR_TYRE_REF_N, current_ref_A: float = LQR_CURRENT_REF_A,

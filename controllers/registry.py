@@ -64,6 +64,14 @@ class _LazyAgent:
     def __init__(self, folder) -> None:
         self.folder = folder
 
+    @property
+    def requires(self) -> tuple[str, ...]:
+        """What the agent needs of an actuator (read from its card, as data)."""
+        from .rl.agent_files import read_card
+        from .rl.policy import requirements_of
+
+        return requirements_of(read_card(self.folder / "card.json"))
+
     def __call__(self, config):
         model = self.folder / "model.zip"
         return _agent_factory(self.folder, model.stat().st_mtime_ns)(config)

@@ -5,10 +5,11 @@ Two modes (``EnvConfig.action_mode``):
 - ``"delta"`` (the default): the action is the command's offset from the car's rest
   command (the static current that holds the car at its ride height, or zero force),
   ``command = rest + action * delta_range``, clipped to the actuator's range. Action 0
-  is passive. ``delta_range`` defaults to :data:`DEFAULT_DELTA_CURRENT_A` for a
-  current (the valves: what every classical controller of this project stays within on
-  the quick suite, a 5 cm bump included, where LQR asks for 0.21 A) and to the whole
-  limit for a force (the force actuators rest at zero force).
+  is passive. ``delta_range`` defaults to the actuator's own
+  (:meth:`~suspension.actuators.base.Actuator.default_delta`: 0.25 A on the valves, what
+  every classical controller of this project stays within on the quick suite, a 5 cm bump
+  included, where LQR asks for 0.21 A; half the span elsewhere, the whole limit for a
+  force, since the force actuators rest at zero force).
 - ``"absolute"``: the command's whole range, ``-1`` its low end and ``+1`` its high end
   (for the valves 0 to 0.8 A, where the rest point is action -0.14).
 
@@ -24,10 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from suspension.actuators import Command
+from suspension.actuators.valve_force_map import DEFAULT_DELTA_CURRENT_A  # noqa: F401 (API)
 
 ACTION_MODES = ("delta", "absolute")
-#: Default half-range of a delta action on a current, A.
-DEFAULT_DELTA_CURRENT_A = 0.25
 
 
 @dataclass(frozen=True)
@@ -39,14 +39,16 @@ class ActionMap:
     delta: float  # half-range of the delta action, in the command's unit
 
     @classmethod
-    def for_command(cls, command: Command, mode: str = "delta",
-                    delta_range: float | None = None) -> ActionMap:  # fmt: skip
-        """The map of ``mode`` for ``command``; ``delta_range`` None for the default."""
+    def for_command(cls, command: Command, mode: str = "delta", delta_range: float | None = None,
+                    default_delta: float | None = None) -> ActionMap:  # fmt: skip
+        """The map of ``mode`` for ``command``; ``delta_range`` None for ``default_delta``
+        (the actuator's :meth:`~suspension.actuators.base.Actuator.default_delta`; half the
+        span if not given)."""
         if mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {mode!r}")
         span = command.high - command.low
         if delta_range is None:
-            delta = DEFAULT_DELTA_CURRENT_A if command.unit == "A" else 0.5 * span
+            delta = default_delta if default_delta is not None else 0.5 * span
         else:
             delta = float(delta_range)
         if not (np.isfinite(delta) and 0.0 < delta <= span):

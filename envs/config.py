@@ -128,7 +128,7 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         if not (isinstance(self.actuator, Actuator) or self.actuator in ACTUATORS):
-            make_actuator(self.actuator)  # the error names the valid ones
+            make_actuator(self.actuator)  # a name with parameters; the error names the valid ones
         if isinstance(self.car, (str, Path)):
             object.__setattr__(self, "car", load_car(self.car))
         elif not isinstance(self.car, PlantParams):
@@ -219,7 +219,8 @@ class EnvConfig:
             v.positive("delta_range", self.delta_range)
             actuator = self.actuator if isinstance(self.actuator, Actuator) else make_actuator(
                 self.actuator)  # fmt: skip
-            ActionMap.for_command(actuator.command(self.car), self.action_mode, self.delta_range)
+            ActionMap.for_command(actuator.command(self.car), self.action_mode, self.delta_range,
+                                  actuator.default_delta(self.car))  # fmt: skip
         n_steps = self.episode_s / self.control_period_s
         if abs(n_steps - round(n_steps)) > 1e-9 * n_steps:
             raise ValueError(

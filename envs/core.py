@@ -31,7 +31,8 @@ so that no step's reward can blow up a return's normalisation:
   the band (the stops' margin, much costlier);
 - ``power``: ``P_hydraulic / 1 kW``;
 - ``chatter``: ``(delta command / ref)^2``, the command's change over one control period
-  (:data:`CHATTER_REF_A` for a current, :data:`CHATTER_REF_SPAN` of a force's range): an
+  (the actuator's :meth:`~suspension.actuators.base.Actuator.command_step_reference`:
+  10 mA on a valve, 2 % of the span elsewhere): an
   action-rate cost, since the 6-20 Hz part of a command helps no ride band and wears the
   valve.
 
@@ -64,6 +65,7 @@ import scipy.signal as sps
 from numba import njit
 
 from suspension.actuators import make_actuator
+from suspension.actuators.valve_force_map import CHATTER_REF_A as VALVE_CHATTER_REF_A
 from suspension.metrics import WK_PARAMS, _wk_analog
 from suspension.road import FadeIn, RandomRoad, Road, iso8608_gd0, make_road
 from suspension.score import REFERENCE_BAND_RMS_M_S2, RIDE_BANDS
@@ -125,10 +127,9 @@ WHEEL_SPEED_LIMIT_M_S = 5.0
 END_NONE, END_STOP_STRIKE, END_LIFT_OFF, END_OUT_OF_RANGE, END_DIVERGED = range(5)
 END_CAUSES = ("", "bump-stop strike", "tyre off the road", "outside the model's range",
               "diverged")  # fmt: skip
-#: The chatter term's reference change of the command over one control period: 10 mA for
-#: a current; for a force, this fraction of its range.
-CHATTER_REF_A = 0.01
-CHATTER_REF_SPAN = 0.02
+#: The valves' chatter reference, A (the actuator declares its own:
+#: ``Actuator.command_step_reference``).
+CHATTER_REF_A = VALVE_CHATTER_REF_A
 #: A random road's profile covers the episode plus this much, s, whatever the preview.
 ROAD_MARGIN_S = 0.1
 
@@ -339,7 +340,8 @@ class SuspensionBatch:
             control_period_s=c.control_period_s, physics_step_s=c.physics_step_s,
         )  # fmt: skip
         self.command = self.sim.command
-        self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range)
+        self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range,
+                                                self.model.default_delta(self.car))  # fmt: skip
         self.n_steps = c.episode_steps
         self.dt = c.control_period_s
         n_preview = c.preview_points if c.preview_s > 0 else 0
@@ -389,8 +391,7 @@ class SuspensionBatch:
         self.obs = np.zeros((n_cars, self.obs_dim))
         self.terms = np.zeros((n_cars, len(REWARD_TERMS)))
         self.prev_command = np.zeros(n_cars)
-        span = self.command.high - self.command.low
-        self._chatter_ref = CHATTER_REF_A if self.command.unit == "A" else CHATTER_REF_SPAN * span
+        self._chatter_ref = self.model.command_step_reference(self.car)
         self.reward = np.zeros(n_cars)
         self.terminated = np.zeros(n_cars, dtype=bool)
         self.truncated = np.zeros(n_cars, dtype=bool)

@@ -114,16 +114,22 @@ def test_force_commands_are_bounded_by_the_limit_and_the_ideal_one_acts_at_once(
 
 @pytest.mark.parametrize("name", sorted(ACTUATORS))
 @pytest.mark.parametrize(
-    ("slot", "value"), [("V_BODY", 25.0), ("V_WHEEL", -25.0), ("Z_BODY", 0.3), ("Z_BODY", -0.3)]
+    ("slot", "value"), [("V_BODY", 25.0), ("V_WHEEL", -40.0), ("Z_BODY", 0.3), ("Z_BODY", -0.3)]
 )
 @pytest.mark.slow
 def test_every_kernel_flags_a_car_that_left_physics(name, slot, value):
     """A runaway (travel past a stop by more than 0.1 m, or a speed over 20 m/s) is a failure.
 
     Before, the reduced kernel stepped such a car on: travel reached 63 m and the
-    reward -3e139 on class G/H roads with random actions, neither flagged.
+    reward -3e139 on class G/H roads with random actions, neither flagged. (The wheel's
+    excursion is -40 m/s: at -25 m/s the semi-active damper and the tyre bring a wheel of
+    45 kg back to -7.5 m/s within the 10 ms period, which is no runaway.)
     """
-    sim = BatchSimulator(name, 2, control_period_s=0.01)
+    check_flags_a_car_that_left_physics(name, slot, value)
+
+
+def check_flags_a_car_that_left_physics(actuator, slot: str, value: float) -> None:
+    sim = BatchSimulator(actuator, 2, control_period_s=0.01)
     sim.y[0, sim.model.slot(slot)] += value
     tt = sim.road_sample_times()
     sim.advance(np.full(2, sim.rest_command), np.zeros_like(tt), np.zeros_like(tt))
@@ -134,9 +140,14 @@ def test_every_kernel_flags_a_car_that_left_physics(name, slot, value):
 
 @pytest.mark.parametrize("name", sorted(ACTUATORS))
 def test_every_actuator_rests_at_its_rest_state_and_names_its_states(name):
-    sim = BatchSimulator(name, 2, control_period_s=0.01)
+    check_rests_at_its_rest_state(name)
+
+
+def check_rests_at_its_rest_state(actuator) -> None:
+    """An actuator (a name or a model object) held at its rest command stays at rest."""
+    sim = BatchSimulator(actuator, 2, control_period_s=0.01)
     assert len(sim.model.state_names) == sim.y.shape[1]
-    assert sim.model.name == name
+    assert sim.model.name == make_actuator(actuator).name
     for _ in range(50):
         tt = sim.road_sample_times()
         sim.advance(np.full(2, sim.rest_command), np.zeros_like(tt), np.zeros_like(tt))

@@ -34,23 +34,23 @@ def test_sb3_evaluate_policy_runs_a_classical_controller():
 
 
 def test_valve_map_inverts_the_static_characteristic(cfg):
-    vm = Passive(cfg).force_map
+    vm = Passive(cfg).realiser
     assert isinstance(vm, ValveForceMap)
     rv = ReducedValveParams.from_full(PlantParams())
-    assert vm.command_for_force(0.0) == pytest.approx(vm.rest_command)
+    assert vm.realise(0.0, 0.0) == pytest.approx(vm.rest_command)
     for f in (-800.0, 300.0, 1500.0):
-        i = vm.command_for_force(f)
+        i = vm.realise(f, 0.0)
         assert rv.set_pressure_Pa(i) == pytest.approx(vm.p_static_Pa + f / vm.area_m2, rel=1e-9)
     low = rv.rising_table()[0][0]
-    assert vm.command_for_force(-1e6) == pytest.approx(low)  # saturates, never extrapolates
+    assert vm.realise(-1e6, 0.0) == pytest.approx(low)  # saturates, never extrapolates
 
 
 def test_a_force_actuator_takes_the_force_demand_itself_within_its_limit():
     c = Passive(EnvConfig(actuator="force_lag"))
     lim = c.command.high
     assert c.command.low == -lim and c.command.unit == "N"
-    np.testing.assert_allclose(c.force_map.command_for_force([-500.0, 1200.0]), [-500.0, 1200.0])
-    assert c.force_map.command_for_force(10 * lim) == lim
+    np.testing.assert_allclose(c.realiser.realise([-500.0, 1200.0], 0.0), [-500.0, 1200.0])
+    assert c.realiser.realise(10 * lim, 0.0) == lim
     # the default limit: what the valve can deliver at the strut about rest
     car = PlantParams()
     p0 = car.static_pressure_Pa
@@ -59,16 +59,21 @@ def test_a_force_actuator_takes_the_force_demand_itself_within_its_limit():
 
 
 @pytest.mark.parametrize("actuator", sorted(ACTUATORS))
-def test_every_controller_runs_on_every_actuator(actuator):
+def test_every_controller_runs_on_every_actuator_or_refuses_it_by_name(actuator):
+    """A controller needing what the actuator lacks (a design model, the sealed plant)
+    refuses it with a message naming both; every other one drives it."""
     from controllers import CONTROLLERS
+    from controllers.base import unmet
 
     kw = {"actuator": actuator, "episode_s": 0.3, "fade_in_s": 0.3, "road_classes": ("C",)}
     env = gym.make("ActiveSuspension-v0", **kw)
     for name, make in CONTROLLERS.items():
-        if getattr(make, "runs_on_actuator", None) and actuator.endswith("valve"):
-            # a baseline that is another plant (sealed) refuses a valve env, naming its own
-            with pytest.raises(ValueError, match=make.runs_on_actuator):
+        why = unmet(name, make.requires, actuator, getattr(make, "runs_on_actuator", None))
+        if why:
+            with pytest.raises(ValueError, match=f"{name} needs .* the actuator '{actuator}'"):
                 make(EnvConfig(**kw))
+            if hasattr(make, "runs_on_actuator"):  # sealed: it says where it runs
+                assert make.runs_on_actuator in why
             continue
         ctrl = make(EnvConfig(**kw))
         run_env = env
@@ -91,7 +96,7 @@ def _sensors(v_body=0.0, rate=0.0):
 def test_skyhook_and_groundhook_push_the_right_way(cfg):
     plant = cfg
     sky = Skyhook(plant, height_hold=False)
-    rest = sky.force_map.rest_command
+    rest = sky.realiser.rest_command
     start = np.array([True])
     assert sky.act(_sensors(v_body=0.2), start)[0] < rest  # body rising: less strut force
     assert sky.act(_sensors(v_body=-0.2), start)[0] > rest
@@ -131,7 +136,7 @@ def test_predict_takes_single_and_batched_observations(cfg):
     assert a.shape == (1,) and state is None
     a, _ = c.predict(np.zeros((5, N_SENSOR_OBS)), episode_start=np.ones(5, dtype=bool))
     assert a.shape == (5, 1)
-    want = c.action_map.to_action(c.force_map.rest_command, c.rest_command)
+    want = c.action_map.to_action(c.realiser.rest_command, c.rest_command)
     np.testing.assert_allclose(a, want, atol=1e-6)
     assert abs(want) < 1e-4  # delta actions: passive at rest is (nearly) action 0
 

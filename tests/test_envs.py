@@ -319,7 +319,8 @@ def test_the_action_spans_each_actuators_command_range(actuator):
     from suspension.actuators import make_actuator
     from suspension.vehicle.plant import PlantParams
 
-    cmd = make_actuator(actuator).command(PlantParams())
+    model = make_actuator(actuator)
+    cmd = model.command(PlantParams())
     env = make(actuator=actuator, episode_s=0.5, action_mode="absolute")
     env.reset(seed=0)
     for a, want in ((1.0, cmd.high), (-1.0, cmd.low), (0.0, 0.5 * (cmd.low + cmd.high))):
@@ -328,7 +329,8 @@ def test_the_action_spans_each_actuators_command_range(actuator):
     env = make(actuator=actuator, episode_s=0.5)  # delta: 0 is the rest command
     env.reset(seed=0)
     rest = env.unwrapped.core.rest_command[0]
-    delta = 0.25 if cmd.unit == "A" else cmd.high
+    delta = model.default_delta(PlantParams())  # 0.25 A on a valve, half the span elsewhere
+    assert delta == (0.25 if cmd.unit == "A" else 0.5 * (cmd.high - cmd.low))
     obs0 = env.unwrapped.core.observations()[0]
     assert obs0[OBS_SLOT["actuator_state"]] == pytest.approx(0.0, abs=1e-6)  # at rest
     for a, want in ((1.0, min(rest + delta, cmd.high)), (-1.0, max(rest - delta, cmd.low)),

@@ -21,6 +21,15 @@ from envs.observation import checked_episode_start, checked_observations
 from .algos import ALGOS, algo_class  # noqa: F401 (ALGOS: the package's API)
 
 
+def requirements_of(card: dict) -> tuple[str, ...]:
+    """What an agent needs of an actuator: one that supplies power if the one it was trained
+    on did (a push up or down is not a damping setting)."""
+    from suspension.actuators import make_actuator
+
+    trained = make_actuator(card.get("env", {}).get("actuator", "full_valve"))
+    return ("supplies_power",) if trained.capabilities.supplies_power else ()
+
+
 class SB3Policy:
     """A saved agent with the controller interface (module docstring).
 
@@ -83,9 +92,18 @@ class SB3Policy:
 
         def build(config):
             from envs.observation import N_SENSOR_OBS
+            from suspension.actuators import make_actuator
 
             if config.full_state:
                 raise ValueError("agents are trained without full_state")
+            trained = make_actuator(policy.card.get("env", {}).get("actuator", "full_valve"))
+            here = make_actuator(config.actuator)
+            if trained.capabilities.supplies_power != here.capabilities.supplies_power:
+                raise ValueError(  # a push up or down is not a damping setting
+                    f"agent {path} was trained on {trained.name} (its command sets "
+                    f"{trained.capabilities.commands}); the actuator {here.name!r} sets "
+                    f"{here.capabilities.commands}: its actions would mean something else"
+                )
             want = policy.preview
             have = (config.preview_s, config.preview_points) if config.preview_s > 0 else None
             if want is not None and have is not None and have != want:
@@ -105,6 +123,7 @@ class SB3Policy:
             policy.adapt_to(config)
             return policy
 
+        build.requires = requirements_of(policy.card)
         return build
 
     def adapt_to(self, config) -> None:
@@ -114,10 +133,12 @@ class SB3Policy:
         from envs.action import ActionMap
         from suspension.actuators import make_actuator
 
-        command = make_actuator(config.actuator).command(config.car)
-        env_map = ActionMap.for_command(command, config.action_mode, config.delta_range)
-        own = ActionMap.for_command(command, self.card.get("action_mode", "delta"),
-                                    self.card.get("env", {}).get("delta_range"))  # fmt: skip
+        actuator = make_actuator(config.actuator)
+        command, default = actuator.command(config.car), actuator.default_delta(config.car)
+        env_map = ActionMap.for_command(command, config.action_mode, config.delta_range, default)
+        mode = self.card.get("action_mode", "delta")
+        own = ActionMap.for_command(command, mode, self.card.get("env", {}).get("delta_range"),
+                                    default)  # fmt: skip
         self._ratio = own.delta / env_map.delta if config.action_mode == "delta" else 1.0
 
     def reset(self) -> None:

@@ -5,8 +5,10 @@ quarter car, tyre and road with a different way of pushing on them. It
 declares its state layout (named slots), its command (name, unit, range),
 its compiled kernel (how to advance ``B`` cars over a control period and
 where it wants the road sampled), its output map (slots of
-:class:`~suspension.vehicle.plant.Y`), its rest state, and the map by which a
-controller's force demand becomes its command (:class:`ForceMap`).
+:class:`~suspension.vehicle.plant.Y`), its rest state, what it can do
+(:class:`Capabilities`: what its command sets, whether it supplies power, its design
+model's family) and how a controller's force demand becomes its command
+(:class:`Realiser`, from the demand and the strut's rate).
 :class:`~suspension.simulator.BatchSimulator` drives any of them; nothing
 above this layer tests which one it has.
 
@@ -57,16 +59,44 @@ class Command:
         return np.clip(2.0 * (c - self.low) / (self.high - self.low) - 1.0, -1.0, 1.0)
 
 
-class ForceMap(ABC):
-    """A controller's strut-force demand (N, more than at rest) to the actuator's command."""
+@dataclass(frozen=True)
+class Capabilities:
+    """What an actuator can do: what the controllers ask of it, never its name or unit.
+
+    ``commands`` is what its command sets: ``"pressure"`` (a current that sets the strut
+    pressure: the valves), ``"force"`` (a force beside the strut) or ``"damping"`` (a
+    damping coefficient beside the strut). ``supplies_power``: it can put energy into the
+    suspension (False: it can only dissipate, as a damper, and cannot hold a ride height).
+    ``design_model``: the family of linear model the model-based controllers design on
+    (``"valve"``: the regulating valve; ``"force"``: the sealed strut behind a first-order
+    force lag, :meth:`Actuator.design_lag_s`), or None if it has none.
+    ``sealed_at_rest``: commanded nothing, its plant is the sealed strut (the conventional
+    car), which the ``sealed`` baseline runs on.
+    """
+
+    commands: Literal["pressure", "force", "damping"]
+    supplies_power: bool
+    design_model: Literal["valve", "force"] | None
+    sealed_at_rest: bool = False
+
+
+class Realiser(ABC):
+    """How an actuator realises a controller's strut-force demand (N, more than at rest).
+
+    ``realise(force_N, travel_rate_m_s)`` gives the command, in range, that comes
+    nearest to the demand with the strut moving at ``travel_rate_m_s`` (a damper can only
+    oppose the motion; a valve or a force actuator ignores the rate).
+    """
 
     command: Command
     #: the command that holds the car at rest on a level road
     rest_command: float
+    #: the command of the passive car (what ``passive`` holds); the rest command by default
+    passive_command: float
 
     @abstractmethod
-    def command_for_force(self, force_N: np.ndarray) -> np.ndarray:
-        """Command that makes the actuator push ``force_N`` more than at rest (in range)."""
+    def realise(self, force_N: np.ndarray, travel_rate_m_s: np.ndarray) -> np.ndarray:
+        """The command that comes nearest to ``force_N`` more than at rest (in range)."""
 
     def action(self, command: np.ndarray) -> np.ndarray:
         """Normalised action of a command."""
@@ -74,7 +104,8 @@ class ForceMap(ABC):
 
 
 class Actuator(ABC):
-    """One plant variant as a model object: layout, kernel, outputs, rest, force map."""
+    """One plant variant as a model object: layout, kernel, outputs, rest, capabilities and
+    the realiser of a controller's force demand."""
 
     #: registry name (:data:`suspension.actuators.ACTUATORS`)
     name: ClassVar[str]
@@ -85,6 +116,8 @@ class Actuator(ABC):
     #: where :meth:`advance` wants the road: step midpoints (n samples) or every half
     #: step from the start to the end of the period (2 n + 1 samples)
     road_sampling: ClassVar[RoadSampling]
+    #: what it can do (the controllers and the benchmark ask this, never the name)
+    capabilities: ClassVar[Capabilities]
 
     def slot(self, name: str) -> int:
         """Index of the state slot ``name``; KeyError naming the slots if there is none."""
@@ -133,8 +166,23 @@ class Actuator(ABC):
         """Typical excursion of each state from rest (for a normalised full-state observation)."""
 
     @abstractmethod
-    def force_map(self, params: PlantParams) -> ForceMap:
-        """The map from a controller's force demand to this actuator's command."""
+    def realiser(self, params: PlantParams) -> Realiser:
+        """How this actuator realises a controller's force demand in the car ``params``."""
+
+    def default_delta(self, params: PlantParams) -> float:
+        """The env's default delta-action range about the rest command (half the span)."""
+        c = self.command(params)
+        return 0.5 * (c.high - c.low)
+
+    def command_step_reference(self, params: PlantParams) -> float:
+        """The reference change of the command over one period (the chatter term's unit):
+        2 % of the span by default."""
+        c = self.command(params)
+        return 0.02 * (c.high - c.low)
+
+    def design_lag_s(self) -> float:
+        """The force lag of a ``"force"`` design model, s (0: none)."""
+        return 0.0
 
     def prepare(self) -> None:  # noqa: B027 (an actuator with nothing to prepare needs nothing)
         """Compile or load what the kernel needs (first use); a no-op once done."""

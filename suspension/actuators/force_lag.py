@@ -48,7 +48,7 @@ from suspension.vehicle.plant import (
     tyre_contact_force,
 )
 
-from .base import Actuator, Command, ForceMap
+from .base import Actuator, Capabilities, Command, Realiser
 
 
 class FX(IntEnum):
@@ -74,8 +74,10 @@ class FP(IntEnum):
 
 
 @njit(cache=True)
-def _strut(y: np.ndarray, p: np.ndarray) -> tuple[float, float, float]:
-    """``(travel, rate, cylinder pressure)`` of the sealed strut."""
+def sealed_strut(y: np.ndarray, p: np.ndarray) -> tuple[float, float, float]:
+    """``(travel, rate, cylinder pressure)`` of the sealed strut (its state in the slots of
+    :class:`FX`, the oil density in ``p[FP.RHO]``): shared by every actuator beside it
+    (:mod:`~suspension.actuators.semi_active`)."""
     travel = y[FX.Z_BODY] - y[FX.Z_WHEEL]
     rate = y[FX.V_BODY] - y[FX.V_WHEEL]
     p_cyl = strut_pressure_from_flow(-p[PP.A_PISTON] * rate, y[FX.V_GAS], p[FP.RHO], p)[0]
@@ -93,7 +95,7 @@ def _actuator_force(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> float:
 @njit(cache=True)
 def force_lag_rhs(y: np.ndarray, u: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     """Rates of the force-actuator plant (module docstring); ``u = [F_cmd, z_r, dz_r/dt]``."""
-    travel, rate, p_cyl = _strut(y, p)
+    travel, rate, p_cyl = sealed_strut(y, p)
     f_act = _actuator_force(y, u, p)
     if p[FP.TAU] > 0.0:
         dy[FX.F_ACT] = (min(max(u[0], -p[FP.F_MAX]), p[FP.F_MAX]) - f_act) / p[FP.TAU]
@@ -126,7 +128,7 @@ def force_lag_outputs(y: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarr
     ``F d(travel)/dt`` (W, negative while it absorbs); there is no valve flow
     or supply pressure (0).
     """
-    travel, rate, p_cyl = _strut(y, p)
+    travel, rate, p_cyl = sealed_strut(y, p)
     f_act = _actuator_force(y, u, p)
     f_up = strut_force(p_cyl, travel, rate, p) + f_act
     out[Y.BODY_ACCEL] = car_accelerations(f_up, 0.0, p)[0]
@@ -148,14 +150,14 @@ def valve_force_limit_N(params: PlantParams) -> float:
     return params.strut.piston_area_m2 * min(up, p0)
 
 
-class IdentityForceMap(ForceMap):
+class IdentityForceMap(Realiser):
     """A force actuator is commanded in force: the demand itself, within the limit."""
 
     def __init__(self, command: Command) -> None:
         self.command = command
-        self.rest_command = 0.0
+        self.rest_command = self.passive_command = 0.0
 
-    def command_for_force(self, force_N: np.ndarray) -> np.ndarray:
+    def realise(self, force_N: np.ndarray, travel_rate_m_s=None) -> np.ndarray:
         return np.clip(np.asarray(force_N, dtype=float), self.command.low, self.command.high)
 
 
@@ -175,6 +177,8 @@ class ForceLag(Actuator):
     state_names: ClassVar[tuple[str, ...]] = FORCE_STATES
     default_step_s = 1e-3
     road_sampling = "half_step"
+    capabilities = Capabilities(commands="force", supplies_power=True, design_model="force",
+                                sealed_at_rest=True)  # fmt: skip
 
     def __init__(self, bandwidth_Hz: float | None = 10.0,
                  force_limit_N: float | None = None) -> None:  # fmt: skip
@@ -231,8 +235,11 @@ class ForceLag(Actuator):
         s[[FX.Z_BODY, FX.Z_WHEEL]] = 0.1
         return s
 
-    def force_map(self, params: PlantParams) -> ForceMap:
+    def realiser(self, params: PlantParams) -> Realiser:
         return IdentityForceMap(self.command(params))
+
+    def design_lag_s(self) -> float:
+        return self.time_constant_s
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(bandwidth_Hz={self.bandwidth_Hz}, " \

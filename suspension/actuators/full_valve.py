@@ -31,8 +31,8 @@ from suspension.vehicle.plant import (
 )
 from suspension.vehicle.plant_model import Plant
 
-from .base import Actuator, Command, ForceMap
-from .valve_force_map import ValveForceMap
+from .base import Command, Realiser
+from .valve_force_map import PressureValve, ValveForceMap
 
 
 @njit(cache=True)
@@ -114,7 +114,7 @@ def valve_state_scale() -> np.ndarray:
     return s
 
 
-class FullValve(Actuator):
+class FullValve(PressureValve):
     """The full valve model (module docstring)."""
 
     name = "full_valve"
@@ -147,7 +147,7 @@ class FullValve(Actuator):
     def state_scale(self) -> np.ndarray:
         return valve_state_scale()
 
-    def force_map(self, params: PlantParams) -> ForceMap:
+    def realiser(self, params: PlantParams) -> Realiser:
         return ValveForceMap(params, self.command(params))
 
 

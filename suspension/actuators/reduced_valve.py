@@ -43,9 +43,9 @@ from suspension.vehicle.plant import (
     state_names,
 )
 
-from .base import Actuator, Command, ForceMap
+from .base import Command, Realiser
 from .full_valve import valve_command, valve_state_scale
-from .valve_force_map import ValveForceMap
+from .valve_force_map import PressureValve, ValveForceMap
 
 
 @njit(cache=True)
@@ -85,7 +85,7 @@ def reduced_equilibrium(params: PlantParams, rv: ReducedValveParams) -> tuple[np
     return y, i_rest
 
 
-class ReducedValve(Actuator):
+class ReducedValve(PressureValve):
     """The reduced valve (module docstring).
 
     Parameters
@@ -149,7 +149,7 @@ class ReducedValve(Actuator):
         s[PILOT_PLAY] = 1e-5  # the pilot's play: a spool displacement flow (0.13 m/s), m^3/s
         return s
 
-    def force_map(self, params: PlantParams) -> ForceMap:
+    def realiser(self, params: PlantParams) -> Realiser:
         return ValveForceMap(params, self.command(params), self.reduced_valve(params))
 
     def __repr__(self) -> str:

@@ -1,4 +1,5 @@
-"""Force demand to solenoid current through the valve's static characteristic."""
+"""What the two valve actuators share: their capabilities, their command's rules, and force
+demand to solenoid current through the valve's static characteristic."""
 
 from __future__ import annotations
 
@@ -7,10 +8,15 @@ import numpy as np
 from suspension.reduced.valve import ReducedValveParams
 from suspension.vehicle.plant import PlantParams
 
-from .base import Command, ForceMap
+from .base import Actuator, Capabilities, Command, Realiser
+
+#: The valves' default delta-action range about the static current, A.
+DEFAULT_DELTA_CURRENT_A = 0.25
+#: The chatter term's reference change of the current over one period, A.
+CHATTER_REF_A = 0.01
 
 
-class ValveForceMap(ForceMap):
+class ValveForceMap(Realiser):
     """Desired strut force to current through the valve's static characteristic.
 
     The characteristic is the blocked-port set pressure against current of
@@ -28,7 +34,21 @@ class ValveForceMap(ForceMap):
         self.p_static_Pa = params.static_pressure_Pa
         self.area_m2 = params.strut.piston_area_m2
         self.rest_command = float(self._rv.current_for_pressure_A(self.p_static_Pa))
+        self.passive_command = self.rest_command
 
-    def command_for_force(self, force_N: np.ndarray) -> np.ndarray:
+    def realise(self, force_N: np.ndarray, travel_rate_m_s=None) -> np.ndarray:
         p = self.p_static_Pa + np.asarray(force_N, dtype=float) / self.area_m2
         return np.clip(self._rv.current_for_pressure_A(p), self.command.low, self.command.high)
+
+
+class PressureValve(Actuator):
+    """A valve actuator: its command a current that sets the strut pressure (the seed's valve,
+    full or reduced)."""
+
+    capabilities = Capabilities(commands="pressure", supplies_power=True, design_model="valve")
+
+    def default_delta(self, params: PlantParams) -> float:
+        return DEFAULT_DELTA_CURRENT_A
+
+    def command_step_reference(self, params: PlantParams) -> float:
+        return CHATTER_REF_A

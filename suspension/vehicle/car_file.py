@@ -10,7 +10,10 @@ SI units in the field names; what a table leaves out keeps its default::
     [supply]                     # SupplyParams
     pump_flow_m3_s = 2.5e-4
 
-The valve stays the seed paper's (:meth:`~suspension.valve.params.ValveParams.seed_paper`).
+An ``[actuator.NAME]`` table sets the parameters of actuator ``NAME``
+(:func:`actuator_parameters`; ``[actuator.semi_active]`` ``c_max_N_s_m = 3000.0``), used
+when that actuator is run on this car. The valve stays the seed paper's
+(:meth:`~suspension.valve.params.ValveParams.seed_paper`).
 An unknown table or field is a ValueError naming it and the ones allowed; a
 bad value is the parameter class's own ValueError.
 """
@@ -35,9 +38,10 @@ def car_from_dict(d: dict) -> PlantParams:
     """A :class:`~suspension.vehicle.plant.PlantParams` from a dict of the file's tables."""
     if not isinstance(d, dict):
         raise ValueError(f"a car must be a table of {sorted(SECTIONS)}, got {type(d).__name__}")
-    unknown = sorted(set(d) - set(SECTIONS))
+    unknown = sorted(set(d) - set(SECTIONS) - {"actuator"})
     if unknown:
-        raise ValueError(f"car: unknown table(s) {unknown}; the tables are {sorted(SECTIONS)}")
+        raise ValueError(f"car: unknown table(s) {unknown}; the tables are "
+                         f"{sorted([*SECTIONS, 'actuator'])}")  # fmt: skip
     parts = {}
     for name, cls in SECTIONS.items():
         fields = d.get(name, {})
@@ -51,6 +55,25 @@ def car_from_dict(d: dict) -> PlantParams:
             )
         parts[name] = cls(**fields)
     return PlantParams(**parts)
+
+
+def actuator_parameters(path: str | Path) -> dict[str, dict[str, float]]:
+    """The ``[actuator.NAME]`` tables of a car file: ``{name: {parameter: value}}``, each
+    checked by building the actuator (ValueError naming the file and what is wrong)."""
+    from suspension.actuators import make_actuator
+
+    p = Path(path)
+    text = p.read_text(encoding="utf-8")
+    d = json.loads(text) if p.suffix == ".json" else tomllib.loads(text)
+    tables = d.get("actuator", {}) if isinstance(d, dict) else {}
+    if not isinstance(tables, dict) or not all(isinstance(t, dict) for t in tables.values()):
+        raise ValueError(f"car file {str(p)!r}: [actuator] must hold [actuator.NAME] tables")
+    for name, params in tables.items():
+        try:
+            make_actuator(name, **params)
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"car file {str(p)!r}: [actuator.{name}]: {e}") from None
+    return tables
 
 
 def car_to_dict(params: PlantParams) -> dict:

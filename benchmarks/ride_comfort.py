@@ -280,11 +280,11 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             name = f"{a}_tradeoff" if several else "tradeoff"
             write_bytes_atomic(out / f"{name}.png", base64.b64decode(fa["tradeoff"]))
             md += [f"### {a}: trade-off, ride index against RMS travel", "",
-                   f"![trade-off]({name}.png)", "", rr.FRONT_NOTE, ""]  # fmt: skip
+                   f"![trade-off]({name}.png)", "", fa["front_note"], ""]  # fmt: skip
             html.append(
                 f"<h3>{a}: trade-off, ride index against RMS travel (bars: spread "
                 f"over seeds)</h3><img src='data:image/png;base64,{fa['tradeoff']}'>"
-                f"<p class='note'>{rr.FRONT_NOTE}</p>"
+                f"<p class='note'>{escape(fa['front_note'])}</p>"
             )
     # --- definitions
     md += ["## Definitions", "", "Baselines: " + rr.BASELINES, "", "Columns:", ""]

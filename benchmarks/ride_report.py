@@ -41,9 +41,40 @@ FRONT_NOTE = (
     "weighted at the valve's 0.8 A range (solid: no preview; dashed: 0.5 s of road "
     "preview). It is a bound on the linear design model, identified from the full valve's "
     "describing functions (within 10 % of the road path from 1.4 to 10 Hz, not below: "
-    "README), not a proof about the nonlinear car; every point measured so far lies on or "
-    "above it (1.09-3.2x)."
+    "README), not a proof about the nonlinear car."
 )
+
+
+def front_note(suite, names: list[str], runs: list[dict], fronts: dict | None) -> str:
+    """:data:`FRONT_NOTE` and, computed from this run, how far above its front each measured
+    point lies (its ride index over the front's at its RMS travel, where the front reaches;
+    a controller that read the road ahead against the preview front)."""
+    ratios = []
+    for sc in suite:
+        lines = (fronts or {}).get(sc.name)
+        if not lines:
+            continue
+        curves = list(lines.values())
+        blind, seeing = curves[0], curves[-1]
+        for n in names:
+            s = stats(runs, n, sc.name)
+            if not s["mean"] or s["failed"]:
+                continue
+            pts = np.array(seeing if preview_of_runs(runs, n, sc.name) else blind)
+            order = np.argsort(pts[:, 0])
+            x, y = pts[order, 0], pts[order, 1]
+            t = s["mean"]["travel_rms_m"]
+            if x[0] <= t <= x[-1]:
+                ratios.append(s["mean"]["ride_index"] / float(np.interp(t, x, y)))
+    if not ratios:
+        return FRONT_NOTE + " No measured point here lies within a front's travel range."
+    below = sum(r < 1.0 for r in ratios)
+    return (FRONT_NOTE + f" In this run, {len(ratios)} measured points lie within a front's "
+            f"travel range, at {min(ratios):.2f}-{max(ratios):.2f}x the front's ride index"
+            + (f"; {below} of them below it (the design model is not the car)." if below
+               else "; none below it."))  # fmt: skip
+
+
 #: Report entries that are not metrics (each metric's own is in suspension.metric_table).
 NOTES = (
     ("ended early", "", "runs whose episode was terminated (bump-stop strike, tyre off the road "
@@ -291,6 +322,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
     t = tradeoff_figure(suite, names, runs, fronts)
     if t:
         figs["tradeoff"] = t
+        figs["front_note"] = front_note(suite, names, runs, fronts)
     rand = [sc for sc in suite if "bands" in sc.figures]
     if rand:
         fig, axes = plt.subplots(1, len(rand), figsize=(4.2 * len(rand), 3.2), squeeze=False)

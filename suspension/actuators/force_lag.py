@@ -150,6 +150,63 @@ def valve_force_limit_N(params: PlantParams) -> float:
     return params.strut.piston_area_m2 * min(up, p0)
 
 
+class BesideSealedStrut(Actuator):
+    """An element beside the sealed strut, on the RK4 stepper: what such an actuator shares.
+
+    A subclass declares :attr:`kernels` (its tag and its compiled ``rhs``, ``project``,
+    ``finish`` and ``outputs``: only its own element's physics, the strut's from
+    :func:`sealed_strut`), its element's state in slot 0 of :class:`FX`, and
+    :meth:`element_rest` and :meth:`element_pack`; the gas volume at rest, the packed
+    strut and oil density, the kernels' calls and their warm-up are here.
+    """
+
+    state_names: ClassVar[tuple[str, ...]] = FORCE_STATES
+    default_step_s = 1e-3
+    road_sampling = "half_step"
+    #: ``(tag, rhs, project, finish, outputs)`` of the element's compiled functions
+    kernels: ClassVar[tuple]
+
+    def element_rest(self, params: PlantParams) -> float:
+        """The element's state and command at rest."""
+        return 0.0
+
+    def element_pack(self, params: PlantParams) -> list[float]:
+        """The element's parameters, packed after the strut's and the oil density."""
+        return []
+
+    def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
+        pp = pack_plant_params(params)[1]
+        extra = [params.valve.oil.density_kg_m3, *self.element_pack(params)]
+        return (np.concatenate([pp, np.asarray(extra, dtype=float)]),)
+
+    def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
+        y = np.zeros(len(FX))
+        y[FX.F_ACT] = self.element_rest(params)
+        y[FX.V_GAS] = params.strut.gas_volume_at(params.static_pressure_Pa)
+        return y, float(self.element_rest(params))
+
+    def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
+        tag, rhs, project, finish, _ = self.kernels
+        batch, one_thread = rk4_kernels(tag, rhs, project, finish, tuple(range(len(FX))))
+        (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
+                                          status)  # fmt: skip
+
+    def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
+        tag, *_, outputs = self.kernels
+        outputs_kernel(tag, outputs)(y, command, road_m, road_rate_m_s, packed[0], out)
+
+    def warm_up(self) -> None:
+        """Compile (or load) the RK4 rollouts and the output map on one step at rest."""
+        params = PlantParams()
+        y, c = self.rest(params)
+        p = self.pack(params)[0][None, :]
+        for serial in (True, False):
+            self.advance(y[None, :].copy(), np.array([c]), np.zeros((1, 3)), np.zeros((1, 3)),
+                         (p,), 1e-3, np.zeros(1), empty_status(1), serial)  # fmt: skip
+        self.outputs(y[None, :], np.array([c]), np.zeros(1), np.zeros(1), (p,),
+                     np.empty((1, len(Y))))  # fmt: skip
+
+
 class IdentityForceMap(Realiser):
     """A force actuator is commanded in force: the demand itself, within the limit."""
 
@@ -161,7 +218,7 @@ class IdentityForceMap(Realiser):
         return np.clip(np.asarray(force_N, dtype=float), self.command.low, self.command.high)
 
 
-class ForceLag(Actuator):
+class ForceLag(BesideSealedStrut):
     """The sealed strut plus a lagged, bounded force actuator (module docstring).
 
     Parameters
@@ -174,9 +231,8 @@ class ForceLag(Actuator):
     """
 
     name = "force_lag"
-    state_names: ClassVar[tuple[str, ...]] = FORCE_STATES
-    default_step_s = 1e-3
-    road_sampling = "half_step"
+    kernels = ("force_lag", force_lag_rhs, force_lag_project, force_lag_finish,
+               force_lag_outputs)  # fmt: skip
     capabilities = Capabilities(commands="force", supplies_power=True, design_model="force",
                                 sealed_at_rest=True)  # fmt: skip
 
@@ -202,31 +258,11 @@ class ForceLag(Actuator):
         f = self.limit_N(params)
         return Command("force", "N", -f, f)
 
-    def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
-        pp = pack_plant_params(params)[1]
-        extra = np.empty(len(FP))
-        extra[FP.RHO - len(PP)] = params.valve.oil.density_kg_m3
-        extra[FP.TAU - len(PP)] = self.time_constant_s
-        extra[FP.F_MAX - len(PP)] = self.limit_N(params)
-        return (np.concatenate([pp, extra]),)
-
-    def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
-        y = np.zeros(len(FX))
-        y[FX.V_GAS] = params.strut.gas_volume_at(params.static_pressure_Pa)
-        return y, 0.0
+    def element_pack(self, params: PlantParams) -> list[float]:
+        return [self.time_constant_s, self.limit_N(params)]  # FP.TAU, FP.F_MAX
 
     def prepare(self) -> None:
         first_use("compiling the RK4 kernels", 3, _warm_up, __name__, compiled_only=True)
-
-    def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels("force_lag", force_lag_rhs, force_lag_project,
-                                        force_lag_finish, tuple(range(len(FX))))  # fmt: skip
-        (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
-                                          status)  # fmt: skip
-
-    def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
-        outputs_kernel("force_lag", force_lag_outputs)(y, command, road_m, road_rate_m_s,
-                                                       packed[0], out)  # fmt: skip
 
     def state_scale(self) -> np.ndarray:
         s = np.ones(len(FX))
@@ -247,12 +283,4 @@ class ForceLag(Actuator):
 
 
 def _warm_up() -> None:
-    """Compile (or load) the RK4 rollouts and the output map on one step at rest."""
-    params = PlantParams()
-    model = ForceLag()
-    y, f = model.rest(params)
-    p = model.pack(params)[0][None, :]
-    for serial in (True, False):
-        model.advance(y[None, :].copy(), np.array([f]), np.zeros((1, 3)), np.zeros((1, 3)), (p,),
-                      1e-3, np.zeros(1), empty_status(1), serial)  # fmt: skip
-    model.outputs(y[None, :], np.array([f]), np.zeros(1), np.zeros(1), (p,), np.empty((1, len(Y))))
+    ForceLag().warm_up()

@@ -29,8 +29,6 @@ from numba import njit
 
 from suspension import _validate as v
 from suspension.numerics.first_use import first_use
-from suspension.numerics.kernel_status import empty_status
-from suspension.numerics.rk4 import outputs_kernel, rk4_kernels
 from suspension.vehicle.plant import (
     PP,
     PlantParams,
@@ -38,13 +36,12 @@ from suspension.vehicle.plant import (
     car_accelerations,
     car_range_status,
     car_rates,
-    pack_plant_params,
     strut_force,
     tyre_contact_force,
 )
 
-from .base import Actuator, Capabilities, Command, Realiser
-from .force_lag import FX, sealed_strut
+from .base import Capabilities, Command, Realiser
+from .force_lag import FX, BesideSealedStrut, sealed_strut
 
 
 class SX(IntEnum):
@@ -126,7 +123,7 @@ class DamperRealiser(Realiser):
         return np.clip(c, self.command.low, self.command.high)
 
 
-class SemiActive(Actuator):
+class SemiActive(BesideSealedStrut):
     """The sealed strut with a continuously variable damper beside it (module docstring).
 
     Parameters
@@ -141,8 +138,8 @@ class SemiActive(Actuator):
 
     name = "semi_active"
     state_names: ClassVar[tuple[str, ...]] = tuple(m.name for m in SX)
-    default_step_s = 1e-3
-    road_sampling = "half_step"
+    kernels = ("semi_active", semi_active_rhs, semi_active_project, semi_active_finish,
+               semi_active_outputs)  # fmt: skip
     capabilities = Capabilities(commands="damping", supplies_power=False, design_model=None)
 
     def __init__(self, c_min_N_s_m: float = 100.0, c_max_N_s_m: float = 4000.0,
@@ -160,33 +157,15 @@ class SemiActive(Actuator):
     def command(self, params: PlantParams) -> Command:
         return Command("damping", "N s/m", self.c_min, self.c_max)
 
-    def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
-        extra = np.empty(len(DP))
-        extra[DP.RHO - len(PP)] = params.valve.oil.density_kg_m3
-        extra[DP.TAU - len(PP)] = self.time_constant_s
-        extra[DP.C_MIN - len(PP)] = self.c_min
-        extra[DP.C_MAX - len(PP)] = self.c_max
-        return (np.concatenate([pack_plant_params(params)[1], extra]),)
+    def element_pack(self, params: PlantParams) -> list[float]:
+        return [self.time_constant_s, self.c_min, self.c_max]  # DP.TAU, DP.C_MIN, DP.C_MAX
 
-    def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
-        y = np.zeros(len(SX))
-        y[SX.C_ACT] = self.c_passive
-        y[SX.V_GAS] = params.strut.gas_volume_at(params.static_pressure_Pa)
-        return y, self.c_passive
+    def element_rest(self, params: PlantParams) -> float:
+        return self.c_passive
 
     def prepare(self) -> None:
         first_use("compiling the semi-active damper's kernels", 3, _warm_up, __name__,
                   compiled_only=True)  # fmt: skip
-
-    def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
-        batch, one_thread = rk4_kernels("semi_active", semi_active_rhs, semi_active_project,
-                                        semi_active_finish, tuple(range(len(SX))))  # fmt: skip
-        (one_thread if serial else batch)(y, command, road_m, road_rate_m_s, packed[0], h, t0,
-                                          status)  # fmt: skip
-
-    def outputs(self, y, command, road_m, road_rate_m_s, packed, out, serial=True) -> None:
-        outputs_kernel("semi_active", semi_active_outputs)(y, command, road_m, road_rate_m_s,
-                                                           packed[0], out)  # fmt: skip
 
     def state_scale(self) -> np.ndarray:
         s = np.ones(len(SX))
@@ -206,12 +185,4 @@ class SemiActive(Actuator):
 
 
 def _warm_up() -> None:
-    """Compile (or load) the RK4 rollouts and the output map on one step at rest."""
-    params = PlantParams()
-    model = SemiActive()
-    y, c = model.rest(params)
-    p = model.pack(params)[0][None, :]
-    for serial in (True, False):
-        model.advance(y[None, :].copy(), np.array([c]), np.zeros((1, 3)), np.zeros((1, 3)),
-                      (p,), 1e-3, np.zeros(1), empty_status(1), serial)  # fmt: skip
-    model.outputs(y[None, :], np.array([c]), np.zeros(1), np.zeros(1), (p,), np.empty((1, len(Y))))
+    SemiActive().warm_up()

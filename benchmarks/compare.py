@@ -137,7 +137,10 @@ def settings(data: dict) -> dict:
     """What must match for two runs to be compared: actuators, suite, seeds, car."""
     c = data["config"]
     acts = c.get("actuators") or [_LEGACY_ACTUATOR.get(c.get("valve_model", "full"))]
-    seeds = {s["name"]: s.get("seeds") for s in c.get("scenarios", [])}
+    seeds = {
+        s["name"]: (s.get("seeds"), s.get("car_params")) if s.get("car_params") else s.get("seeds")
+        for s in c.get("scenarios", [])
+    }  # a scenario's own car with them
     return {"actuators": sorted(acts), "suite": c.get("suite"), "seeds": seeds,
             "car": c.get("car_params")}  # fmt: skip
 
@@ -149,7 +152,7 @@ def setting_differences(a: dict, b: dict) -> list[str]:
            if sa[k] != sb[k]]  # fmt: skip
     for name in sorted(set(sa["seeds"]) & set(sb["seeds"])):
         if sa["seeds"][name] != sb["seeds"][name]:
-            out.append(f"seeds of {name}: {sa['seeds'][name]} vs {sb['seeds'][name]}")
+            out.append(f"seeds or car of {name}: {sa['seeds'][name]} vs {sb['seeds'][name]}")
     if sa["car"] is not None and sb["car"] is not None and sa["car"] != sb["car"]:
         out.append("car: the car parameters differ")
     return out

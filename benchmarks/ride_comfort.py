@@ -107,7 +107,8 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
     plants = [getattr(f, "runs_on_actuator", None) or actuator for f in factories]
     runs, traces = [], {}
     for sc in suite:
-        ctrls, groups = controllers_for(sc, factories, names, plants, params)
+        p = sc.car if sc.car is not None else params  # a scenario may drive its own car
+        ctrls, groups = controllers_for(sc, factories, names, plants, p)
         parts = [(ix, run([ctrls[i] for i in ix], env_kw, list(sc.seeds), sc.duration_s))
                  for env_kw, ix in groups]  # fmt: skip
         tr = merge(parts, len(sc.seeds))
@@ -125,7 +126,7 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
                              "diverged": bool(tr.diverged[k]),
                              "ended_early_at_s": float(tr.time_s[ended - 1]) if failed else None,
                              "end_reason": tr.end_reason[k],
-                             "metrics": metrics(tr, k, params, skip_s=sc.lead_in_s)})  # fmt: skip
+                             "metrics": metrics(tr, k, p, skip_s=sc.lead_in_s)})  # fmt: skip
         if progress:
             progress.update(1, f"{actuator}: {sc.name}")
     return runs, traces
@@ -578,7 +579,9 @@ def main(argv: list[str] | None = None) -> Path:
                              _linear_body(a, car), h2_fronts(suite, a, car))  # fmt: skip
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s, "lead_in_s": s.lead_in_s,
-                  "figures": list(s.figures)} for s in suite]  # fmt: skip
+                  "figures": list(s.figures), "car_file": s.car_file,
+                  "car_params": car_to_dict(s.car) if s.car is not None else None}
+                 for s in suite]  # fmt: skip
     config = {"schema": metric_table.schema(), "suite": args.suite, "actuators": actuators,
               "car": str(args.car) if args.car is not None else "default corner",
               "car_params": car_to_dict(car), "controllers": names, "written": stamp,

@@ -362,7 +362,8 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         ax.set_xlabel("frequency, Hz")
         ax.set_ylabel("body accel. PSD, (m/s^2)^2/Hz")
         ax.set_title(f"{sc.description}, mean over {len(sc.seeds)} seeds")
-        ax.legend(fontsize=8)
+        if ax.get_lines():  # a run shorter than the PSD's window draws none
+            ax.legend(fontsize=8)
         figs["psd"] = _png(fig)
     for sc in (s for s in suite if "trace" in s.figures):
         tr = traces[sc.name]

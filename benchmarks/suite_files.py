@@ -12,7 +12,9 @@ A suite file (``benchmarks/suites/quick.toml`` is the model) holds an optional
   bands and PSD, a bump or pothole its trace, a sweep the transmissibility);
 - ``env``: the env's keywords (:class:`envs.config.EnvConfig`: ``road``, ``road_kwargs``,
   ``road_classes``, ``speed_range_m_s``, ...), checked by the env's own validation when
-  the file is read, so a bad suite is refused before anything runs.
+  the file is read, so a bad suite is refused before anything runs;
+- ``car`` (optional): a car file (:mod:`suspension.vehicle.car_file`), relative to the
+  suite file, that this scenario drives instead of the run's car (a laden car, a soft tyre).
 
 :func:`load_suite` reads one (a built-in name or a path); :func:`builtin_suites` gives the
 built-in ones by name; :func:`with_overrides` applies ``--seeds``, ``--speeds`` and
@@ -30,7 +32,7 @@ from pathlib import Path
 SUITES_DIR = Path(__file__).parent / "suites"
 #: The figures a scenario can ask for.
 FIGURES = ("tradeoff", "bands", "psd", "trace", "transmissibility")
-_FIELDS = {"name", "description", "seeds", "duration_s", "lead_in_s", "figures", "env"}
+_FIELDS = {"name", "description", "seeds", "duration_s", "lead_in_s", "figures", "env", "car"}
 
 
 class SuiteError(ValueError):
@@ -53,6 +55,10 @@ class Scenario:
     description: str = ""
     lead_in_s: float | None = None
     figures: tuple[str, ...] | None = None
+    #: the car this scenario drives (None: the run's car, ``--car``)
+    car: object = None
+    #: the car file it came from, as the suite file names it
+    car_file: str | None = None
 
     def __post_init__(self) -> None:
         if self.lead_in_s is None:
@@ -131,8 +137,19 @@ def _scenario(path: Path, i: int, t) -> Scenario:
             raise SuiteError(f"{where}: figures must be a list of {list(FIGURES)}, got "
                              f"{figures!r}")  # fmt: skip
         figures = tuple(figures)
+    car, car_file = None, t.get("car")
+    if car_file is not None:
+        from suspension.vehicle.car_file import load_car
+
+        if not isinstance(car_file, str):
+            raise SuiteError(f"{where}: car must be the path of a car file, got {car_file!r}")
+        try:
+            car = load_car(path.parent / car_file)
+        except ValueError as e:
+            raise SuiteError(f"{where}: car: {e}") from None
     sc = Scenario(name, env, tuple(seeds), t["duration_s"], _kind(env),
-                  str(t.get("description", "")), t.get("lead_in_s"), figures)  # fmt: skip
+                  str(t.get("description", "")), t.get("lead_in_s"), figures, car,
+                  car_file)  # fmt: skip
     check(sc, where)
     return sc
 
@@ -148,7 +165,8 @@ def check(sc: Scenario, where: str) -> None:
         raise SuiteError(f"{where}: lead_in_s ({sc.lead_in_s}) must be below duration_s "
                          f"({sc.duration_s})")  # fmt: skip
     try:
-        EnvConfig.from_kwargs(**(sc.env | {"episode_s": float(sc.duration_s)}))
+        car = {"car": sc.car} if sc.car is not None else {}
+        EnvConfig.from_kwargs(**(sc.env | car | {"episode_s": float(sc.duration_s)}))
     except (ValueError, TypeError) as e:
         raise SuiteError(f"{where}: env: {e}") from None
 

@@ -88,3 +88,36 @@ def test_a_bad_suite_file_is_refused_naming_the_file_and_field(tmp_path, edit, w
     with pytest.raises(SuiteError, match=words) as e:
         load_suite(path)
     assert "bad.toml" in str(e.value)
+
+
+def test_a_scenario_drives_its_own_car_from_the_suite_file(tmp_path):
+    (tmp_path / "laden.toml").write_text("[car]\nsprung_mass_kg = 480.0\n")
+    (tmp_path / "s.toml").write_text("""
+[[scenario]]
+name = "empty"
+seeds = [3]
+duration_s = 3.0
+env = { road_classes = ["C"], speed_range_m_s = [20.0, 20.0] }
+
+[[scenario]]
+name = "laden"
+seeds = [3]
+duration_s = 3.0
+car = "laden.toml"
+env = { road_classes = ["C"], speed_range_m_s = [20.0, 20.0] }
+""")
+    suite = load_suite(tmp_path / "s.toml")
+    assert suite[1].car.car.sprung_mass_kg == 480.0 and suite[0].car is None
+    out = tmp_path / "run"
+    ride_comfort.main(["--suite", str(tmp_path / "s.toml"), "--controllers", "passive",
+                       "--actuator", "ideal_force", "--out", str(out)])  # fmt: skip
+    data = json.loads((out / "results.json").read_text())
+    sc = {s["name"]: s for s in data["config"]["scenarios"]}
+    assert sc["laden"]["car_params"]["car"]["sprung_mass_kg"] == 480.0
+    assert sc["empty"]["car_params"] is None
+    m = {r["scenario"]: r["metrics"] for r in data["runs"]}
+    assert m["laden"]["accel_rms_m_s2"] != m["empty"]["accel_rms_m_s2"]  # the same road
+    (tmp_path / "bad.toml").write_text((tmp_path / "s.toml").read_text().replace(
+        "laden.toml", "missing.toml"))  # fmt: skip
+    with pytest.raises(SuiteError, match=r"missing\.toml"):
+        load_suite(tmp_path / "bad.toml")

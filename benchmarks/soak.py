@@ -64,16 +64,23 @@ MAX_CARS = 65536
 ROUGHEST = {"road_classes": ("G", "H"), "speed_range_m_s": (40.0, 40.0)}
 
 
+def excursions(info: dict, bump_m: np.ndarray,
+               rebound_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Each car's travel past its nearer stop (m, negative inside), |body speed| and |wheel
+    speed| (m/s), from the step's signals."""
+    travel = info["travel_m"]
+    v_body = info["body_velocity_m_s"]
+    v_wheel = v_body - info["travel_rate_m_s"]
+    return np.maximum(-bump_m - travel, travel - rebound_m), np.abs(v_body), np.abs(v_wheel)
+
+
 def runaways(info: dict, reward: np.ndarray, bump_m: np.ndarray,
              rebound_m: np.ndarray) -> np.ndarray:  # fmt: skip
     """Which cars are past a physical limit (module docstring), flagged or not."""
-    travel = info["travel_m"]
-    past = np.maximum(-bump_m - travel, travel - rebound_m)
-    v_body = info["body_velocity_m_s"]
-    v_wheel = v_body - info["travel_rate_m_s"]
+    past, v_body, v_wheel = excursions(info, bump_m, rebound_m)
     with np.errstate(invalid="ignore"):
-        return ((past > PAST_STOP_LIMIT_M) | (np.abs(v_body) > BODY_SPEED_LIMIT_M_S)
-                | (np.abs(v_wheel) > WHEEL_SPEED_LIMIT_M_S)
+        return ((past > PAST_STOP_LIMIT_M) | (v_body > BODY_SPEED_LIMIT_M_S)
+                | (v_wheel > WHEEL_SPEED_LIMIT_M_S)
                 | (np.abs(reward) > REWARD_RUNAWAY))  # fmt: skip
 
 
@@ -127,13 +134,10 @@ def soak(n_steps: int, n_cars: int, actuator: str, seed: int = 0, policy: str = 
 
 
 def _update_max(m: dict, info: dict, env, ok: np.ndarray) -> None:
-    travel = info["travel_m"][ok]
-    past = np.maximum(-env.core.bump_m[ok] - travel, travel - env.core.rebound_m[ok])
-    v_body = info["body_velocity_m_s"][ok]
-    v_wheel = v_body - info["travel_rate_m_s"][ok]
-    m["past_stop_m"] = max(m["past_stop_m"], float(np.max(past)))
-    m["body_speed_m_s"] = max(m["body_speed_m_s"], float(np.max(np.abs(v_body))))
-    m["wheel_speed_m_s"] = max(m["wheel_speed_m_s"], float(np.max(np.abs(v_wheel))))
+    past, v_body, v_wheel = excursions(info, env.core.bump_m, env.core.rebound_m)
+    m["past_stop_m"] = max(m["past_stop_m"], float(np.max(past[ok])))
+    m["body_speed_m_s"] = max(m["body_speed_m_s"], float(np.max(v_body[ok])))
+    m["wheel_speed_m_s"] = max(m["wheel_speed_m_s"], float(np.max(v_wheel[ok])))
 
 
 def divergence_causes(actuator: str, n_cars: int = 64, n_steps: int = 64 * 1500,

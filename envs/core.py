@@ -311,9 +311,8 @@ def checked_num_envs(num_envs, config: EnvConfig, default_step_s: float) -> int:
     """``num_envs`` as an int >= 1 whose episode tables fit :data:`MAX_EPISODE_TABLES_BYTES`
     (road at every physics sample, noise and preview at every control step), else a
     ValueError naming ``num_envs`` and ``episode_s`` (not a MemoryError from numpy)."""
-    if isinstance(num_envs, (bool, np.bool_)) or not isinstance(num_envs, (int, np.integer)):
-        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-    if num_envs < 1:
+    integer = isinstance(num_envs, (int, np.integer)) and not isinstance(num_envs, bool)
+    if not integer or num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
     step = config.physics_step_s or default_step_s
     per_step = 2 * math.ceil(config.control_period_s / step - 1e-9) + 8 + config.preview_points

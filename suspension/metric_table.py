@@ -98,11 +98,6 @@ METRICS: list[Metric] = [
            "RMS dynamic tyre load over the static load; lower is better",
            lambda s: handling_index(s.tyre_rms(), s.static_tyre_load_N), summary=True,
            detail=False, since=2),
-    Metric("travel_use", "travel use", "-",
-           "RMS travel over the travel to the nearer stop (70 mm bump, 80 mm rebound on the "
-           "default car)",
-           lambda s: travel_use(s.travel_rms(), s.bump_travel_m, s.rebound_travel_m),
-           summary=True, detail=False, since=2),
     Metric("accel_band_rms_m_s2", "accel", "m/s^2",
            "body-acceleration RMS in 0-2 Hz (the valve follows the current), 2-6 Hz (the spool "
            "regulates), 6-20 Hz (wheel hop; no controller acts)",
@@ -115,19 +110,24 @@ METRICS: list[Metric] = [
            "standard's to 10 Hz, -7 % at 16 Hz, -13 % at 20 Hz). About three quarters of it "
            "comes from 6-20 Hz, where no controller of this slow-active system acts: a comfort "
            "controller that halves 0-2 Hz moves it by a few per cent",
-           Segment.wk_rms, summary=True, fmt=".4g"),
+           Segment.wk_rms, summary=True),
     Metric("vdv_m_s1_75", "VDV", "m/s^1.75",
            "vibration dose value of the Wk-weighted acceleration (ISO 2631-1 6.3.2)",
            lambda s: float((np.sum(s.accel_wk_sq**2) * s.dt_s) ** 0.25), since=3, fmt=".4g"),
+    Metric("travel_rms_m", "RMS travel", "mm",
+           "suspension travel from the static position (positive in rebound), RMS",
+           Segment.travel_rms, summary=True, scale=1e3, fmt=".1f"),
+    Metric("travel_use", "travel use", "-",
+           "RMS travel over the travel to the nearer stop (70 mm bump, 80 mm rebound on the "
+           "default car)",
+           lambda s: travel_use(s.travel_rms(), s.bump_travel_m, s.rebound_travel_m),
+           summary=True, detail=False, since=2),
+    Metric("travel_max_m", "max travel", "mm", "the largest |travel| from the static position",
+           lambda s: float(np.max(np.abs(s.travel_m))), scale=1e3, fmt=".1f"),
     Metric("comfort_label", "comfort (ISO 2631)", "",
            "ISO 2631-1 Annex C reaction to the Wk RMS",
            lambda s: comfort_label(s.wk_rms()), kind="label", summary=True, detail=False,
            since=3),
-    Metric("travel_rms_m", "RMS travel", "mm",
-           "suspension travel from the static position (positive in rebound), RMS",
-           Segment.travel_rms, summary=True, scale=1e3, fmt=".1f"),
-    Metric("travel_max_m", "max travel", "mm", "the largest |travel| from the static position",
-           lambda s: float(np.max(np.abs(s.travel_m))), scale=1e3, fmt=".1f"),
     Metric("tyre_load_rms_ratio", "dynamic tyre load", "-",
            "RMS dynamic tyre load over the static load (the handling index, here with its "
            "change against passive)",

@@ -32,7 +32,7 @@ from controllers.design_validation import (
 )
 from suspension.actuators import make_actuator
 from suspension.outputs import check_output_args, write_text_atomic
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 FREQUENCIES_HZ = IDENTIFICATION["frequencies_Hz"]
 MODELS = ("derived", "identified")

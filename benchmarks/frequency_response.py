@@ -32,8 +32,8 @@ from suspension.vehicle.frequency_response import (
     nonlinear_transmissibility,
     pressure_regulation,
 )
+from suspension.vehicle.layout import Y
 from suspension.vehicle.linearize import linearize
-from suspension.vehicle.plant import Y
 from suspension.vehicle.plant_model import Plant
 
 SINE_FREQUENCIES_HZ = (

@@ -57,7 +57,7 @@ from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
 from suspension.vehicle.car_file import actuator_parameters, car_to_dict, load_car
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 #: The results file's schema (``suspension.metric_table.schema``: the newest metric's
 #: version) and the schemas :mod:`benchmarks.compare` still reads.
@@ -94,12 +94,12 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
 
     ``names`` are controller names for :func:`controllers.registry.resolve`
     (built-in, entry point or ``module:Class``); ``car`` is a
-    :class:`~suspension.vehicle.plant.PlantParams` (the default corner if None).
+    :class:`~suspension.vehicle.corner.PlantParams` (the default corner if None).
     A run whose episode ended early is ``failed``, with when and why; it is
-    scored on its own samples only (:func:`controllers.evaluation.metrics`).
+    scored on its own samples only (:func:`envs.evaluation.metrics`).
     """
-    from controllers.evaluation import merge, metrics, run
     from controllers.registry import resolve
+    from envs.evaluation import merge, metrics, run
 
     params = car if car is not None else PlantParams()
     factories = [resolve(n)[1] for n in names]
@@ -638,8 +638,8 @@ def _linear_body(actuator: str, car: PlantParams):
     """z_body / z_road of the plant linearised at rest (valve actuators), or None."""
     if make_actuator(actuator).capabilities.commands != "pressure":
         return None  # the linearised plant is the valve's
+    from suspension.vehicle.layout import Y
     from suspension.vehicle.linearize import linearize
-    from suspension.vehicle.plant import Y
     from suspension.vehicle.plant_model import Plant
 
     lin = linearize(Plant(car))

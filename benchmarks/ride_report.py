@@ -3,7 +3,7 @@
 :mod:`benchmarks.ride_comfort` runs the controllers and hands its runs here. A run
 is a dict with ``controller``, ``scenario``, ``seed``, ``actuator``, ``failed``,
 ``ended_early_at_s``, ``end_reason`` and ``metrics`` (None for a run that ended
-before enough of it could be scored; :func:`controllers.evaluation.metrics`).
+before enough of it could be scored; :func:`envs.evaluation.metrics`).
 """
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ import numpy as np
 from controllers.agents import AGENTS_DIR
 from controllers.rl.agent_files import read_card
 
-#: The card's per-scenario figures: metric keys of ``controllers.evaluation.metrics``.
+#: The card's per-scenario figures: metric keys of ``envs.evaluation.metrics``.
 CARD_METRICS = ("ride_index", "handling_index", "travel_rms_m", "accel_wk_rms_m_s2",
                 "command_rms", "command_6_20Hz_rms")  # fmt: skip
 

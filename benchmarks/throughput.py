@@ -43,7 +43,7 @@ import numpy as np
 from benchmarks._cli import parse_args, parser, write_json
 from suspension.road import FadeIn, RandomRoad, Road
 from suspension.simulator import BatchSimulator
-from suspension.vehicle.plant import Y
+from suspension.vehicle.layout import Y
 from suspension.vehicle.plant_model import Plant
 
 DURATION_S = 10.0

@@ -32,7 +32,7 @@ from envs.observation import (
     checked_observations,
 )
 from suspension.actuators import Actuator, Realiser, make_actuator
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 
 @dataclass

@@ -11,7 +11,7 @@ from both so that the model and its validation import neither each other nor thi
 from __future__ import annotations
 
 from suspension.actuators import Actuator
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 from .design_model import IDENTIFIED_DEFAULT_CAR, DesignModel, design_model, force_design_model
 from .design_validation import identify

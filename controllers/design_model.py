@@ -53,7 +53,8 @@ import control
 import numpy as np
 
 from suspension.reduced.valve import ReducedValveParams
-from suspension.vehicle.plant import PlantParams, pack_plant_params
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.layout import pack_plant_params
 
 STATES = ("dI", "e", "dV_gas", "travel", "v_body", "tyre_defl", "v_wheel")
 FORCE_STATES = ("dF", "travel", "v_body", "tyre_defl", "v_wheel")

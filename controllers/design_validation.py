@@ -29,8 +29,9 @@ from scipy.optimize import least_squares
 
 from suspension.actuators import make_actuator
 from suspension.simulator import BatchSimulator
+from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.frequency_response import tone_amplitude
-from suspension.vehicle.plant import PlantParams, Y
+from suspension.vehicle.layout import Y
 
 from .design_model import DesignModel, design_model
 
@@ -262,7 +263,7 @@ def fit(gains: dict, car: PlantParams | None = None) -> dict[str, float]:
 def derived_constants(car: PlantParams | None = None) -> dict[str, float]:
     """The :data:`IDENTIFIED` constants as the derived design model has them."""
     from suspension.reduced.valve import ReducedValveParams
-    from suspension.vehicle.plant import pack_plant_params
+    from suspension.vehicle.layout import pack_plant_params
 
     from .design_model import E_TYP_PA, strut_small_signal
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .evaluation import score
+from envs.evaluation import score
 
 TUNING_ENV = {"actuator": "full_valve", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
 #: A candidate must also drive these rough roads without a run ending early (class D at

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from suspension.vehicle.plant import Y
+from suspension.vehicle.layout import Y
 
 from .action import checked_actions
 from .config import EnvConfig

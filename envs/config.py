@@ -16,7 +16,7 @@ from suspension import _validate as v
 from suspension.actuators import ACTUATORS, Actuator, make_actuator
 from suspension.road import ISO8608_CLASSES, ROADS, Road, make_road
 from suspension.vehicle.car_file import load_car
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 from .action import ACTION_MODES, ActionMap
 

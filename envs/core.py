@@ -70,7 +70,8 @@ from suspension.metrics import WK_PARAMS, _wk_analog
 from suspension.road import FadeIn, RandomRoad, Road, iso8608_gd0, make_road
 from suspension.score import REFERENCE_BAND_RMS_M_S2, RIDE_BANDS
 from suspension.simulator import BatchSimulator
-from suspension.vehicle.plant import PlantParams, Y
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.layout import Y
 
 from .action import ActionMap
 from .config import EnvConfig

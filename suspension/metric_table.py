@@ -8,7 +8,7 @@ schema version: the results schema (:func:`schema`) follows, files written befor
 lack the metric legitimately, and ``compare`` says so instead of refusing them.
 
 A metric is computed on a :class:`Segment`: the scored samples of one run (after its
-lead-in, up to its end; :func:`controllers.evaluation.metrics` cuts them).
+lead-in, up to its end; :func:`envs.evaluation.metrics` cuts them).
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from suspension import _validate as v
 #: valve at its static current with the height hold, ``controllers.Passive``) on
 #: ISO 8608 class C at 20 m/s, the default car, the benchmark's seeds 1-8, 10 s
 #: each with the first second left out, mean over the seeds (seed-to-seed spread
-#: 0.0135 and 0.0212). Measured with ``controllers.evaluation.run`` at commit
+#: 0.0135 and 0.0212). Measured with ``envs.evaluation.run`` at commit
 #: bdbf4ba (2026-12-16); ``tests/test_score.py`` re-measures it.
 REFERENCE_BAND_RMS_M_S2 = {"0-2Hz": 0.2901, "2-6Hz": 0.5187}
 #: The bands of the ride index, Hz.

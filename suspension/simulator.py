@@ -19,8 +19,9 @@ from numba import njit
 from suspension.actuators import Actuator, make_actuator
 from suspension.numerics.kernel_status import describe_status, empty_status
 from suspension.numerics.thread_policy import AdaptiveThreads
+from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.fixed_step import substeps
-from suspension.vehicle.plant import N_OUTPUTS, PlantParams
+from suspension.vehicle.layout import N_OUTPUTS
 
 #: Fewer cars than this run on the calling thread (the same per-car code, no thread start-up).
 SERIAL_BELOW = 2
@@ -187,7 +188,7 @@ class BatchSimulator:
         raise ValueError(f"{'road_m' if bad == 2 else 'road_rate_m_s'} must be finite")
 
     def outputs(self, command: np.ndarray, road_m: np.ndarray, road_rate_m_s: np.ndarray):
-        """Outputs (B, N_OUTPUTS) now, slots :class:`~suspension.vehicle.plant.Y`."""
+        """Outputs (B, N_OUTPUTS) now, slots :class:`~suspension.vehicle.layout.Y`."""
         cmd = _as_array(command, (self.n_cars,))
         z = _as_array(road_m, (self.n_cars,))
         dz = _as_array(road_rate_m_s, (self.n_cars,))

@@ -44,7 +44,8 @@ from suspension.rig.test_rig import (
     rig_state_scale,
     steady_state,
 )
-from suspension.vehicle.plant import PlantParams, Y
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.layout import Y
 
 #: The control pressure of the step, Pa (Figs. 5, 11).
 STEP_PRESSURE_PA = 5e6

@@ -10,7 +10,8 @@ from suspension.actuators.force_lag import FX, ForceLag
 from suspension.fluid import P_ATM_PA
 from suspension.road import FadeIn, Sinusoid
 from suspension.simulator import BatchSimulator
-from suspension.vehicle.plant import PlantParams, Y
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.layout import Y
 
 
 def closed_form_skyhook_transmissibility(car: PlantParams, c_sky: float, f_Hz: np.ndarray):
@@ -175,7 +176,8 @@ def test_a_randomised_cars_rest_from_the_anchor_is_the_rig_guessed_equilibrium()
     import dataclasses
 
     from suspension.actuators.full_valve import full_valve_rest
-    from suspension.vehicle.plant import N_INPUTS, PlantParams, U
+    from suspension.vehicle.corner import PlantParams
+    from suspension.vehicle.plant import N_INPUTS, U
     from suspension.vehicle.plant_model import Plant
 
     p0 = PlantParams()

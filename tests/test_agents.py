@@ -95,7 +95,7 @@ def test_every_agent_is_on_or_above_the_design_models_h2_front(name, measured):
     preview for an agent that reads the road ahead): measured 1.16-2.7x of it."""
     from benchmarks.ride_comfort import h2_fronts
     from controllers.h2 import front_at
-    from suspension.vehicle.plant import PlantParams
+    from suspension.vehicle.corner import PlantParams
 
     quick = [sc for sc in suites()["quick"] if sc.name in SCENARIOS]
     fronts = h2_fronts(quick, "full_valve", PlantParams())

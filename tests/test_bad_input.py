@@ -230,7 +230,7 @@ def _controller_cases() -> list:
     from controllers.h2 import ScoreWeights, ShapedDesign
     from controllers.registry import resolve
     from suspension.actuators import make_actuator
-    from suspension.vehicle.plant import PlantParams
+    from suspension.vehicle.corner import PlantParams
 
     return [
         ("Skyhook c_sky -1", lambda: Skyhook(c_sky_N_s_m=-1.0), ["c_sky_N_s_m"]),

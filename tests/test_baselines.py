@@ -53,7 +53,7 @@ def test_the_regulating_valve_rides_better_than_the_sealed_strut_below_6_Hz(rand
 
 
 def test_the_sealed_strut_holds_its_height_and_refuses_a_valve_env():
-    from controllers.evaluation import run
+    from envs.evaluation import run
 
     tr = run([Sealed(EnvConfig(actuator="ideal_force"))],
              {"actuator": "ideal_force", "road_classes": ("C",)}, [1, 2], 10.0)  # fmt: skip

@@ -77,7 +77,7 @@ def test_a_sealed_file_refuses_every_damage(tmp_path):
 def test_the_plan_and_the_identification_are_rebuilt_the_same(tmp_path, monkeypatch, capsys):
     import suspension.reduced.valve as rvm
     import suspension.vehicle.integrator as integ
-    from suspension.vehicle.plant import PlantParams
+    from suspension.vehicle.corner import PlantParams
 
     monkeypatch.setattr(integ, "cache_dir", lambda kind, module=None: tmp_path / kind)
     monkeypatch.setattr(rvm, "cache_dir", lambda kind, module=None: tmp_path / kind)

@@ -15,7 +15,7 @@ import pytest
 
 from benchmarks.ride_comfort import h2_fronts, run_suite, suites
 from controllers.h2 import front_at
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 pytestmark = pytest.mark.slow  # every test here runs the benchmark's roads
 

@@ -7,13 +7,13 @@ import pytest
 import envs  # noqa: F401
 from controllers import LQR, Groundhook, Hybrid, Passive, Skyhook
 from controllers.base import Sensors
-from controllers.evaluation import score
 from envs.config import EnvConfig
+from envs.evaluation import score
 from envs.observation import N_SENSOR_OBS
 from suspension.actuators import ACTUATORS
 from suspension.actuators.valve_force_map import ValveForceMap
 from suspension.reduced.valve import ReducedValveParams
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 REDUCED_C = {"actuator": "reduced_valve", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
 

@@ -285,7 +285,7 @@ def test_a_car_file_reaches_the_env_and_the_fleet_is_drawn_around_it(tmp_path):
     import dataclasses
 
     from suspension.vehicle.car_file import load_car, save_car
-    from suspension.vehicle.plant import PlantParams
+    from suspension.vehicle.corner import PlantParams
 
     default = PlantParams()
     heavy = dataclasses.replace(default, car=dataclasses.replace(default.car, sprung_mass_kg=480.0))
@@ -317,7 +317,7 @@ def test_a_car_file_reaches_the_env_and_the_fleet_is_drawn_around_it(tmp_path):
 @pytest.mark.parametrize("actuator", ACTUATORS)
 def test_the_action_spans_each_actuators_command_range(actuator):
     from suspension.actuators import make_actuator
-    from suspension.vehicle.plant import PlantParams
+    from suspension.vehicle.corner import PlantParams
 
     model = make_actuator(actuator)
     cmd = model.command(PlantParams())

@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from controllers.evaluation import run
+from envs.evaluation import run
+from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.frequency_response import tone_amplitude
-from suspension.vehicle.plant import PlantParams
 
 CAR = PlantParams().car
 F_T_HZ = math.sqrt(CAR.tyre_stiffness_N_m / CAR.unsprung_mass_kg) / (2 * math.pi)
@@ -30,8 +30,8 @@ NAMES = ["passive", "skyhook", "groundhook", "hybrid", "lqr", "lqg", "hinf", "pr
 @pytest.fixture(scope="module")
 def gains():
     from benchmarks.ride_comfort import Scenario, controllers_for
-    from controllers.evaluation import merge
     from controllers.registry import resolve
+    from envs.evaluation import merge
 
     sc = Scenario("invariant", {k: v for k, v in ENV.items() if k != "actuator"}, (0,), 4.0)
     ctrls, groups = controllers_for(sc, [resolve(n)[1] for n in NAMES], NAMES,
@@ -53,8 +53,8 @@ def test_the_invariant_point_is_the_closed_form(gains):
 
     Both sit below the ideal ``k_t / m_s`` (550 s^-2: 512 and 521), by what the
     tyre's damper carries at w_t (``j w c_t (z_r - z_w)``), which the ideal omits."""
+    from suspension.vehicle.layout import Y
     from suspension.vehicle.linearize import linearize
-    from suspension.vehicle.plant import Y
     from suspension.vehicle.plant_model import Plant
 
     lin = linearize(Plant(PlantParams()))

@@ -9,19 +9,11 @@ import pytest
 from suspension.road import Bump, Pothole
 from suspension.valve.model import N_VALVE_FLOWS, QF, VX, bulk_modulus, chamber_volumes, valve_flows
 from suspension.valve.supply import relief_flow
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.corner_physics import cylinder_bulk_modulus, damper_flow
+from suspension.vehicle.layout import PP, Y
 from suspension.vehicle.linearize import linearize
-from suspension.vehicle.plant import (
-    N_INPUTS,
-    N_PLANT_STATES,
-    PP,
-    PlantParams,
-    U,
-    X,
-    Y,
-    cylinder_bulk_modulus,
-    damper_flow,
-    tyre_force,
-)
+from suspension.vehicle.plant import N_INPUTS, N_PLANT_STATES, U, X, tyre_force
 from suspension.vehicle.plant_model import Plant
 from suspension.vehicle.quarter_car import QuarterCarParams
 from suspension.vehicle.strut import StrutParams
@@ -105,7 +97,7 @@ def test_sphere_follows_the_polytropic_gas_law(plant):
     # stiffness against a finite difference of the gas law, N/m
     p0, h = 4.9e6, 1e-9
     v0 = s.gas_volume_at(p0)
-    from suspension.vehicle.plant import gas_pressure
+    from suspension.vehicle.corner_physics import gas_pressure
 
     dp_dv = (gas_pressure(v0 + h, plant.pp) - gas_pressure(v0 - h, plant.pp)) / (2 * h)
     assert -dp_dv * s.piston_area_m2**2 == pytest.approx(s.gas_stiffness_N_m(p0), rel=1e-6)

@@ -23,7 +23,8 @@ from suspension.road import Bump, Sinusoid
 from suspension.simulator import BatchSimulator
 from suspension.valve.model import VP, VX
 from suspension.vehicle.integrator import STATUS_NON_FINITE
-from suspension.vehicle.plant import PP, X, Y
+from suspension.vehicle.layout import PP, Y
+from suspension.vehicle.plant import X
 from suspension.vehicle.plant_model import Plant
 
 
@@ -40,7 +41,7 @@ def rv(plant):
 def test_set_pressure_matches_full_steady_states_between_table_points(plant, rv):
     eq = plant.equilibrium()
     for i in (0.1, 0.2875, 0.4125, 0.6):  # halfway between table currents
-        x = valve_steady_state(plant.vp, plant.pp, i, None, eq.state[:13])
+        x = valve_steady_state(plant.vp, plant.params.supply, i, None, eq.state[:13])
         assert rv.set_pressure_Pa(i) == pytest.approx(x[VX.P3], rel=0.01)
 
 
@@ -52,16 +53,16 @@ def test_dead_zone_survives(rv):
 
 def test_static_flow_and_spool_position_follow_the_full_valves_steady_states(plant, rv):
     """Nothing of the spool stage is fitted: its steady flow is the full valve's within 2 %."""
-    from suspension.reduced.steady_state import _rates
+    from suspension.valve.steady_state import valve_rates
 
     eq = plant.equilibrium()
     p_set = rv.set_pressure_Pa(eq.current_A)
-    x_block = valve_steady_state(plant.vp, plant.pp, eq.current_A, None, eq.state[:13])
+    x_block = valve_steady_state(plant.vp, plant.params.supply, eq.current_A, None, eq.state[:13])
     for errors in ([0.1e6, 0.3e6, 1.0e6], [-0.1e6, -0.3e6, -1.0e6]):
         x = x_block
         for e in errors:  # each steady state from the last, away from the blocked port
-            x = valve_steady_state(plant.vp, plant.pp, eq.current_A, p_set - e, x)
-            q_full = _rates(x, eq.current_A, p_set - e, plant.vp, plant.pp)[1]
+            x = valve_steady_state(plant.vp, plant.params.supply, eq.current_A, p_set - e, x)
+            q_full = valve_rates(x, eq.current_A, p_set - e, plant.vp, plant.params.supply)[1]
             q_red = rv.flow_m3_s(e, eq.current_A, plant.vp)
             assert q_red == pytest.approx(q_full, rel=0.02), e
             x_red = rv.static_spool_position_m(e, eq.current_A, plant.vp)
@@ -244,7 +245,7 @@ def test_reduced_model_follows_the_full_one_on_a_road_it_was_not_identified_on(p
 
 
 def test_strut_pressure_balances_the_flows(plant, rng):
-    from suspension.vehicle.plant import damper_flow, gas_pressure
+    from suspension.vehicle.corner_physics import damper_flow, gas_pressure
 
     for _ in range(200):
         q = rng.normal(0.0, 1e-4)
@@ -352,7 +353,7 @@ def test_a_corrupt_identification_cache_is_rebuilt_not_fatal(tmp_path, monkeypat
     import json
 
     import suspension.reduced.valve as rvm
-    from suspension.vehicle.plant import PlantParams
+    from suspension.vehicle.corner import PlantParams
 
     params = PlantParams()
     good = rvm.identify_reduced_valve(params)

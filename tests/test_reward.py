@@ -6,9 +6,9 @@ import pytest
 from scipy.stats import spearmanr
 
 from controllers import CONTROLLERS, Passive
-from controllers.evaluation import metrics, run
 from envs.config import EnvConfig
 from envs.core import STEP_COST_CAP, TERMINATION_STEP_COST
+from envs.evaluation import metrics, run
 from envs.sb3 import SB3VecEnv
 from envs.vector import ActiveSuspensionVectorEnv
 

@@ -113,7 +113,7 @@ def test_compare_flags_changes_and_refuses_other_schemas(report, tmp_path, capsy
 @pytest.mark.slow
 def test_several_actuators_give_a_fidelity_table_and_a_car_file_is_taken(tmp_path):
     from suspension.vehicle.car_file import save_car
-    from suspension.vehicle.plant import PlantParams
+    from suspension.vehicle.corner import PlantParams
 
     car = tmp_path / "car.json"
     save_car(PlantParams(), car)
@@ -186,10 +186,10 @@ class DropToZero:
 
 def test_a_run_that_ends_early_fails_and_borrows_no_samples(tmp_path):
     from benchmarks import ride_report
-    from controllers.evaluation import MIN_SCORED_S, metrics, run
     from controllers.registry import build
     from envs.config import EnvConfig
-    from suspension.vehicle.plant import PlantParams
+    from envs.evaluation import MIN_SCORED_S, metrics, run
+    from suspension.vehicle.corner import PlantParams
 
     sc = Scenario("iso_D_15", {"road_classes": ("D",), "speed_range_m_s": (15.0, 15.0)}, (1, 2),
                   6.0)  # fmt: skip

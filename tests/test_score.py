@@ -15,8 +15,8 @@ def test_the_reference_is_passive_on_class_c_at_20_m_s_and_scores_one():
     proves nothing about the physics: it fails if the model, the road or the metrics move.
     """
     from controllers import Passive
-    from controllers.evaluation import metrics, run
     from envs.config import EnvConfig
+    from envs.evaluation import metrics, run
 
     env = {"actuator": "full_valve", "road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)}
     cfg = EnvConfig.from_kwargs(**env, episode_s=10.0)

@@ -32,8 +32,8 @@ def test_a_small_sweep_agrees_with_the_linearised_plant():
     15 Hz wherever the coherence is at least 0.9, with at least 10 points below 2 Hz.
     """
     from benchmarks.frequency_response import SWEEP_KW, SWEEP_TAIL_S, sweep_response
+    from suspension.vehicle.layout import Y
     from suspension.vehicle.linearize import linearize
-    from suspension.vehicle.plant import Y
     from suspension.vehicle.plant_model import Plant
 
     assert SWEEP_KW["f_start_Hz"] < 0.5 and SWEEP_KW["f_end_Hz"] > 15.0 and SWEEP_TAIL_S >= 2.0

@@ -74,8 +74,8 @@ def reference_returns(run_dir: Path) -> dict[str, float]:
     seeds and env as the evaluation callback's): the lines an agent has to rise above;
     empty without a card."""
     from controllers import LQR, Passive
-    from controllers.evaluation import run
     from envs.config import EnvConfig
+    from envs.evaluation import run
 
     from .train import _env_kwargs
 

@@ -5,7 +5,7 @@ quarter car, tyre and road with a different way of pushing on them. It
 declares its state layout (named slots), its command (name, unit, range),
 its compiled kernel (how to advance ``B`` cars over a control period and
 where it wants the road sampled), its output map (slots of
-:class:`~suspension.vehicle.plant.Y`), its rest state, what it can do
+:class:`~suspension.vehicle.layout.Y`), its rest state, what it can do
 (:class:`Capabilities`: what its command sets, whether it supplies power, its design
 model's family) and how a controller's force demand becomes its command
 (:class:`Realiser`, from the demand and the strut's rate).
@@ -24,7 +24,7 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 RoadSampling = Literal["midpoint", "half_step"]
 
@@ -156,7 +156,7 @@ class Actuator(ABC):
     def outputs(self, y: np.ndarray, command: np.ndarray, road_m: np.ndarray,
                 road_rate_m_s: np.ndarray, packed: tuple[np.ndarray, ...],
                 out: np.ndarray, serial: bool = True) -> None:  # fmt: skip
-        """Fill ``out`` (B, N_OUTPUTS), slots :class:`~suspension.vehicle.plant.Y`, for every car.
+        """Fill ``out`` (B, N_OUTPUTS), slots :class:`~suspension.vehicle.layout.Y`, for every car.
 
         ``serial``: on the calling thread (else threaded, where the model has that).
         """

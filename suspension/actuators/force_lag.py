@@ -2,7 +2,7 @@
 
 The valve's ports are blocked: the strut is the conventional hydro-pneumatic
 corner, a gas spring behind a damping orifice (cylinder pressure from its
-flow balance, :func:`~suspension.vehicle.plant.strut_pressure_from_flow`), with its
+flow balance, :func:`~suspension.vehicle.corner_physics.strut_pressure_from_flow`), with its
 bump and rebound stops, on the same quarter car and tyre. In parallel with it
 a force actuator pushes the body up and the wheel down by ``F``, which
 follows the commanded force through a first-order lag,
@@ -35,18 +35,16 @@ from suspension import _validate as v
 from suspension.numerics.first_use import first_use
 from suspension.numerics.kernel_status import empty_status
 from suspension.numerics.rk4 import outputs_kernel, rk4_kernels
-from suspension.vehicle.plant import (
-    PP,
-    PlantParams,
-    Y,
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.corner_physics import (
     car_accelerations,
     car_range_status,
     car_rates,
-    pack_plant_params,
     strut_force,
     strut_pressure_from_flow,
     tyre_contact_force,
 )
+from suspension.vehicle.layout import PP, Y, pack_plant_params
 
 from .base import Actuator, Capabilities, Command, Realiser
 
@@ -66,7 +64,7 @@ FORCE_STATES = tuple(m.name for m in FX)
 
 
 class FP(IntEnum):
-    """Slots appended to the packed plant array (:class:`~suspension.vehicle.plant.PP`)."""
+    """Slots appended to the packed plant array (:class:`~suspension.vehicle.layout.PP`)."""
 
     RHO = len(PP)  #: oil density, kg/m^3
     TAU = len(PP) + 1  #: actuator time constant, s (0: no lag)
@@ -116,13 +114,13 @@ def force_lag_project(y: np.ndarray, y_old: np.ndarray, u: np.ndarray, p: np.nda
 
 @njit(cache=True)
 def force_lag_finish(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> tuple[int, int]:
-    """The end-of-call check: the car's range (:func:`~.vehicle.plant.car_range_status`)."""
+    """The end-of-call check: the car's range (:func:`~.corner_physics.car_range_status`)."""
     return car_range_status(y, FX.Z_BODY, FX.V_BODY, FX.Z_WHEEL, FX.V_WHEEL, FX.V_GAS, p)
 
 
 @njit(cache=True)
 def force_lag_outputs(y: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    """Outputs (slots :class:`~suspension.vehicle.plant.Y`) of the force-actuator plant.
+    """Outputs (slots :class:`~suspension.vehicle.layout.Y`) of the force-actuator plant.
 
     ``HYDRAULIC_POWER`` is the power the actuator puts into the suspension,
     ``F d(travel)/dt`` (W, negative while it absorbs); there is no valve flow

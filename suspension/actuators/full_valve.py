@@ -17,18 +17,11 @@ from numba import njit, prange
 from suspension.numerics.first_use import first_use
 from suspension.numerics.kernel_status import empty_status
 from suspension.valve.model import VX
+from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.fixed_step import DEFAULT_PHYSICS_STEP_S
 from suspension.vehicle.integrator import NV, full_valve_kernels, pack_full_params
-from suspension.vehicle.plant import (
-    N_INPUTS,
-    PlantParams,
-    U,
-    X,
-    Y,
-    pack_plant_params,
-    plant_outputs,
-    state_names,
-)
+from suspension.vehicle.layout import Y, pack_plant_params
+from suspension.vehicle.plant import N_INPUTS, U, X, plant_outputs, state_names
 from suspension.vehicle.plant_model import Plant
 
 from .base import Command, Realiser

@@ -34,14 +34,9 @@ from suspension.reduced.plant import (
 )
 from suspension.reduced.valve import ReducedValveParams
 from suspension.valve.model import VX
-from suspension.vehicle.plant import (
-    N_PLANT_STATES,
-    PlantParams,
-    X,
-    Y,
-    pack_plant_params,
-    state_names,
-)
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.layout import Y, pack_plant_params
+from suspension.vehicle.plant import N_PLANT_STATES, X, state_names
 
 from .base import Command, Realiser
 from .full_valve import valve_command, valve_state_scale

@@ -29,16 +29,15 @@ from numba import njit
 
 from suspension import _validate as v
 from suspension.numerics.first_use import first_use
-from suspension.vehicle.plant import (
-    PP,
-    PlantParams,
-    Y,
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.corner_physics import (
     car_accelerations,
     car_range_status,
     car_rates,
     strut_force,
     tyre_contact_force,
 )
+from suspension.vehicle.layout import PP, Y
 
 from .base import Capabilities, Command, Realiser
 from .force_lag import FX, BesideSealedStrut, sealed_strut

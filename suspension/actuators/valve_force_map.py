@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from suspension.reduced.valve import ReducedValveParams
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
 from .base import Actuator, Capabilities, Command, Realiser
 

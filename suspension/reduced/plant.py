@@ -82,17 +82,15 @@ from suspension.numerics.kernel_status import (
 )
 from suspension.numerics.kernel_template import PARALLEL_LOOP, ROLLOUT_LOOPS, instantiate
 from suspension.valve.model import N_VALVE_PARAMS, VP, VX, metering_area_slopes, metering_areas
-from suspension.vehicle.plant import (
-    PP,
-    X,
-    Y,
+from suspension.vehicle.corner_physics import (
     car_accelerations,
     car_range_status,
     car_rates,
     strut_force,
     strut_pressure_from_flow,
-    tyre_force,
 )
+from suspension.vehicle.layout import PP, Y
+from suspension.vehicle.plant import X, tyre_force
 
 #: ``h lambda`` of the spool's regulating mode above which its rate is filtered.
 STIFF_THRESHOLD = 0.25
@@ -172,7 +170,7 @@ def strut_pressure_and_slope(
 ) -> tuple[float, float]:
     """Strut pressure from the cylinder's flow balance (Pa) and ``dP/dQ_valve`` (Pa s/m^3).
 
-    :func:`~suspension.vehicle.plant.strut_pressure_from_flow` with the valve's flow.
+    :func:`~suspension.vehicle.corner_physics.strut_pressure_from_flow` with the valve's flow.
     """
     return strut_pressure_from_flow(q_valve_m3_s - pp[PP.A_PISTON] * rate_m_s, v_gas_m3,
                                     vp[VP.RHO], pp)  # fmt: skip
@@ -428,7 +426,7 @@ def reduced_outputs(
     y: np.ndarray, road_m: float, road_rate_m_s: float, rv: np.ndarray,
     vp: np.ndarray, pp: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
-    """Fill ``out`` (slots :class:`~suspension.vehicle.plant.Y`) for the reduced plant.
+    """Fill ``out`` (slots :class:`~suspension.vehicle.layout.Y`) for the reduced plant.
 
     Hydraulic power is what the valve draws from the supply at its
     pressure, ``P1 (Q_in + Q_pilot)``, as the full model's; the supply

@@ -57,10 +57,11 @@ from suspension import cache_dir
 from suspension._artefacts import DamagedArtefactError, discard, read_sealed, write_sealed
 from suspension.fluid import orifice_flow
 from suspension.reduced.plant import pack_reduced_valve, set_pressure, spool_speed, spool_stage
-from suspension.reduced.steady_state import pilot_pressure_with_draw, valve_steady_state
+from suspension.reduced.steady_state import pilot_pressure_with_draw
 from suspension.rig.test_rig import line_bulk_modulus
 from suspension.valve.model import VP, VX, flows
-from suspension.vehicle.plant import PlantParams
+from suspension.valve.steady_state import valve_steady_state
+from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.plant_model import Plant
 
 #: Currents of the set-pressure table (fraction of the rated current).
@@ -245,7 +246,7 @@ def _identify(params) -> ReducedValveParams:
 
     plant = Plant(params)
     eq = plant.equilibrium()
-    vp, pp = plant.vp, plant.pp
+    vp = plant.vp
     rated = params.valve.solenoid.rated_current_A
     currents = np.linspace(0.0, rated, N_TABLE)
     x = eq.state[:13].copy()
@@ -256,12 +257,12 @@ def _identify(params) -> ReducedValveParams:
     for k in order:
         nearest = min(done, key=lambda j: abs(j - k)) if done else None
         x0 = done[nearest] if nearest is not None else x
-        xs = valve_steady_state(vp, pp, currents[k], None, x0)
+        xs = valve_steady_state(vp, params.supply, currents[k], None, x0)
         done[k] = xs
         set_p[k] = xs[VX.P3]
     q_pilot = _pilot_flow(vp, eq)
     nearest_static = int(np.argmin(np.abs(currents - eq.current_A)))
-    r_slide, r_stuck = _pilot_droops(vp, pp, eq.current_A, done[nearest_static])
+    r_slide, r_stuck = _pilot_droops(vp, params.supply, eq.current_A, done[nearest_static])
     return ReducedValveParams(
         coil_time_constant_s=params.valve.solenoid.time_constant_s,
         table_currents_A=tuple(currents),
@@ -275,19 +276,19 @@ def _identify(params) -> ReducedValveParams:
     )
 
 
-def _pilot_droops(vp: np.ndarray, pp: np.ndarray, current_A: float, x_near: np.ndarray):
+def _pilot_droops(vp: np.ndarray, supply, current_A: float, x_near: np.ndarray):
     """``(R, R_stuck)``: ``-dP2/dQ_draw`` of the pilot stage, poppet sliding and stuck, Pa s/m^3.
 
     Central differences of :func:`~suspension.reduced.steady_state.pilot_pressure_with_draw`
     about the blocked-port steady state at ``current_A`` (the static current).
     """
 
-    x_block = valve_steady_state(vp, pp, current_A, None, x_near)
+    x_block = valve_steady_state(vp, supply, current_A, None, x_near)
     dq = 2e-8  # m^3/s: a spool speed of 0.25 mm/s, inside the presliding range
     out = []
     for poppet in ("sliding", "presliding"):
-        p_minus = pilot_pressure_with_draw(vp, pp, current_A, -dq, x_block, poppet=poppet)
-        p_plus = pilot_pressure_with_draw(vp, pp, current_A, dq, x_block, poppet=poppet)
+        p_minus = pilot_pressure_with_draw(vp, supply, current_A, -dq, x_block, poppet=poppet)
+        p_plus = pilot_pressure_with_draw(vp, supply, current_A, dq, x_block, poppet=poppet)
         out.append(float((p_minus - p_plus) / (2 * dq)))
     return out[0], out[1]
 

@@ -36,12 +36,11 @@ from suspension.valve.model import (
     N_VALVE_STATES,
     VP,
     VX,
-    bulk_modulus,
-    chamber_volumes,
     pack_valve_params,
     valve_rhs,
 )
 from suspension.valve.params import ValveParams, _is
+from suspension.valve.steady_state import residual_weights, valve_state_scale
 from suspension.valve.supply import SupplyParams, relief_flow
 
 
@@ -156,17 +155,8 @@ def rig_rhs(y: np.ndarray, i_cmd_A: float, vp: np.ndarray, rp: np.ndarray, dy: n
 
 
 def rig_state_scale() -> np.ndarray:
-    """Typical magnitude of each rig state (A, m, m/s, Pa)."""
-    s = np.empty(N_RIG_STATES)
-    s[VX.I_SOL] = 1e-2
-    s[VX.X_P] = 1e-6
-    s[VX.X_S] = 1e-6
-    s[VX.V_P] = 1e-4
-    s[VX.V_S] = 1e-4
-    s[VX.Z_P] = 1e-9
-    s[VX.Z_S] = 1e-9
-    s[VX.P1 : N_RIG_STATES] = 1e4
-    return s
+    """Typical magnitude of each rig state (A, m, m/s, Pa): the valve's, then P7's."""
+    return np.append(valve_state_scale(), 1e4)
 
 
 RIG_SIGNAL_UNITS = {
@@ -318,17 +308,8 @@ def steady_state(
 def _residual_weights(rig: ValveTestRig, y: np.ndarray) -> np.ndarray:
     """Weights that turn the rig's dy/dt into the convergence units of :func:`steady_state`."""
 
-    vp = rig._vp
-    w = np.empty(N_RIG_STATES)
     q_tol = 1e-10 * rig.params.supply.pump_flow_m3_s
-    w[VX.I_SOL] = 1e9
-    w[[VX.X_P, VX.X_S]] = 1e9  # dx/dt = v: 1 nm/s
-    w[[VX.Z_P, VX.Z_S]] = 1e9
-    w[VX.V_P] = rig.params.valve.poppet.mass_kg / 1e-6  # m a: 1 uN
-    w[VX.V_S] = rig.params.valve.spool.mass_kg / 1e-6
-    vol = np.empty(6)
-    chamber_volumes(y, vp, vol)
-    for k, slot in enumerate((VX.P1, VX.P2, VX.P3, VX.P4, VX.P5, VX.P6)):
-        w[slot] = vol[k] / bulk_modulus(y[slot], vp) / q_tol
-    w[P7] = rig.params.line_volume_m3 / line_bulk_modulus(y[P7], vp, rig._rp) / q_tol
+    w = np.empty(N_RIG_STATES)
+    w[:N_VALVE_STATES] = residual_weights(y[:N_VALVE_STATES], rig._vp, q_tol)
+    w[P7] = rig.params.line_volume_m3 / line_bulk_modulus(y[P7], rig._vp, rig._rp) / q_tol
     return w

@@ -26,7 +26,7 @@ import tomllib
 from pathlib import Path
 
 from suspension.valve.supply import SupplyParams
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.quarter_car import QuarterCarParams
 from suspension.vehicle.strut import StrutParams
 
@@ -35,7 +35,7 @@ SECTIONS: dict[str, type] = {"car": QuarterCarParams, "strut": StrutParams, "sup
 
 
 def car_from_dict(d: dict) -> PlantParams:
-    """A :class:`~suspension.vehicle.plant.PlantParams` from a dict of the file's tables."""
+    """A :class:`~suspension.vehicle.corner.PlantParams` from a dict of the file's tables."""
     if not isinstance(d, dict):
         raise ValueError(f"a car must be a table of {sorted(SECTIONS)}, got {type(d).__name__}")
     unknown = sorted(set(d) - set(SECTIONS) - {"actuator"})

@@ -10,8 +10,8 @@ import numpy as np
 
 from suspension.metrics import band_rms
 from suspension.road import RandomRoad, Sinusoid
+from suspension.vehicle.layout import Y
 from suspension.vehicle.linearize import LinearPlant
-from suspension.vehicle.plant import Y
 from suspension.vehicle.plant_model import Plant
 
 #: Outputs whose road transmissibility is reported.

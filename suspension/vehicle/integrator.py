@@ -42,7 +42,8 @@ from suspension.numerics.kernel_status import (  # noqa: F401 (re-exported: the 
 from suspension.numerics.ros2 import GAMMA, lu_factor, lu_solve, ros2_kernels  # noqa: F401 (re-exported)
 from suspension.numerics.sparse_lu import EliminationPlan, plan_elimination
 from suspension.valve.model import N_VALVE_PARAMS, VP, VX
-from suspension.vehicle.plant import X, car_range_status, plant_rhs
+from suspension.vehicle.corner_physics import car_range_status
+from suspension.vehicle.plant import X, plant_rhs
 from suspension.vehicle.plant_jacobian import jacobian_pattern, plant_jacobian
 from suspension.vehicle.plant_model import Plant
 

@@ -7,15 +7,8 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from suspension.vehicle.plant import (
-    N_INPUTS,
-    N_OUTPUTS,
-    N_PLANT_STATES,
-    OUTPUT_UNITS,
-    U,
-    Y,
-    state_names,
-)
+from suspension.vehicle.layout import N_OUTPUTS, OUTPUT_UNITS, Y
+from suspension.vehicle.plant import N_INPUTS, N_PLANT_STATES, U, state_names
 from suspension.vehicle.plant_model import Equilibrium, Plant
 
 #: Input names of the linear model, with units.

@@ -20,14 +20,9 @@ from suspension.fluid import (
 from suspension.valve.jacobian import stop_force_partials, valve_jacobian
 from suspension.valve.model import N_VALVE_STATES, VP, VX
 from suspension.valve.supply import RELIEF_SMOOTHING_PA, relief_flow
-from suspension.vehicle.plant import (
-    N_PLANT_STATES,
-    PP,
-    U,
-    X,
-    damper_flow,
-    gas_pressure,
-)
+from suspension.vehicle.corner_physics import damper_flow, gas_pressure
+from suspension.vehicle.layout import PP
+from suspension.vehicle.plant import N_PLANT_STATES, U, X
 
 
 @njit(cache=True)

@@ -14,18 +14,14 @@ from suspension.rig.test_rig import RigParams, ValveTestRig, steady_state
 from suspension.road import Flat, Road
 from suspension.valve.current_profile import CurrentProfile
 from suspension.valve.model import VX, bulk_modulus, chamber_volumes
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.corner_physics import cylinder_bulk_modulus
+from suspension.vehicle.layout import N_OUTPUTS, OUTPUT_UNITS, PP, Y, pack_plant_params
 from suspension.vehicle.plant import (
     N_INPUTS,
-    N_OUTPUTS,
     N_PLANT_STATES,
-    OUTPUT_UNITS,
-    PP,
-    PlantParams,
     U,
     X,
-    Y,
-    cylinder_bulk_modulus,
-    pack_plant_params,
     plant_outputs,
     plant_rhs,
     plant_state_scale,
@@ -86,7 +82,7 @@ class Plant:
         return J
 
     def outputs(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Measured outputs (slots :class:`~suspension.vehicle.plant.Y`)."""
+        """Measured outputs (slots :class:`~suspension.vehicle.layout.Y`)."""
         out = np.empty(N_OUTPUTS)
         plant_outputs(y, u, self.vp, self.pp, out)
         return out
@@ -131,6 +127,10 @@ class Plant:
         return self._equilibrium
 
     def _equilibrium_guess(self, p_static: float, y_rig: np.ndarray | None = None) -> np.ndarray:
+        # The guess picks the equilibrium: at rest the poppet's friction bristle may hold any
+        # deflection inside its stick band, so the static current is a continuum over it
+        # (from a blocked-port settle of the valve instead of the rig's steady state, Newton
+        # lands 0.4-5.7 mA away). The rig's steady state is the guess the car is defined by.
         if y_rig is None:
             sol = self.params.valve.solenoid
             rig = ValveTestRig(RigParams(valve=self.params.valve, supply=self.params.supply))

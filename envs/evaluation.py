@@ -1,24 +1,38 @@
 """Run several controllers on the same cars and roads in one batched env, and score them.
 
+The evaluation runner of the house: it drives the env (this layer) with any
+:class:`Policy` and cuts each car's own episode for :mod:`suspension.metric_table`.
+
 Car ``c * n_seeds + s`` is driven by controller ``c`` on the road of seed
 ``s``, so that every controller meets exactly the same roads; one batched
-kernel call steps them all. Used by the tuning functions and by
-``benchmarks.ride_comfort``.
+kernel call steps them all. Used by the tuning functions (``controllers.tuning``),
+the learning curves (``controllers.rl.curve``) and ``benchmarks.ride_comfort``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from envs.core import END_OUT_OF_RANGE, END_STOP_STRIKE
-from envs.vector import ActiveSuspensionVectorEnv
 from suspension import metric_table
 from suspension.metric_table import Segment
-from suspension.vehicle.plant import PlantParams
+from suspension.vehicle.corner import PlantParams
 
-from .base import Controller
+from .core import END_OUT_OF_RANGE, END_STOP_STRIKE
+from .vector import ActiveSuspensionVectorEnv
+
+
+class Policy(Protocol):
+    """What :func:`run` drives a car with: a controller of ``controllers`` or an SB3 model.
+
+    ``predict(obs, episode_start=...)`` returns ``(actions, state)`` for a batch of
+    observations, as stable-baselines3's policies do; an optional ``reset()`` is called
+    before the run.
+    """
+
+    def predict(self, observation: np.ndarray, *args, **kwargs) -> tuple[np.ndarray, object]: ...
 
 
 @dataclass
@@ -40,9 +54,11 @@ class Traces:
     ended_at: np.ndarray
     #: why each car's episode ended early ("" if it ran to the end)
     end_reason: list
+    #: the env's car (its nominal parameters; the metrics' static tyre load and stops)
+    car: PlantParams | None = None
 
 
-def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
+def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
         duration_s: float) -> Traces:  # fmt: skip
     """Drive ``len(controllers) * len(seeds)`` cars for ``duration_s`` (see module docstring)."""
     n_c, n_s = len(controllers), len(seeds)
@@ -80,6 +96,7 @@ def run(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
     return Traces(
         (np.arange(n) + 1) * env.core.dt, rec["a"], rec["wk"], rec["s"], rec["f"], rec["p"],
         rec["zr"], rec["zb"], rec["i"], rec["r"], env.core.sim.failed().copy(), ended_at, reasons,
+        env.core.car,
     )  # fmt: skip
 
 
@@ -101,7 +118,7 @@ def merge(parts: list[tuple[list[int], Traces]], n_seeds: int) -> Traces:
            for f in ("body_accel_m_s2", "accel_wk_sq", "travel_m", "tyre_load_N", "power_W",
                      "road_m", "body_m", "command", "reward", "diverged", "ended_at")}  # fmt: skip
     reasons = [r for _, p in parts for r in p.end_reason]
-    return Traces(time_s=t, end_reason=[reasons[k] for k in order], **cat)
+    return Traces(time_s=t, end_reason=[reasons[k] for k in order], car=parts[0][1].car, **cat)
 
 
 def _end_reason(env: ActiveSuspensionVectorEnv, info: dict, b: int) -> str:
@@ -154,7 +171,7 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
     return metric_table.compute(segment)
 
 
-def score(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
+def score(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
           duration_s: float) -> list[dict]:  # fmt: skip
     """Mean metrics of each controller over the seeds (the numeric keys of :func:`metrics`).
 
@@ -163,7 +180,7 @@ def score(controllers: list[Controller], env_kwargs: dict, seeds: list[int],
     (it never wins a tuning by ending early).
     """
     tr = run(controllers, env_kwargs, seeds, duration_s)
-    params = controllers[0].car
+    params = tr.car
     out = []
     for j in range(len(controllers)):
         cars = [j * len(seeds) + s for s in range(len(seeds))]

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from controllers.h2 import FRONT_WEIGHTS
 from suspension import metric_table
 from suspension.metrics import SEED_BANDS_HZ
 
@@ -37,11 +38,11 @@ BASELINES = (
 )
 FRONT_NOTE = (
     "Lines: the H2 front of the design model (controllers/h2.py), the lowest ride index a "
-    "linear controller with the full state reaches on it at each RMS travel, its current "
-    "weighted at the valve's 0.8 A range (solid: no preview; dashed: 0.5 s of road "
-    "preview). It is a bound on the linear design model, identified from the full valve's "
-    "describing functions (within 10 % of the road path from 1.4 to 10 Hz, not below: "
-    "README), not a proof about the nonlinear car."
+    "linear controller with the full state reaches on it at each RMS travel, its command "
+    f"weighted at {FRONT_WEIGHTS['command_ref']:g} A (solid: no preview; dashed: with the road "
+    "ahead, as the legend says). It is a bound on the linear design model, identified from the "
+    "full valve's describing functions (how closely it follows the nonlinear car at each "
+    "frequency: python -m benchmarks.design_validation), not a proof about the nonlinear car."
 )
 
 

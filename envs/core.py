@@ -13,43 +13,9 @@ action: :mod:`envs.action`) and the last action carry its slow state (the valve'
 78 ms coil lag, the force lag), which keeps the sensor observation close to Markov;
 ``full_state`` makes it exactly so.
 
-Reward: ``-min(sum_k w_k c_k, STEP_COST_CAP)`` over the named terms
-(``info["reward_terms"]``, each dimensionless, of order one for passive on every road class
-and speed, and capped at :data:`TERM_CAP`); the step's cost is capped at
-:data:`STEP_COST_CAP` (passive's is about 1.6 on classes B-C, above 13 on one step in 10^4),
-so that no step's reward can blow up a return's normalisation:
-
-- ``ride``: the per-step form of the benchmark's ``ride_index``
-  (:mod:`suspension.score`): the body acceleration through an online 0-2 Hz low-pass and
-  a 2-6 Hz band-pass (4th-order Butterworth each), each over its reference, squared and
-  averaged, ``0.5 ((a_0-2 / r_0-2)^2 + (a_2-6 / r_2-6)^2) / severity``; its episode mean
-  is close to ``ride_index^2 / severity``;
-- ``handling``: ``((F_tyre - F_static) / F_static / h_ref)^2 / severity``, the per-step
-  form of the ``handling_index`` over passive's on the reference road (:data:`HANDLING_REF`);
-- ``travel``: ``(travel / t_ref)^2 / severity`` (quadratic from zero: hold the ride
-  height; :data:`TRAVEL_REF_M`) plus ``((|travel| - comfort_band_m) / 1 cm)^2`` beyond
-  the band (the stops' margin, much costlier);
-- ``power``: ``P_hydraulic / 1 kW``;
-- ``chatter``: ``(delta command / ref)^2``, the command's change over one control period
-  (the actuator's :meth:`~suspension.actuators.base.Actuator.command_step_reference`:
-  10 mA on a valve, 2 % of the span elsewhere): an
-  action-rate cost, since the 6-20 Hz part of a command helps no ride band and wears the
-  valve.
-
-``severity`` is the random road's ``(Gd(n0) / Gd_C(n0)) (speed / 20 m/s)``: body
-accelerations grow with the square root of both, so it keeps passive's cost near one from
-class A to H (1 on fixed roads).
-
-Termination never pays: the step on which an episode is terminated (a stop strike, the
-tyre off the road, the car outside the model's range: :data:`STOP_PENETRATION_LIMIT_M`
-past a stop, the body or wheel faster than :data:`BODY_SPEED_LIMIT_M_S`,
-:data:`WHEEL_SPEED_LIMIT_M_S`; divergence; ``info["end_cause"]`` says which) costs its own
-cost plus :data:`TERMINATION_STEP_COST` for every step the episode had left. That is the
-cap of a step's cost, so ending an episode early costs at least as much as playing it out
-in the worst way the reward can price; no state is so bad that ending the episode from it
-pays. (Before, with terms capped at 100 each and termination at 10 per step, a car in a bad
-state paid less by striking its bump stop than by driving on, and PPO learned to do it:
-70 % of its training episodes ended early.)
+Reward: :mod:`envs.reward` (its terms, caps and filters). Termination:
+:mod:`envs.termination` (when an episode ends early, and why) and the reward (what that
+costs).
 
 The ISO 2631 Wk-weighted acceleration (online, bilinear) is in ``info["accel_wk_m_s2"]``
 for the benchmark's Wk column; it is no longer a reward term.
@@ -61,12 +27,10 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.signal as sps
 from numba import njit
 
 from suspension.actuators import make_actuator
 from suspension.actuators.valve_force_map import CHATTER_REF_A as VALVE_CHATTER_REF_A
-from suspension.metrics import WK_PARAMS, _wk_analog
 from suspension.road import FadeIn, RandomRoad, Road, iso8608_gd0, make_road
 from suspension.score import REFERENCE_BAND_RMS_M_S2, RIDE_BANDS
 from suspension.simulator import BatchSimulator
@@ -91,206 +55,88 @@ from .observation import (  # noqa: F401 (re-exported: the engine's observation 
     TRAVEL_SCALE_M,
     VELOCITY_ESTIMATE_TAU_S,
     VELOCITY_SCALE_M_S,
+    clip_observation,
+    sense,
+)
+from .reward import (  # noqa: F401 (re-exported: the engine's reward)
+    REWARD_TERMS,
+    SEVERITY_REF_GD0_M3,
+    SEVERITY_REF_SPEED_M_S,
+    STEP_COST_CAP,
+    TERM_CAP,
+    TERMINATION_STEP_COST,
+    _sos_step,
+    reward_terms,
+    ride_band_sos,
+    step_reward,
+    wk_sos,
+)
+from .termination import (  # noqa: F401 (re-exported: the engine's end causes)
+    END_CAUSES,
+    END_DIVERGED,
+    END_LIFT_OFF,
+    END_NONE,
+    END_OUT_OF_RANGE,
+    END_STOP_STRIKE,
+    end_cause,
 )
 
-REWARD_TERMS = ("ride", "handling", "travel", "power", "chatter")
-#: Every reward term is capped at this (``info["reward_terms"]``).
-TERM_CAP = 100.0
-#: A step's cost (the weighted sum of the terms) is capped at this; passive's is 1.6 on
-#: average on classes B-C, 13 at its 99.99th percentile.
-STEP_COST_CAP = 20.0
-#: Cost per remaining step of an episode that is terminated: the cap of a step's cost, so
-#: that no continuation can cost more than ending the episode.
-TERMINATION_STEP_COST = STEP_COST_CAP
-#: Passive's handling index and RMS travel (m) on the reference road (class C, 20 m/s, full
-#: valve, seeds 1-8: ``tests/test_score.py`` measures the ride references the same way).
-HANDLING_REF = 0.1966
-TRAVEL_REF_M = 0.0111
-#: The reference road's Gd(n0) (ISO 8608 class C), m^3, and speed, m/s.
-SEVERITY_REF_GD0_M3 = 256e-6
-SEVERITY_REF_SPEED_M_S = 20.0
-ROAD_DX_M = 0.05
-#: The car has left the range the model describes, and the episode is terminated (as a stop
-#: strike), when its travel is more than this past a stop, m: the stop, a 2e5 N/m rubber,
-#: would carry 6 kN more than the strut, 1.4 times the corner's static load, and is solid
-#: beyond (in the benchmark's roads, classes A-D, a strike reaches 2 cm);
-STOP_PENETRATION_LIMIT_M = 0.03
-#: or its body faster than this, m/s (a body launched: its free fall from 0.46 m; on
-#: classes A-D random actions stay below 1 m/s);
-BODY_SPEED_LIMIT_M_S = 3.0
-#: or its wheel faster than this, m/s (on classes A-D below 2 m/s; a point-contact tyre on
-#: classes G-H at 40 m/s meets road rates of several m/s that no tyre follows).
-WHEEL_SPEED_LIMIT_M_S = 5.0
-#: Why an episode was terminated (``info["end_cause"]``): not, a bump-stop strike (the
-#: bump stop met faster than ``stop_impact_speed_m_s``), the tyre off the road for longer
-#: than ``max_lift_off_s``, the car outside the model's range (the limits above), or the
-#: kernel's own range checks (``info["diverged"]``: a state the integrator cannot follow).
-END_NONE, END_STOP_STRIKE, END_LIFT_OFF, END_OUT_OF_RANGE, END_DIVERGED = range(5)
-END_CAUSES = ("", "bump-stop strike", "tyre off the road", "outside the model's range",
-              "diverged")  # fmt: skip
 #: The valves' chatter reference, A (the actuator declares its own:
 #: ``Actuator.command_step_reference``).
 CHATTER_REF_A = VALVE_CHATTER_REF_A
+#: Sample spacing of a random road's profile, m.
+ROAD_DX_M = 0.05
 #: A random road's profile covers the episode plus this much, s, whatever the preview.
 ROAD_MARGIN_S = 0.1
 
 
-def wk_sos(fs_Hz: float) -> np.ndarray:
-    """Second-order sections of the Wk weighting at sample rate ``fs_Hz`` (bilinear).
-
-    The bilinear transform without prewarping, as :func:`suspension.metrics.wk_filter`.
-    Below 250 Hz the 100 Hz band-limiting low-pass, above the Nyquist frequency, is
-    left out. At the 100 Hz control rate the gain is within 1.1 % of the standard's up
-    to 10 Hz, -2.9 % at 12.5 Hz, -6.9 % at 16 Hz and -12.8 % at 20 Hz (the transform's
-    frequency warping; prewarping at any one frequency moves the error, it does not
-    remove it: ``tests/test_metrics.py``).
-    """
-    num, den = _wk_analog()
-    if fs_Hz < 250.0:
-        w2 = 2 * math.pi * WK_PARAMS["f2"]
-        num = np.polydiv(num, [w2**2])[0]
-        den = np.polydiv(den, [1, w2 * math.sqrt(2.0), w2**2])[0]
-    z, p, k = sps.tf2zpk(num, den)
-    return sps.zpk2sos(*sps.bilinear_zpk(z, p, k, fs_Hz))
-
-
-def ride_band_sos(fs_Hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """The ride term's online filters at ``fs_Hz``: a 0-2 Hz low-pass and a 2-6 Hz
-    band-pass, 4th-order Butterworth each (bilinear, prewarped at their corners)."""
-    lo = sps.butter(4, 2.0, btype="lowpass", output="sos", fs=fs_Hz)
-    band = sps.butter(2, (2.0, 6.0), btype="bandpass", output="sos", fs=fs_Hz)
-    return lo, band
-
-
-@njit(cache=True)
-def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
-    """One sample through second-order sections (transposed direct form II), state in ``zi``."""
-    for s in range(sos.shape[0]):
-        b0, b1, b2, a0, a1, a2 = sos[s]
-        y = (b0 * x + zi[s, 0]) / a0
-        zi[s, 0] = (b1 * x - a1 * y) / a0 + zi[s, 1]
-        zi[s, 1] = (b2 * x - a2 * y) / a0
-        x = y
-    return x
-
-
 @njit(cache=True)
 def _post_step(
-    mask,
-    out,
-    action,
-    command,
-    prev_command,
-    chatter_ref,
-    noise,
-    step,
-    sos,
-    wk_zi,
-    sos_lo,
-    lo_zi,
-    sos_band,
-    band_zi,
-    ride_ref,
-    severity,
-    remaining,
-    wk_out,
-    v_est,
-    memory,
-    lift_off_s,
-    failed,
-    p_static,
-    f_static,
-    state_offset,
-    state_gain,
-    state_shift,
-    dt,
-    band_m,
-    stop_speed,
-    max_lift_s,
-    bump_m,
-    rebound_m,
-    weights,
-    obs,
-    terms,
-    reward,
-    terminated,
-    end_cause,
-):
-    """Observation, reward terms and termination of every car after a step (compiled)."""
-    alpha = math.exp(-dt / VELOCITY_ESTIMATE_TAU_S)
-    beta = math.exp(-dt / TRAVEL_LOWPASS_TAU_S)
-    gamma = math.exp(-dt / TRAVEL_INTEGRAL_TAU_S)
+    mask, out, action, command, prev_command, chatter_ref, noise, step, sos, wk_zi, sos_lo,
+    lo_zi, sos_band, band_zi, ride_ref, severity, remaining, wk_out, v_est, memory, lift_off_s,
+    failed, p_static, f_static, state_offset, state_gain, state_shift, dt, band_m, stop_speed,
+    max_lift_s, bump_m, rebound_m, weights, obs, terms, reward, terminated, end_cause_out,
+):  # fmt: skip
+    """Every car's observation (:func:`~envs.observation.sense`), reward terms
+    (:func:`~envs.reward.reward_terms`) and end (:func:`~envs.termination.end_cause`)
+    after a step, in slots generated from their tables (compiled)."""
     for b in range(out.shape[0]):
         if not mask[b]:
             continue
-        k = step[b]
         if failed[b]:
             reward[b] = -STEP_COST_CAP - TERMINATION_STEP_COST * remaining[b]
             terminated[b] = True
-            end_cause[b] = END_DIVERGED
-            for j in range(terms.shape[1]):
-                terms[b, j] = 0.0
+            end_cause_out[b] = END_DIVERGED
+            terms[b, :] = 0.0
             wk_out[b] = 0.0
             continue
         a = out[b, Y.BODY_ACCEL]
         travel = out[b, Y.TRAVEL]
         rate = out[b, Y.TRAVEL_RATE]
-        a_m = a + noise[b, k, 0]
-        v_est[b] = alpha * v_est[b] + dt * a_m
-        obs[b, 0] = a_m / ACCEL_SCALE_M_S2
-        obs[b, 1] = (travel + noise[b, k, 1]) / TRAVEL_SCALE_M
-        obs[b, 2] = (rate + noise[b, k, 2]) / TRAVEL_RATE_SCALE_M_S
-        obs[b, 3] = (out[b, Y.STRUT_PRESSURE] - p_static[b] + noise[b, k, 3]) / PRESSURE_SCALE_PA
-        obs[b, 4] = (out[b, Y.ACTUATOR_STATE] - state_offset[b]) * state_gain - state_shift
-        obs[b, 5] = action[b]
-        obs[b, 6] = v_est[b] / VELOCITY_SCALE_M_S
-        t_m = travel + noise[b, k, 1]
-        memory[b, 0] = beta * memory[b, 0] + (1.0 - beta) * t_m
-        memory[b, 1] = gamma * memory[b, 1] + dt * t_m
-        obs[b, 7] = memory[b, 0] / TRAVEL_SCALE_M
-        obs[b, 8] = memory[b, 1] / TRAVEL_INTEGRAL_SCALE_M_S
+        sense(a, travel, rate, out[b, Y.STRUT_PRESSURE], out[b, Y.ACTUATOR_STATE], action[b],
+              noise[b, step[b]], p_static[b], state_offset[b], state_gain, state_shift, dt,
+              v_est[b : b + 1], memory[b], obs[b])  # fmt: skip
         wk_out[b] = _sos_step(sos, wk_zi[b], a)
         a_lo = _sos_step(sos_lo, lo_zi[b], a) / ride_ref[0]
         a_band = _sos_step(sos_band, band_zi[b], a) / ride_ref[1]
-        sev = severity[b]
-        over = max(abs(travel) - band_m, 0.0) / 0.01
-        dtyre = (out[b, Y.TYRE_LOAD] - f_static[b]) / f_static[b] / HANDLING_REF
-        t_rel = travel / TRAVEL_REF_M
-        terms[b, 0] = min(0.5 * (a_lo * a_lo + a_band * a_band) / sev, TERM_CAP)
-        terms[b, 1] = min(dtyre * dtyre / sev, TERM_CAP)
-        terms[b, 2] = min(t_rel * t_rel / sev + over * over, TERM_CAP)
-        terms[b, 3] = min(max(out[b, Y.HYDRAULIC_POWER], 0.0) / 1000.0, TERM_CAP)
-        d_cmd = (command[b] - prev_command[b]) / chatter_ref
-        terms[b, 4] = min(d_cmd * d_cmd, TERM_CAP)
-        cost = 0.0
-        for j in range(terms.shape[1]):
-            cost += weights[j] * terms[b, j]
-        r = -min(cost, STEP_COST_CAP)
+        reward_terms(a_lo, a_band, severity[b], travel, band_m, out[b, Y.TYRE_LOAD], f_static[b],
+                     out[b, Y.HYDRAULIC_POWER], (command[b] - prev_command[b]) / chatter_ref,
+                     terms[b])  # fmt: skip
+        r = step_reward(terms[b], weights)
         if out[b, Y.TYRE_LOAD] <= 0.0:
             lift_off_s[b] += dt
         else:
             lift_off_s[b] = 0.0
-        hit = travel <= -bump_m[b] and rate < -stop_speed
-        past_stop = max(-bump_m[b] - travel, travel - rebound_m[b])
-        v_body = out[b, Y.BODY_VELOCITY]
-        v_wheel = v_body - rate
-        outside = (past_stop > STOP_PENETRATION_LIMIT_M or abs(v_body) > BODY_SPEED_LIMIT_M_S
-                   or abs(v_wheel) > WHEEL_SPEED_LIMIT_M_S)  # fmt: skip
-        lifted = lift_off_s[b] > max_lift_s
-        terminated[b] = hit or lifted or outside
-        end_cause[b] = (END_OUT_OF_RANGE if outside else END_STOP_STRIKE if hit
-                        else END_LIFT_OFF if lifted else END_NONE)  # fmt: skip
+        cause = end_cause(travel, rate, out[b, Y.BODY_VELOCITY], lift_off_s[b], bump_m[b],
+                          rebound_m[b], stop_speed, max_lift_s)  # fmt: skip
+        end_cause_out[b] = cause
+        terminated[b] = cause != END_NONE
         if terminated[b]:
             r -= TERMINATION_STEP_COST * remaining[b]
         reward[b] = r
     for b in range(obs.shape[0]):
-        if not mask[b]:
-            continue
-        for j in range(obs.shape[1]):
-            v = obs[b, j]
-            if not math.isfinite(v):
-                v = 0.0
-            obs[b, j] = min(max(v, -OBS_CLIP), OBS_CLIP)
+        if mask[b]:
+            clip_observation(obs[b])
 
 
 @njit(cache=True)

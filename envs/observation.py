@@ -29,7 +29,11 @@ its rest value over the actuator's state scale if ``full_state``.
 
 from __future__ import annotations
 
+import math
+from enum import IntEnum
+
 import numpy as np
+from numba import njit
 
 OBS_NAMES = (
     "body_accel",
@@ -45,6 +49,8 @@ OBS_NAMES = (
 N_SENSOR_OBS = len(OBS_NAMES)
 #: Slot of each named sensor observation.
 OBS_SLOT = {name: k for k, name in enumerate(OBS_NAMES)}
+#: The same slots for compiled code (``OBS.TRAVEL``...), generated from :data:`OBS_NAMES`.
+OBS = IntEnum("OBS", [(name.upper(), k) for k, name in enumerate(OBS_NAMES)])
 OBS_CLIP = 10.0
 ACCEL_SCALE_M_S2 = 5.0
 TRAVEL_SCALE_M = 0.08
@@ -105,3 +111,46 @@ def checked_episode_start(episode_start, n: int, who: str) -> np.ndarray:
         raise ValueError(f"{who}: episode_start must be a bool or {n} of them (one per "
                          f"observation), got {e.shape} of {e.dtype}")  # fmt: skip
     return np.broadcast_to(e.astype(bool).reshape(-1), (n,)).copy()
+
+
+@njit(cache=True)
+def sense(
+    accel_m_s2: float, travel_m: float, rate_m_s: float, strut_pressure_Pa: float,
+    actuator_state: float, action: float, noise: np.ndarray, p_static_Pa: float,
+    state_offset: float, state_gain: float, state_shift: float, dt_s: float,
+    v_est: np.ndarray, memory: np.ndarray, obs: np.ndarray,
+) -> None:  # fmt: skip
+    """One car's sensor observation (slots :class:`OBS`), before the clip.
+
+    ``noise`` holds this step's accelerometer, travel, travel-rate and pressure noise
+    (physical units); ``v_est`` (one value) and ``memory`` (low-pass, integral) are the
+    ECU's filter states, advanced here. The actuator's state is normalised as the action
+    (``(state - offset) gain - shift``: :meth:`envs.action.ActionMap.state_normalisation`).
+    """
+    alpha = math.exp(-dt_s / VELOCITY_ESTIMATE_TAU_S)
+    beta = math.exp(-dt_s / TRAVEL_LOWPASS_TAU_S)
+    gamma = math.exp(-dt_s / TRAVEL_INTEGRAL_TAU_S)
+    a_m = accel_m_s2 + noise[0]
+    v_est[0] = alpha * v_est[0] + dt_s * a_m
+    obs[OBS.BODY_ACCEL] = a_m / ACCEL_SCALE_M_S2
+    obs[OBS.TRAVEL] = (travel_m + noise[1]) / TRAVEL_SCALE_M
+    obs[OBS.TRAVEL_RATE] = (rate_m_s + noise[2]) / TRAVEL_RATE_SCALE_M_S
+    obs[OBS.STRUT_PRESSURE] = (strut_pressure_Pa - p_static_Pa + noise[3]) / PRESSURE_SCALE_PA
+    obs[OBS.ACTUATOR_STATE] = (actuator_state - state_offset) * state_gain - state_shift
+    obs[OBS.LAST_ACTION] = action
+    obs[OBS.BODY_VELOCITY_EST] = v_est[0] / VELOCITY_SCALE_M_S
+    t_m = travel_m + noise[1]
+    memory[0] = beta * memory[0] + (1.0 - beta) * t_m
+    memory[1] = gamma * memory[1] + dt_s * t_m
+    obs[OBS.TRAVEL_LOWPASS] = memory[0] / TRAVEL_SCALE_M
+    obs[OBS.TRAVEL_INTEGRAL] = memory[1] / TRAVEL_INTEGRAL_SCALE_M_S
+
+
+@njit(cache=True)
+def clip_observation(obs: np.ndarray) -> None:
+    """Clip one observation to +-:data:`OBS_CLIP` in place; a non-finite slot reads 0."""
+    for j in range(obs.shape[0]):
+        v = obs[j]
+        if not math.isfinite(v):
+            v = 0.0
+        obs[j] = min(max(v, -OBS_CLIP), OBS_CLIP)

@@ -1,0 +1,146 @@
+"""The env's reward: named per-step cost terms, their caps and the ride filters.
+
+Reward: ``-min(sum_k w_k c_k, STEP_COST_CAP)`` over the named terms
+(``info["reward_terms"]``, each dimensionless, of order one for passive on every road class
+and speed, and capped at :data:`TERM_CAP`); the step's cost is capped at
+:data:`STEP_COST_CAP` (passive's is about 1.6 on classes B-C, above 13 on one step in 10^4),
+so that no step's reward can blow up a return's normalisation:
+
+- ``ride``: the per-step form of the benchmark's ``ride_index``
+  (:mod:`suspension.score`): the body acceleration through an online 0-2 Hz low-pass and
+  a 2-6 Hz band-pass (4th-order Butterworth each), each over its reference, squared and
+  averaged, ``0.5 ((a_0-2 / r_0-2)^2 + (a_2-6 / r_2-6)^2) / severity``; its episode mean
+  is close to ``ride_index^2 / severity``;
+- ``handling``: ``((F_tyre - F_static) / F_static / h_ref)^2 / severity``, the per-step
+  form of the ``handling_index`` over passive's on the reference road (:data:`HANDLING_REF`);
+- ``travel``: ``(travel / t_ref)^2 / severity`` (quadratic from zero: hold the ride
+  height; :data:`TRAVEL_REF_M`) plus ``((|travel| - comfort_band_m) / 1 cm)^2`` beyond
+  the band (the stops' margin, much costlier);
+- ``power``: ``P_hydraulic / 1 kW``;
+- ``chatter``: ``(delta command / ref)^2``, the command's change over one control period
+  (the actuator's :meth:`~suspension.actuators.base.Actuator.command_step_reference`:
+  10 mA on a valve, 2 % of the span elsewhere): an
+  action-rate cost, since the 6-20 Hz part of a command helps no ride band and wears the
+  valve.
+
+``severity`` is the random road's ``(Gd(n0) / Gd_C(n0)) (speed / 20 m/s)``: body
+accelerations grow with the square root of both, so it keeps passive's cost near one from
+class A to H (1 on fixed roads).
+
+Termination never pays: the step on which an episode is terminated (a stop strike, the
+tyre off the road, the car outside the model's range: :data:`STOP_PENETRATION_LIMIT_M`
+past a stop, the body or wheel faster than :data:`BODY_SPEED_LIMIT_M_S`,
+:data:`WHEEL_SPEED_LIMIT_M_S`; divergence; ``info["end_cause"]`` says which) costs its own
+cost plus :data:`TERMINATION_STEP_COST` for every step the episode had left. That is the
+cap of a step's cost, so ending an episode early costs at least as much as playing it out
+in the worst way the reward can price; no state is so bad that ending the episode from it
+pays. (Before, with terms capped at 100 each and termination at 10 per step, a car in a bad
+state paid less by striking its bump stop than by driving on, and PPO learned to do it:
+70 % of its training episodes ended early.)
+
+The terms' slots (:class:`TERM`) are generated from :data:`REWARD_TERMS`; the compiled
+:func:`reward_terms` fills one car's and :func:`step_reward` prices them.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+
+import numpy as np
+import scipy.signal as sps
+from numba import njit
+
+from suspension.metrics import WK_PARAMS, _wk_analog
+
+REWARD_TERMS = ("ride", "handling", "travel", "power", "chatter")
+#: Slot of each reward term in ``terms`` (``info["reward_terms"]``), from :data:`REWARD_TERMS`.
+TERM = IntEnum("TERM", [(name.upper(), k) for k, name in enumerate(REWARD_TERMS)])
+#: Every reward term is capped at this (``info["reward_terms"]``).
+TERM_CAP = 100.0
+#: A step's cost (the weighted sum of the terms) is capped at this; passive's is 1.6 on
+#: average on classes B-C, 13 at its 99.99th percentile.
+STEP_COST_CAP = 20.0
+#: Cost per remaining step of an episode that is terminated: the cap of a step's cost, so
+#: that no continuation can cost more than ending the episode.
+TERMINATION_STEP_COST = STEP_COST_CAP
+#: Passive's handling index and RMS travel (m) on the reference road (class C, 20 m/s, full
+#: valve, seeds 1-8: ``tests/test_score.py`` measures the ride references the same way).
+HANDLING_REF = 0.1966
+TRAVEL_REF_M = 0.0111
+#: The reference road's Gd(n0) (ISO 8608 class C), m^3, and speed, m/s.
+SEVERITY_REF_GD0_M3 = 256e-6
+SEVERITY_REF_SPEED_M_S = 20.0
+#: Travel beyond the comfort band is priced per this much, m.
+BAND_EXCESS_REF_M = 0.01
+#: Hydraulic power is priced per this much, W.
+POWER_REF_W = 1000.0
+
+
+def wk_sos(fs_Hz: float) -> np.ndarray:
+    """Second-order sections of the Wk weighting at sample rate ``fs_Hz`` (bilinear).
+
+    The bilinear transform without prewarping, as :func:`suspension.metrics.wk_filter`.
+    Below 250 Hz the 100 Hz band-limiting low-pass, above the Nyquist frequency, is
+    left out. At the 100 Hz control rate the gain is within 1.1 % of the standard's up
+    to 10 Hz, -2.9 % at 12.5 Hz, -6.9 % at 16 Hz and -12.8 % at 20 Hz (the transform's
+    frequency warping; prewarping at any one frequency moves the error, it does not
+    remove it: ``tests/test_metrics.py``).
+    """
+    num, den = _wk_analog()
+    if fs_Hz < 250.0:
+        w2 = 2 * math.pi * WK_PARAMS["f2"]
+        num = np.polydiv(num, [w2**2])[0]
+        den = np.polydiv(den, [1, w2 * math.sqrt(2.0), w2**2])[0]
+    z, p, k = sps.tf2zpk(num, den)
+    return sps.zpk2sos(*sps.bilinear_zpk(z, p, k, fs_Hz))
+
+
+def ride_band_sos(fs_Hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """The ride term's online filters at ``fs_Hz``: a 0-2 Hz low-pass and a 2-6 Hz
+    band-pass, 4th-order Butterworth each (bilinear, prewarped at their corners)."""
+    lo = sps.butter(4, 2.0, btype="lowpass", output="sos", fs=fs_Hz)
+    band = sps.butter(2, (2.0, 6.0), btype="bandpass", output="sos", fs=fs_Hz)
+    return lo, band
+
+
+@njit(cache=True)
+def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
+    """One sample through second-order sections (transposed direct form II), state in ``zi``."""
+    for s in range(sos.shape[0]):
+        b0, b1, b2, a0, a1, a2 = sos[s]
+        y = (b0 * x + zi[s, 0]) / a0
+        zi[s, 0] = (b1 * x - a1 * y) / a0 + zi[s, 1]
+        zi[s, 1] = (b2 * x - a2 * y) / a0
+        x = y
+    return x
+
+
+@njit(cache=True)
+def reward_terms(
+    a_lo: float, a_band: float, severity: float, travel_m: float, band_m: float,
+    tyre_load_N: float, static_tyre_load_N: float, power_W: float, d_cmd: float,
+    terms: np.ndarray,
+) -> None:  # fmt: skip
+    """Fill one car's ``terms`` (slots :class:`TERM`), each capped at :data:`TERM_CAP`.
+
+    ``a_lo`` and ``a_band`` are the body acceleration's 0-2 Hz and 2-6 Hz parts over
+    their references, ``d_cmd`` the command's change over its chatter reference.
+    """
+    over = max(abs(travel_m) - band_m, 0.0) / BAND_EXCESS_REF_M
+    dtyre = (tyre_load_N - static_tyre_load_N) / static_tyre_load_N / HANDLING_REF
+    t_rel = travel_m / TRAVEL_REF_M
+    terms[TERM.RIDE] = min(0.5 * (a_lo * a_lo + a_band * a_band) / severity, TERM_CAP)
+    terms[TERM.HANDLING] = min(dtyre * dtyre / severity, TERM_CAP)
+    terms[TERM.TRAVEL] = min(t_rel * t_rel / severity + over * over, TERM_CAP)
+    terms[TERM.POWER] = min(max(power_W, 0.0) / POWER_REF_W, TERM_CAP)
+    terms[TERM.CHATTER] = min(d_cmd * d_cmd, TERM_CAP)
+
+
+@njit(cache=True)
+def step_reward(terms: np.ndarray, weights: np.ndarray) -> float:
+    """``-min(sum_k w_k c_k, STEP_COST_CAP)`` of one car's terms."""
+    cost = 0.0
+    for j in range(terms.shape[0]):
+        cost += weights[j] * terms[j]
+    return -min(cost, STEP_COST_CAP)

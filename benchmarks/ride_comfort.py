@@ -107,8 +107,9 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
     plants = [getattr(f, "runs_on_actuator", None) or actuator for f in factories]
     runs, traces = [], {}
     for sc in suite:
-        p = sc.car if sc.car is not None else params  # a scenario may drive its own car
-        ctrls, groups = controllers_for(sc, factories, names, plants, p)
+        # a scenario may drive its own car; every controller is designed for the run's car
+        p = sc.car if sc.car is not None else params
+        ctrls, groups = controllers_for(sc, factories, names, plants, params)
         parts = [(ix, run([ctrls[i] for i in ix], env_kw, list(sc.seeds), sc.duration_s))
                  for env_kw, ix in groups]  # fmt: skip
         tr = merge(parts, len(sc.seeds))
@@ -136,6 +137,10 @@ def controllers_for(sc: Scenario, factories: list, names: list[str], plants: lis
                     params: PlantParams) -> tuple[list, list[tuple[dict, list[int]]]]:  # fmt: skip
     """The controllers built for scenario ``sc``, and the envs that drive them.
 
+    Every controller is designed for ``params`` (the run's car: what its ECU knows); the
+    envs drive the scenario's own car if it has one (``design_car`` the run's car, so the
+    env levels nothing for it) and ``params`` otherwise.
+
     Returns the controllers (in ``names``' order) and ``(env keywords, indices)`` per
     env: one env per plant and road preview that a controller asks for (its
     ``runs_on_actuator`` and ``preview`` attributes), so that the sealed strut and a
@@ -147,7 +152,8 @@ def controllers_for(sc: Scenario, factories: list, names: list[str], plants: lis
     def config(env_kw: dict):
         return EnvConfig.from_kwargs(**(env_kw | {"episode_s": sc.duration_s}))
 
-    base = [{"actuator": a, "car": params} | sc.env for a in plants]
+    driven = {"car": params} if sc.car is None else {"car": sc.car, "design_car": params}
+    base = [{"actuator": a} | driven | sc.env for a in plants]
     from controllers.registry import checked
 
     ctrls = [checked(n, f(config(kw))) for n, f, kw in zip(names, factories, base, strict=True)]
@@ -250,6 +256,16 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
         html.append(f"<p style='color:#a00'>{_md_bold(line)}</p>")
     for a in actuators:
         ra = [r for r in runs if r["actuator"] == a]
+        if rr.robust_scenarios(suite):
+            summary = rr.robust_summary(ra, names, suite)
+            rows, verdict = rr.robust_rows(summary), rr.robust_verdict(summary)
+            head = f"{a}: robustness over {len(rr.robust_scenarios(suite))} scenarios"
+            md += [f"### {head}", "", verdict, "", rr.ROBUST_NOTE, "",
+                   *_md_table(rr.ROBUST_HEADER, rows), ""]  # fmt: skip
+            html.append(
+                f"<h3>{escape(head)}</h3><p>{_md_bold(verdict)}</p><p class='note'>"
+                f"{escape(rr.ROBUST_NOTE)}</p>" + _html_table(rr.ROBUST_HEADER, rows)
+            )
         for sc in suite:
             best, why = rr.best_controller(ra, names, sc.name)
             verdict = (f"Best under the constraint (RMS travel and handling index at most "
@@ -580,7 +596,8 @@ def main(argv: list[str] | None = None) -> Path:
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s, "lead_in_s": s.lead_in_s,
                   "figures": list(s.figures), "car_file": s.car_file,
-                  "car_params": car_to_dict(s.car) if s.car is not None else None}
+                  "car_params": car_to_dict(s.car) if s.car is not None else None,
+                  "condition": s.condition, "road_label": s.road_label}
                  for s in suite]  # fmt: skip
     config = {"schema": metric_table.schema(), "suite": args.suite, "actuators": actuators,
               "car": str(args.car) if args.car is not None else "default corner",

@@ -437,3 +437,103 @@ TRANSMISSIBILITY_NOTE = (
     "(Hedrick and Butsuen 1990) of the body (sqrt(kt/mu)) and of the travel and tyre load "
     "(sqrt(kt/(ms+mu))): no force between body and wheel changes the transmissibility there."
 )
+
+
+# --- the robust table (a suite whose scenarios name a condition) ----------------------------
+
+ROBUST_HEADER = ["controller", "mean ride vs passive", "worst ride vs passive (where)",
+                 "worst travel vs passive", "worst handling vs passive",
+                 "worst ride height, mm (where)", "ended early"]  # fmt: skip
+
+
+def robust_scenarios(suite) -> list:
+    """The scenarios that name a condition (the robust suite's)."""
+    return [sc for sc in suite if getattr(sc, "condition", "")]
+
+
+def robust_summary(runs: list[dict], names: list[str], suite) -> dict[str, dict]:
+    """Per controller, over the scenarios with a condition: its ride index, RMS travel and
+    handling index each over passive's on the same scenario (the same car and roads, seed
+    means), the mean and worst of those ratios, its worst ride height and its runs that
+    ended early. ``ok``: no run ended early, and travel and handling within
+    :data:`CONSTRAINT_FACTOR` of passive's on every scenario (the best worst case is chosen
+    among these)."""
+    scs = robust_scenarios(suite)
+    out = {}
+    for n in names:
+        ride, travel, handling, height, ended, where = [], [], [], [], [], []
+        for sc in scs:
+            s, ref = stats(runs, n, sc.name), stats(runs, "passive", sc.name)
+            ended += [(sc, r) for r in s["failed"]]
+            if not s["mean"] or not ref["mean"]:
+                continue
+            where.append(sc)
+            ride.append(s["mean"]["ride_index"] / ref["mean"]["ride_index"])
+            travel.append(s["mean"]["travel_rms_m"] / ref["mean"]["travel_rms_m"])
+            handling.append(s["mean"]["handling_index"] / ref["mean"]["handling_index"])
+            height.append(s["mean"].get("ride_height_m", math.nan))
+        if not ride:
+            out[n] = {"ok": False, "ended": ended, "n_runs": sum(len(sc.seeds) for sc in scs)}
+            continue
+        w = int(np.argmax(ride))
+        h = int(np.nanargmax(np.abs(height))) if not np.all(np.isnan(height)) else 0
+        out[n] = {
+            "mean_ride": float(np.mean(ride)), "worst_ride": ride[w], "worst_where": where[w],
+            "worst_travel": max(travel), "worst_handling": max(handling),
+            "worst_height_m": height[h], "height_where": where[h], "ended": ended,
+            "n_runs": sum(len(sc.seeds) for sc in scs),
+            "ok": not ended and max(travel) <= CONSTRAINT_FACTOR
+            and max(handling) <= CONSTRAINT_FACTOR,
+        }  # fmt: skip
+    return out
+
+
+def _where(sc) -> str:
+    return f"{sc.condition}, {sc.road_label}" if sc.road_label else sc.condition
+
+
+def robust_rows(summary: dict[str, dict]) -> list[list[str]]:
+    """The robust table's rows (:data:`ROBUST_HEADER`)."""
+    rows = []
+    for n, s in summary.items():
+        ended = s["ended"]
+        cell = f"{len(ended)}/{s['n_runs']}"
+        if ended:
+            conds = sorted({_where(sc) for sc, _ in ended})
+            cell = f"**{cell}** ({'; '.join(conds)})"
+        if "mean_ride" not in s:
+            rows.append([n, "n/a", "n/a", "n/a", "n/a", "n/a", cell])
+            continue
+        rows.append([n, f"{s['mean_ride']:.3f}",
+                     f"{s['worst_ride']:.3f} ({_where(s['worst_where'])})",
+                     f"{s['worst_travel']:.2f}", f"{s['worst_handling']:.2f}",
+                     f"{1e3 * s['worst_height_m']:+.1f} ({_where(s['height_where'])})",
+                     cell])  # fmt: skip
+    return rows
+
+
+def robust_verdict(summary: dict[str, dict]) -> str:
+    """The best worst case: the lowest worst ride ratio among the controllers that end no
+    run early and keep travel and handling within the constraint on every condition."""
+    ok = sorted((s["worst_ride"], n) for n, s in summary.items() if s["ok"] and n != "passive")
+    rule = (
+        f"no run ended early, RMS travel and handling index at most {CONSTRAINT_FACTOR:g} x "
+        "passive's on every condition"
+    )
+    if not ok:
+        return f"Best worst case ({rule}): none."
+    worst, n = ok[0]
+    return (
+        f"Best worst case ({rule}): **{n}** (its worst ride index {worst:.3f} x passive's, "
+        f"at {_where(summary[n]['worst_where'])})."
+    )
+
+
+ROBUST_NOTE = (
+    "Every controller is designed and tuned on the nominal car (the run's car), then driven "
+    "on cars and sensors it was not designed for; the env levels no car (its reference is the "
+    "design car's rest: EnvConfig.design_car), so a payload shows in the ride height unless "
+    "the controller levels it. Ratios are against passive on the same car and roads (seed "
+    "means); worst: over the conditions and roads. Passive itself may end runs early on a "
+    "condition (its ratios there are against its scored part)."
+)

@@ -13,8 +13,15 @@ A suite file (``benchmarks/suites/quick.toml`` is the model) holds an optional
 - ``env``: the env's keywords (:class:`envs.config.EnvConfig`: ``road``, ``road_kwargs``,
   ``road_classes``, ``speed_range_m_s``, ...), checked by the env's own validation when
   the file is read, so a bad suite is refused before anything runs;
+- ``condition`` and ``road_label`` (optional): what the scenario varies from the design car
+  or sensors (``"payload +25 %"``) and the road it shares with the other conditions (``"C at
+  20 m/s"``): a suite with conditions gets the report's robust table (the built-in
+  ``robust.toml``);
 - ``car`` (optional): a car file (:mod:`suspension.vehicle.car_file`), relative to the
-  suite file, that this scenario drives instead of the run's car (a laden car, a soft tyre).
+  suite file, that this scenario drives instead of the run's car (a laden car, a soft tyre);
+  every controller is still designed for the run's car, what its ECU knows, and the env
+  levels nothing for it (``EnvConfig.design_car``): the scenario measures how a controller
+  holds on a car it was not designed for.
 
 :func:`load_suite` reads one (a built-in name or a path); :func:`builtin_suites` gives the
 built-in ones by name; :func:`with_overrides` applies ``--seeds``, ``--speeds`` and
@@ -32,7 +39,18 @@ from pathlib import Path
 SUITES_DIR = Path(__file__).parent / "suites"
 #: The figures a scenario can ask for.
 FIGURES = ("tradeoff", "bands", "psd", "trace", "transmissibility")
-_FIELDS = {"name", "description", "seeds", "duration_s", "lead_in_s", "figures", "env", "car"}
+_FIELDS = {
+    "name",
+    "description",
+    "seeds",
+    "duration_s",
+    "lead_in_s",
+    "figures",
+    "env",
+    "car",
+    "condition",
+    "road_label",
+}
 
 
 class SuiteError(ValueError):
@@ -59,6 +77,11 @@ class Scenario:
     car: object = None
     #: the car file it came from, as the suite file names it
     car_file: str | None = None
+    #: what this scenario varies from the design (``"payload +25 %"``; "" for none): the
+    #: report's robust table holds one row per controller and condition
+    condition: str = ""
+    #: the road condition it shares with other conditions' scenarios (``"C at 20 m/s"``)
+    road_label: str = ""
 
     def __post_init__(self) -> None:
         if self.lead_in_s is None:
@@ -147,9 +170,12 @@ def _scenario(path: Path, i: int, t) -> Scenario:
             car = load_car(path.parent / car_file)
         except ValueError as e:
             raise SuiteError(f"{where}: car: {e}") from None
+    for key in ("condition", "road_label"):
+        if not isinstance(t.get(key, ""), str):
+            raise SuiteError(f"{where}: {key} must be a string, got {t[key]!r}")
     sc = Scenario(name, env, tuple(seeds), t["duration_s"], _kind(env),
                   str(t.get("description", "")), t.get("lead_in_s"), figures, car,
-                  car_file)  # fmt: skip
+                  car_file, t.get("condition", ""), t.get("road_label", ""))  # fmt: skip
     check(sc, where)
     return sc
 

@@ -34,6 +34,9 @@ from envs.observation import (
 from suspension.actuators import Actuator, Realiser, make_actuator
 from suspension.vehicle.corner import PlantParams
 
+#: A car counts as levelled when its mean travel after 5 s lies within this of zero, m.
+LEVELLED_WITHIN_M = 0.005
+
 
 @dataclass
 class Sensors:
@@ -103,10 +106,18 @@ class Controller(ABC):
     observation_slots = N_SENSOR_OBS
     #: what it needs of the actuator, among :data:`REQUIREMENTS`
     requires: tuple[str, ...] = ()
+    #: whether it holds the ride height of a car heavier than the one it is designed for,
+    #: with nothing but its sensors (the env levels no car: ``EnvConfig.design_car``).
+    #: Measured, not assumed: ``tests/test_levelling.py`` drives every controller on the
+    #: full valve with 25 % more sprung mass over ISO C at 20 m/s, and those that say so
+    #: keep their mean travel after 5 s within :data:`LEVELLED_WITHIN_M` and end no run
+    #: early, those that do not fail to
+    levels_payload: bool = False
 
     def __init__(self, config: EnvConfig | None = None) -> None:
         self.config = config if config is not None else EnvConfig()
-        self.car: PlantParams = self.config.car
+        #: the car it is designed for: what its ECU knows (EnvConfig.design_params)
+        self.car: PlantParams = self.config.design_params
         self.actuator = make_actuator(self.config.actuator)
         runs_on = getattr(self, "runs_on_actuator", None)
         why = unmet(self.name, self.requires, self.actuator, runs_on)
@@ -118,7 +129,7 @@ class Controller(ABC):
         c = self.config
         self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range,
                                                 self.actuator.default_delta(self.car))  # fmt: skip
-        #: the env's rest command of this car (what a delta action is an offset from)
+        #: the design car's rest command (what a delta action is an offset from)
         self.rest_command = float(self.actuator.rest(self.car)[1])
 
     def command_for_current_share(self, current_A: float) -> float:

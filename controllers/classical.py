@@ -93,6 +93,7 @@ class Hybrid(Passive):
     """``F = alpha (-c_sky v_body) + (1 - alpha) (c_ground v_wheel)`` plus the height hold."""
 
     name = "hybrid"
+    levels_payload = True  # its stiff height hold (tests/test_levelling.py)
 
     def __init__(self, config=None, c_sky_N_s_m: float = SKYHOOK_C_SKY,
                  c_ground_N_s_m: float = GROUNDHOOK_C_GROUND, alpha: float = HYBRID_ALPHA,
@@ -130,6 +131,7 @@ class Groundhook(Hybrid):
     """``F = c_ground v_wheel`` plus the height hold."""
 
     name = "groundhook"
+    levels_payload = False  # its height hold is passive's (tests/test_levelling.py)
 
     def __init__(self, config=None, c_ground_N_s_m: float = GROUNDHOOK_C_GROUND,
                  height_hold: bool = True,

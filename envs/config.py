@@ -37,6 +37,8 @@ CONTROL_PERIOD_RANGE_S = (1e-4, 0.05)
 MIN_PHYSICS_STEP_S = 1e-6
 #: The longest episode, s (an hour; the env tabulates the episode's road and noise).
 MAX_EPISODE_S = 3600.0
+#: The longest sensor delay a config may ask for, s.
+MAX_SENSOR_DELAY_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,13 @@ class EnvConfig:
         The car (strut, quarter car, supply), or a JSON/TOML file of one
         (:mod:`suspension.vehicle.car_file`); the default corner by default. The
         randomised fleet is drawn around it.
+    design_car : PlantParams, str, Path or None
+        The car the controller is designed for, what its ECU knows (:attr:`design_params`):
+        its rest command is the reference a delta action is an offset from and the
+        actuator-state observation is taken about, its static strut pressure the one the
+        pressure observation is taken about. None (default): ``car``. A car driven that
+        differs from it (a payload, a drawn car of the randomised fleet) is not levelled by
+        the env: holding its ride height is the controller's job.
     road : str, Road or dict
         ``"random"``: an ISO 8608 road of a class drawn from ``road_classes``
         at a speed drawn uniformly from ``speed_range_m_s``, a fresh profile
@@ -74,8 +83,15 @@ class EnvConfig:
     fade_in_s : float
         The road rises from level over the first this many seconds, s.
     vehicle_randomisation : float
-        Relative spread (uniform, +-) of sprung mass, tyre stiffness and the
-        sphere's precharge about ``car``'s, drawn per episode; 0 for ``car`` itself.
+        Relative spread (uniform, +-) of the tyre stiffness and the sphere's precharge
+        about ``car``'s, drawn per episode; 0 for ``car`` itself.
+    payload_randomisation : float
+        Relative spread (uniform, +-) of the sprung mass about ``car``'s, drawn per
+        episode (a payload and the static load it brings); 0 for ``car``'s.
+    sensor_delay_s : float
+        Every sensor reading (all sensor slots but the last action, which is the ECU's
+        own) reaches the controller this late, s: a whole number of control periods,
+        at most 0.1 s.
     sensor_noise : float
         Standard deviation of each sensor's noise as a fraction of its scale.
     preview_s : float
@@ -106,6 +122,7 @@ class EnvConfig:
 
     actuator: Any = "full_valve"
     car: Any = field(default_factory=PlantParams)
+    design_car: Any = None
     road: Any = "random"
     road_classes: tuple[str, ...] = ("A", "B", "C", "D")
     speed_range_m_s: tuple[float, float] = (10.0, 30.0)
@@ -115,7 +132,9 @@ class EnvConfig:
     episode_s: float = 10.0
     fade_in_s: float = 0.5
     vehicle_randomisation: float = 0.0
+    payload_randomisation: float = 0.0
     sensor_noise: float = 0.0
+    sensor_delay_s: float = 0.0
     preview_s: float = 0.0
     preview_points: int = 5
     full_state: bool = False
@@ -129,13 +148,16 @@ class EnvConfig:
     def __post_init__(self) -> None:
         if not (isinstance(self.actuator, Actuator) or self.actuator in ACTUATORS):
             make_actuator(self.actuator)  # a name with parameters; the error names the valid ones
-        if isinstance(self.car, (str, Path)):
-            object.__setattr__(self, "car", load_car(self.car))
-        elif not isinstance(self.car, PlantParams):
-            raise ValueError(
-                "car must be a PlantParams or the path of a .json/.toml car file, "
-                f"got {type(self.car).__name__}"
-            )
+        for name in ("car", "design_car"):
+            value = getattr(self, name)
+            if isinstance(value, (str, Path)):
+                object.__setattr__(self, name, load_car(value))
+            elif not (isinstance(value, PlantParams) or (name == "design_car" and value is None)):
+                raise ValueError(
+                    f"{name} must be a PlantParams or the path of a .json/.toml car file"
+                    f"{' (or None: car)' if name == 'design_car' else ''}, "
+                    f"got {type(value).__name__}"
+                )
         if isinstance(self.road, str):
             if self.road != "random" and self.road not in ROADS:
                 raise ValueError(
@@ -164,6 +186,14 @@ class EnvConfig:
         v.in_range("episode_s", self.episode_s, 0.0, MAX_EPISODE_S, lo_open=True)
         v.non_negative("fade_in_s", self.fade_in_s)
         v.in_range("vehicle_randomisation", self.vehicle_randomisation, 0.0, 0.3)
+        v.in_range("payload_randomisation", self.payload_randomisation, 0.0, 0.5)
+        v.in_range("sensor_delay_s", self.sensor_delay_s, 0.0, MAX_SENSOR_DELAY_S)
+        delay_steps = self.sensor_delay_s / self.control_period_s
+        if abs(delay_steps - round(delay_steps)) > 1e-9 * max(delay_steps, 1.0):
+            raise ValueError(
+                f"sensor_delay_s ({self.sensor_delay_s}) must be a whole multiple of "
+                f"control_period_s ({self.control_period_s})"
+            )
         v.in_range("sensor_noise", self.sensor_noise, 0.0, 1.0)
         v.in_range("preview_s", self.preview_s, 0.0, 2.0)
         if not isinstance(self.preview_points, int) or not 1 <= self.preview_points <= 50:
@@ -219,14 +249,25 @@ class EnvConfig:
             v.positive("delta_range", self.delta_range)
             actuator = self.actuator if isinstance(self.actuator, Actuator) else make_actuator(
                 self.actuator)  # fmt: skip
-            ActionMap.for_command(actuator.command(self.car), self.action_mode, self.delta_range,
-                                  actuator.default_delta(self.car))  # fmt: skip
+            design = self.design_params
+            ActionMap.for_command(actuator.command(design), self.action_mode, self.delta_range,
+                                  actuator.default_delta(design))  # fmt: skip
         n_steps = self.episode_s / self.control_period_s
         if abs(n_steps - round(n_steps)) > 1e-9 * n_steps:
             raise ValueError(
                 f"episode_s ({self.episode_s}) must be a whole multiple of control_period_s "
                 f"({self.control_period_s})"
             )
+
+    @property
+    def design_params(self) -> PlantParams:
+        """The car the controller is designed for: ``design_car``, or ``car`` if None."""
+        return self.design_car if self.design_car is not None else self.car
+
+    @property
+    def sensor_delay_steps(self) -> int:
+        """Control periods by which the sensor readings lag."""
+        return round(self.sensor_delay_s / self.control_period_s)
 
     @property
     def episode_steps(self) -> int:

@@ -45,6 +45,7 @@ from .observation import (  # noqa: F401 (re-exported: the engine's observation 
     NOISY_SCALES,
     OBS_CLIP,
     OBS_NAMES,
+    OBS_SLOT,
     PRESSURE_SCALE_PA,
     PREVIEW_SCALE_M,
     SENSOR_SCALES,
@@ -186,8 +187,14 @@ class SuspensionBatch:
             control_period_s=c.control_period_s, physics_step_s=c.physics_step_s,
         )  # fmt: skip
         self.command = self.sim.command
+        #: the car the controller is designed for (what its ECU knows; EnvConfig.design_car)
+        self.design: PlantParams = c.design_params
         self.action_map = ActionMap.for_command(self.command, c.action_mode, c.delta_range,
-                                                self.model.default_delta(self.car))  # fmt: skip
+                                                self.model.default_delta(self.design))  # fmt: skip
+        #: the design car's rest command: the reference of every car's action and observation
+        self.reference_command = (self.sim.rest_command if self.design == self.car
+                                  else float(self.model.rest(self.design)[1]))  # fmt: skip
+        self.reference_pressure_Pa = self.design.static_pressure_Pa
         self.n_steps = c.episode_steps
         self.dt = c.control_period_s
         n_preview = c.preview_points if c.preview_s > 0 else 0
@@ -229,7 +236,10 @@ class SuspensionBatch:
         self.p_static = np.zeros(n_cars)
         self.f_static = np.zeros(n_cars)
         self.rest = np.tile(self.sim.rest_state, (n_cars, 1))
-        self.rest_command = np.full(n_cars, self.sim.rest_command)
+        self._parked_rest: np.ndarray | None = None  # the car parked, filled for the design
+        #: the reference command of each car (the design car's rest command, whatever car
+        #: is driven: the env levels no car; a delta action is an offset from it)
+        self.rest_command = np.full(n_cars, self.reference_command)
         self.bump_m = np.full(n_cars, self.car.strut.bump_travel_m)
         self.rebound_m = np.full(n_cars, self.car.strut.rebound_travel_m)
         self.end_cause = np.zeros(n_cars, dtype=np.int64)
@@ -246,6 +256,8 @@ class SuspensionBatch:
         self._state_scale = self.model.state_scale()
         self._out = np.zeros((n_cars, len(Y)))
         self._z_body = self.model.slot("Z_BODY")
+        #: the sensor readings of the last sensor_delay_steps control periods, newest first
+        self._sensor_hist = np.zeros((n_cars, c.sensor_delay_steps + 1, N_SENSOR_OBS))
 
     # --- episodes ------------------------------------------------------------------
 
@@ -329,37 +341,49 @@ class SuspensionBatch:
         self._observe(np.atleast_1d(cars))
 
     def _reset_vehicle(self, b: int, rng: np.random.Generator) -> None:
-        """Car ``b``: the configured car, or one drawn around it (``vehicle_randomisation``)."""
+        """Car ``b``: the configured car, or one drawn around it (``vehicle_randomisation``,
+        ``payload_randomisation``). It starts at its own rest; its reference command and
+        pressure stay the design car's (:attr:`design`): the env levels no car."""
         spread = self.config.vehicle_randomisation
+        payload = self.config.payload_randomisation
         nominal = self.car
         params = nominal
+        drawn = spread > 0 or payload > 0
+        filled_for = None if self.design == nominal else self.design
         for _attempt in range(10):
-            if spread == 0:
+            if not drawn:
                 break
-            f = np.round(rng.uniform(1 - spread, 1 + spread, 3), 3)  # keeps rest states cacheable
+            f = np.round(rng.uniform(1 - spread, 1 + spread, 2), 3)  # keeps rest states cacheable
+            m = round(float(rng.uniform(1 - payload, 1 + payload)), 3) if payload > 0 else 1.0
             car = dataclasses.replace(
                 nominal.car,
-                sprung_mass_kg=nominal.car.sprung_mass_kg * f[0],
-                tyre_stiffness_N_m=nominal.car.tyre_stiffness_N_m * f[1],
+                sprung_mass_kg=nominal.car.sprung_mass_kg * m,
+                tyre_stiffness_N_m=nominal.car.tyre_stiffness_N_m * f[0],
             )
             strut = dataclasses.replace(
-                nominal.strut, precharge_Pa=nominal.strut.precharge_Pa * f[2]
+                nominal.strut, precharge_Pa=nominal.strut.precharge_Pa * f[1]
             )
             try:
                 params = PlantParams(
                     valve=nominal.valve, supply=nominal.supply, strut=strut, car=car
                 )
-                rest, c_rest = self.sim.set_car(b, params)
+                rest, _ = self.sim.set_car(b, params, self.design)
                 break
             except (RuntimeError, ValueError):  # no static equilibrium for this draw: again
                 continue
         else:
-            raise RuntimeError("vehicle_randomisation: 10 draws without a static equilibrium")
-        if spread == 0:  # the car the simulator was built with, packed already
-            rest, c_rest = self.sim.rest_state, self.sim.rest_command
+            raise RuntimeError(
+                "vehicle_randomisation, payload_randomisation: 10 draws without a static "
+                "equilibrium"
+            )
+        if not drawn and filled_for is None:  # the car the simulator was built with
+            rest = self.sim.rest_state
+        elif not drawn:  # parked with its strut filled for the design car
+            rest = self._parked_rest
+            if rest is None:
+                rest = self._parked_rest = self.model.parked(nominal, filled_for)[0]
         self.rest[b] = rest
-        self.rest_command[b] = c_rest
-        self.p_static[b] = params.static_pressure_Pa
+        self.p_static[b] = self.reference_pressure_Pa
         self.f_static[b] = params.car.static_tyre_load_N
         self.bump_m[b] = params.strut.bump_travel_m
         self.rebound_m[b] = params.strut.rebound_travel_m
@@ -410,7 +434,7 @@ class SuspensionBatch:
             self.terminated[sel] = False
             self.end_cause[sel] = END_NONE
         full = self.obs
-        full[sel, :N_SENSOR_OBS] = obs[sel]
+        full[sel, :N_SENSOR_OBS] = self._delayed(obs, sel, cars is not None)
         col = N_SENSOR_OBS
         if self.n_preview:
             prev = self.road_preview[sel, k[sel]] - road[sel, :1]
@@ -422,6 +446,25 @@ class SuspensionBatch:
             st = (self.sim.y[sel] - self.rest[sel]) / self._state_scale
             full[sel, col:] = np.clip(np.nan_to_num(st), -OBS_CLIP, OBS_CLIP)
 
+    def _delayed(self, obs: np.ndarray, sel: np.ndarray, reset: bool) -> np.ndarray:
+        """The sensor observation of cars ``sel`` as the ECU reads it, ``sensor_delay_s`` late.
+
+        The readings of the last ``d`` control periods wait in a history (a reset fills
+        it with the rest's readings); the last action is the ECU's own and is never late.
+        """
+        d = self.config.sensor_delay_steps
+        if d == 0:
+            return obs[sel]
+        hist = self._sensor_hist
+        if reset:
+            hist[sel] = obs[sel][:, None, :]
+        else:
+            hist[:, 1:] = hist[:, :-1].copy()
+            hist[:, 0] = obs
+        late = hist[sel, d].copy()
+        late[:, OBS_SLOT["last_action"]] = obs[sel, OBS_SLOT["last_action"]]
+        return late
+
     # --- copies ----------------------------------------------------------------------
 
     _STATE = (
@@ -430,7 +473,7 @@ class SuspensionBatch:
         "p_static", "f_static",
         "rest", "rest_command", "bump_m", "rebound_m", "end_cause", "obs", "terms", "reward",
         "terminated", "truncated",
-        "road_info", "_out", "lo_zi", "band_zi", "severity", "accel_wk",
+        "road_info", "_out", "lo_zi", "band_zi", "severity", "accel_wk", "_sensor_hist",
     )  # fmt: skip
     _SIM_STATE = ("y", "t", "status")
 

@@ -124,6 +124,10 @@ METRICS: list[Metric] = [
            summary=True, detail=False, since=2),
     Metric("travel_max_m", "max travel", "mm", "the largest |travel| from the static position",
            lambda s: float(np.max(np.abs(s.travel_m))), scale=1e3, fmt=".1f"),
+    Metric("ride_height_m", "ride height", "mm",
+           "mean travel: the ride height's offset from the level the car is designed for "
+           "(negative: lower; a payload the controller does not level shows here)",
+           lambda s: float(np.mean(s.travel_m)), scale=1e3, fmt=".1f", since=4),
     Metric("comfort_label", "comfort (ISO 2631)", "",
            "ISO 2631-1 Annex C reaction to the Wk RMS",
            lambda s: comfort_label(s.wk_rms()), kind="label", summary=True, detail=False,

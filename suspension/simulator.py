@@ -113,11 +113,15 @@ class BatchSimulator:
         self.threads = AdaptiveThreads()
         self._serial = self.n_cars < SERIAL_BELOW
 
-    def set_car(self, b: int, car: PlantParams) -> tuple[np.ndarray, float]:
-        """Make car ``b`` the car ``car``; return its rest ``(state, command)``."""
+    def set_car(self, b: int, car: PlantParams,
+                filled_for: PlantParams | None = None) -> tuple[np.ndarray, float]:  # fmt: skip
+        """Make car ``b`` the car ``car``; return its rest ``(state, command)``, or where it is
+        parked with its strut filled for ``filled_for`` (:meth:`Actuator.parked`)."""
         for arr, a in zip(self.packed, self.model.pack(car), strict=True):
             arr[b] = a
-        return self.model.rest(car)
+        if filled_for is None or filled_for == car:
+            return self.model.rest(car)
+        return self.model.parked(car, filled_for)
 
     # --- time and road -----------------------------------------------------------------
 

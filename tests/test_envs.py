@@ -304,11 +304,14 @@ def test_a_car_file_reaches_the_env_and_the_fleet_is_drawn_around_it(tmp_path):
     env.reset(seed=0)
     assert env.unwrapped.core.p_static[0] == pytest.approx(heavy.static_pressure_Pa)
     venv = ActiveSuspensionVectorEnv(40, actuator="ideal_force", car=heavy,
-                                     vehicle_randomisation=0.1)  # fmt: skip
+                                     payload_randomisation=0.1)  # fmt: skip
     venv.reset(seed=0)
-    masses = venv.core.p_static * heavy.strut.piston_area_m2 / heavy.car.gravity_m_s2
+    g, m_u = heavy.car.gravity_m_s2, heavy.car.unsprung_mass_kg
+    masses = venv.core.f_static / g - m_u  # the drawn cars' own static tyre loads
     assert 0.9 * 480 <= masses.min() < masses.max() <= 1.1 * 480
     assert abs(np.mean(masses) - 480.0) < 15.0  # around the car given, not the default 400 kg
+    # no free trim: every drawn car is observed about the design car's static pressure
+    assert np.all(venv.core.p_static == heavy.static_pressure_Pa)
     sb3 = SB3VecEnv(2, actuator="force_lag", car=str(path))
     sb3.reset()
     assert sb3.core.p_static[0] == pytest.approx(heavy.static_pressure_Pa)
@@ -373,3 +376,27 @@ def test_actions_of_the_wrong_shape_or_type_are_refused(action, n, match):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=match):
         env.step(action)
+
+
+def test_a_sensor_delay_holds_every_reading_back_but_the_last_action():
+    from envs.observation import N_SENSOR_OBS, OBS_SLOT
+
+    kw = dict(road_classes=("C",), speed_range_m_s=(20.0, 20.0), sensor_noise=0.02,
+              episode_s=1.0)  # fmt: skip
+    plain = ActiveSuspensionVectorEnv(2, actuator="ideal_force", **kw)
+    late = ActiveSuspensionVectorEnv(2, actuator="ideal_force", sensor_delay_s=0.02, **kw)
+    seen_plain = [plain.reset(seed=[3, 4])[0]]
+    seen_late = [late.reset(seed=[3, 4])[0]]
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a = rng.uniform(-1, 1, (2, 1)).astype(np.float32)
+        seen_plain.append(plain.step(a)[0])
+        seen_late.append(late.step(a)[0])
+    sensors = [j for j in range(N_SENSOR_OBS) if j != OBS_SLOT["last_action"]]
+    for k in range(2, 21):  # two control periods late, the same physics underneath
+        np.testing.assert_array_equal(seen_late[k][:, sensors], seen_plain[k - 2][:, sensors])
+        np.testing.assert_array_equal(seen_late[k][:, OBS_SLOT["last_action"]],
+                                      seen_plain[k][:, OBS_SLOT["last_action"]])  # fmt: skip
+    np.testing.assert_array_equal(seen_late[1][:, sensors], seen_plain[0][:, sensors])  # rest
+    with pytest.raises(ValueError, match="sensor_delay_s"):
+        ActiveSuspensionVectorEnv(1, sensor_delay_s=0.015)

@@ -32,7 +32,7 @@ road_kwargs = { height_m = 0.03, length_m = 0.4, speed_m_s = 8.0, start_s = 0.5 
 
 
 def test_the_built_in_suites_are_files_with_the_benchmarks_scenarios():
-    assert set(builtin_suites()) == {"quick", "standard"}
+    assert set(builtin_suites()) == {"quick", "standard", "robust"}
     quick = load_suite("quick")
     assert [(s.name, s.seeds) for s in quick] == [
         ("iso_C_20", (1, 2, 3)), ("iso_B_30", (1, 2)), ("bump", (0,)), ("pothole", (0,)),
@@ -40,6 +40,13 @@ def test_the_built_in_suites_are_files_with_the_benchmarks_scenarios():
     assert [s.lead_in_s for s in quick] == [1.0, 1.0, 0.5, 0.5, 0.5]
     standard = {s.name: s for s in load_suite("standard")}
     assert standard["iso_D_15"].env["speed_range_m_s"] == (15.0, 15.0)
+    robust = load_suite("robust")  # ten conditions on two roads, each car file found
+    assert len({s.condition for s in robust}) == 10 and len({s.road_label for s in robust}) == 2
+    laden = {s.name: s for s in robust}["payload_p25_C20"]
+    assert laden.car.car.sprung_mass_kg == 500.0
+    coil = {s.name: s for s in robust}["coil_tau_p30_D15"].car.valve.solenoid
+    assert coil.time_constant_s == 0.1014
+    assert {s.name: s for s in robust}["delay_10ms_C20"].env["sensor_delay_s"] == 0.01
 
 
 def test_a_users_suite_file_runs_through_ride_comfort(tmp_path):

@@ -36,6 +36,10 @@ class SB3Policy:
     ``model`` is the agent's stable-baselines3 policy (its ``predict`` is used).
     """
 
+    #: whether it holds a heavier car's ride height (``Controller.levels_payload``): the
+    #: shipped agents were trained on the nominal car and do not (tests/test_levelling.py)
+    levels_payload = False
+
     def __init__(self, model, obs_mean: np.ndarray, obs_var: np.ndarray, clip_obs: float,
                  epsilon: float, card: dict) -> None:  # fmt: skip
         self.model = model
@@ -134,7 +138,8 @@ class SB3Policy:
         from suspension.actuators import make_actuator
 
         actuator = make_actuator(config.actuator)
-        command, default = actuator.command(config.car), actuator.default_delta(config.car)
+        design = config.design_params
+        command, default = actuator.command(design), actuator.default_delta(design)
         env_map = ActionMap.for_command(command, config.action_mode, config.delta_range, default)
         mode = self.card.get("action_mode", "delta")
         own = ActionMap.for_command(command, mode, self.card.get("env", {}).get("delta_range"),

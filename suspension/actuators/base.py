@@ -143,6 +143,17 @@ class Actuator(ABC):
     def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
         """``(state, command)`` at rest on a level road, car levelled."""
 
+    def parked(self, params: PlantParams, filled_for: PlantParams) -> tuple[np.ndarray, float]:
+        """``(state, command)`` of car ``params`` parked on a level road, its strut filled for
+        the car ``filled_for`` (the design car: a payload it was not filled for).
+
+        An actuator that supplies its strut's oil (a valve) parks any car levelled at its own
+        rest, as :meth:`rest` (holding it there under the design car's command is the
+        controller's job); one whose strut is sealed parks it where its gas spring, filled
+        for ``filled_for``, carries it (:class:`~.force_lag.BesideSealedStrut`).
+        """
+        return self.rest(params)
+
     @abstractmethod
     def advance(self, y: np.ndarray, command: np.ndarray, road_m: np.ndarray,
                 road_rate_m_s: np.ndarray, packed: tuple[np.ndarray, ...], h: float,

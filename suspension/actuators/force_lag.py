@@ -30,6 +30,7 @@ from typing import ClassVar
 
 import numpy as np
 from numba import njit
+from scipy.optimize import brentq
 
 from suspension import _validate as v
 from suspension.numerics.first_use import first_use
@@ -40,8 +41,10 @@ from suspension.vehicle.corner_physics import (
     car_accelerations,
     car_range_status,
     car_rates,
+    gas_pressure,
     strut_force,
     strut_pressure_from_flow,
+    travel_stop_force,
     tyre_contact_force,
 )
 from suspension.vehicle.layout import PP, Y, pack_plant_params
@@ -182,6 +185,37 @@ class BesideSealedStrut(Actuator):
         y[FX.F_ACT] = self.element_rest(params)
         y[FX.V_GAS] = params.strut.gas_volume_at(params.static_pressure_Pa)
         return y, float(self.element_rest(params))
+
+    def parked(self, params: PlantParams, filled_for: PlantParams) -> tuple[np.ndarray, float]:
+        """Car ``params`` at rest on the sealed strut filled for ``filled_for``.
+
+        The sealed oil fixes ``V_gas - A_p travel`` at the filled car's rest gas volume, so a
+        heavier car compresses the gas until ``A_p P_gas + F_stop = m_s g`` (its stops
+        included): the sag of a hydro-pneumatic strut without levelling.
+        """
+        y, command = self.rest(params)
+        if filled_for == params:
+            return y, command
+        s, a_p = params.strut, params.strut.piston_area_m2
+        v_fill = filled_for.strut.gas_volume_at(filled_for.static_pressure_Pa)
+        _, pp = pack_plant_params(params)
+        weight = params.car.sprung_mass_kg * params.car.gravity_m_s2
+
+        def imbalance(travel: float) -> float:
+            v_gas = v_fill + a_p * travel
+            return a_p * gas_pressure(v_gas, pp) + travel_stop_force(travel, 0.0, pp) - weight
+
+        lo, hi = -s.bump_travel_m - 0.05, s.rebound_travel_m + 0.05
+        lo = max(lo, (0.02 * s.accumulator_volume_m3 - v_fill) / a_p)  # a gas volume left
+        if imbalance(lo) * imbalance(hi) > 0:
+            raise ValueError(
+                f"parked: the car (sprung mass {params.car.sprung_mass_kg:g} kg) has no rest on "
+                f"a strut filled for {filled_for.car.sprung_mass_kg:g} kg"
+            )
+        travel = brentq(imbalance, lo, hi, xtol=1e-12)
+        y[FX.V_GAS] = v_fill + a_p * travel
+        y[FX.Z_BODY] = travel
+        return y, command
 
     def advance(self, y, command, road_m, road_rate_m_s, packed, h, t0, status, serial) -> None:
         tag, rhs, project, finish, _ = self.kernels

@@ -12,8 +12,10 @@ SI units in the field names; what a table leaves out keeps its default::
 
 An ``[actuator.NAME]`` table sets the parameters of actuator ``NAME``
 (:func:`actuator_parameters`; ``[actuator.semi_active]`` ``c_max_N_s_m = 3000.0``), used
-when that actuator is run on this car. The valve stays the seed paper's
-(:meth:`~suspension.valve.params.ValveParams.seed_paper`).
+when that actuator is run on this car. The valve is the seed paper's
+(:meth:`~suspension.valve.params.ValveParams.seed_paper`) but for what ``[valve.PART]``
+tables change, one per part of :class:`~suspension.valve.params.ValveParams`
+(``[valve.solenoid]`` ``time_constant_s = 0.1``; ``[valve.spool]`` ``overlap_m = 3e-4``).
 An unknown table or field is a ValueError naming it and the ones allowed; a
 bad value is the parameter class's own ValueError.
 """
@@ -25,6 +27,7 @@ import json
 import tomllib
 from pathlib import Path
 
+from suspension.valve.params import ValveParams
 from suspension.valve.supply import SupplyParams
 from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.quarter_car import QuarterCarParams
@@ -38,10 +41,10 @@ def car_from_dict(d: dict) -> PlantParams:
     """A :class:`~suspension.vehicle.corner.PlantParams` from a dict of the file's tables."""
     if not isinstance(d, dict):
         raise ValueError(f"a car must be a table of {sorted(SECTIONS)}, got {type(d).__name__}")
-    unknown = sorted(set(d) - set(SECTIONS) - {"actuator"})
+    unknown = sorted(set(d) - set(SECTIONS) - {"actuator", "valve"})
     if unknown:
         raise ValueError(f"car: unknown table(s) {unknown}; the tables are "
-                         f"{sorted([*SECTIONS, 'actuator'])}")  # fmt: skip
+                         f"{sorted([*SECTIONS, 'actuator', 'valve'])}")  # fmt: skip
     parts = {}
     for name, cls in SECTIONS.items():
         fields = d.get(name, {})
@@ -54,7 +57,44 @@ def car_from_dict(d: dict) -> PlantParams:
                 f"car: [{name}] has unknown field(s) {bad}; it takes {sorted(allowed)}"
             )
         parts[name] = cls(**fields)
-    return PlantParams(**parts)
+    return PlantParams(valve=valve_from_dict(d.get("valve", {})), **parts)
+
+
+def valve_from_dict(tables: dict) -> ValveParams:
+    """The seed paper's valve with the fields each ``[valve.PART]`` table gives changed."""
+    seed = ValveParams.seed_paper()
+    if not isinstance(tables, dict):
+        raise ValueError(f"car: [valve] must hold [valve.PART] tables, got {tables!r}")
+    parts = {f.name: getattr(seed, f.name) for f in dataclasses.fields(seed)
+             if dataclasses.is_dataclass(getattr(seed, f.name))}  # fmt: skip
+    changed = {}
+    for part, fields in tables.items():
+        if part not in parts:
+            raise ValueError(f"car: unknown table [valve.{part}]; the valve's parts are "
+                             f"{sorted(parts)}")  # fmt: skip
+        if not isinstance(fields, dict):
+            raise ValueError(f"car: [valve.{part}] must be a table, got {type(fields).__name__}")
+        allowed = {f.name for f in dataclasses.fields(parts[part]) if f.init}
+        bad = sorted(set(fields) - allowed)
+        if bad:
+            raise ValueError(
+                f"car: [valve.{part}] has unknown field(s) {bad}; it takes {sorted(allowed)}"
+            )
+        changed[part] = dataclasses.replace(parts[part], **fields)
+    return dataclasses.replace(seed, **changed) if changed else seed
+
+
+def valve_changes(valve: ValveParams) -> dict:
+    """The ``[valve.PART]`` tables that turn the seed paper's valve into ``valve`` (only the
+    fields that differ)."""
+    seed = ValveParams.seed_paper()
+    out = {}
+    for f in dataclasses.fields(seed):
+        a, b = getattr(seed, f.name), getattr(valve, f.name)
+        if dataclasses.is_dataclass(a) and a != b:
+            out[f.name] = {g.name: getattr(b, g.name) for g in dataclasses.fields(a)
+                           if g.init and getattr(a, g.name) != getattr(b, g.name)}  # fmt: skip
+    return out
 
 
 def actuator_parameters(path: str | Path) -> dict[str, dict[str, float]]:
@@ -77,8 +117,13 @@ def actuator_parameters(path: str | Path) -> dict[str, dict[str, float]]:
 
 
 def car_to_dict(params: PlantParams) -> dict:
-    """The file's tables of a car (every field, defaults included)."""
-    return {name: dataclasses.asdict(getattr(params, name)) for name in SECTIONS}
+    """The file's tables of a car (every field, defaults included; the valve's only where it
+    differs from the seed paper's)."""
+    out = {name: dataclasses.asdict(getattr(params, name)) for name in SECTIONS}
+    changes = valve_changes(params.valve)
+    if changes:
+        out["valve"] = changes
+    return out
 
 
 def load_car(path: str | Path) -> PlantParams:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import dataclasses
 import json
 import os
 import platform
@@ -56,6 +57,7 @@ from benchmarks.suite_files import (
 from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
+from suspension.valve.supply import SUPPLY_KINDS
 from suspension.vehicle.car_file import actuator_parameters, car_to_dict, load_car
 from suspension.vehicle.corner import PlantParams
 
@@ -131,6 +133,12 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
         if progress:
             progress.update(1, f"{actuator}: {sc.name}")
     return runs, traces
+
+
+def with_supply(car: PlantParams, kind: str) -> PlantParams:
+    """``car`` with its supply's kind set to ``kind`` (one of
+    :data:`~suspension.valve.supply.SUPPLY_KINDS`), its other supply parameters kept."""
+    return dataclasses.replace(car, supply=dataclasses.replace(car.supply, kind=kind))
 
 
 def controllers_for(sc: Scenario, factories: list, names: list[str], plants: list[str],
@@ -507,6 +515,10 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument("--car", type=Path, default=None,
                     help="a car file (.json or .toml: see suspension.vehicle.car_file); "
                          "default corner")  # fmt: skip
+    ap.add_argument("--supply", choices=SUPPLY_KINDS, default=None,
+                    help="the car's hydraulic supply (suspension.valve.supply): the rig's "
+                         "fixed_pump or a pressure_compensated pump; default: the car's own "
+                         "(the car file's [supply] kind, else the default corner's)")  # fmt: skip
     ap.add_argument("--agent", nargs="+", type=Path, default=[],
                     help="folders of agents saved by python -m controllers.rl.train")  # fmt: skip
     ap.add_argument("--valve-model", default=None, help=argparse.SUPPRESS)
@@ -539,6 +551,8 @@ def main(argv: list[str] | None = None) -> Path:
         own = actuator_parameters(args.car) if args.car is not None else {}
     except (ValueError, OSError) as e:
         ap.error(f"--car: {e}")
+    if args.supply is not None:
+        car = with_supply(car, args.supply)
     # an actuator named bare takes the car file's [actuator.NAME] parameters
     actuators = [a if ":" in a or a not in own
                  else f"{a}:" + ",".join(f"{k}={x}" for k, x in own[a].items())
@@ -549,6 +563,9 @@ def main(argv: list[str] | None = None) -> Path:
                                _split(args.road_classes) or None)  # fmt: skip
     except SuiteError as e:
         ap.error(f"--suite: {e}")
+    if args.supply is not None:  # a scenario's own car runs on the same supply
+        suite = [dataclasses.replace(sc, car=with_supply(sc.car, args.supply))
+                 if sc.car is not None else sc for sc in suite]  # fmt: skip
     from controllers.registry import controller_factories, resolve
 
     if args.controllers is not None and not _split(args.controllers):
@@ -624,18 +641,24 @@ def main(argv: list[str] | None = None) -> Path:
 
 def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
               preview_s: float = 0.5) -> dict:  # fmt: skip
-    """Per random-road scenario, the design model's H2 fronts without and with ``preview_s``
-    of road preview (:func:`controllers.h2.h2_front`), as (RMS travel, ride index) points."""
+    """Per random-road scenario, the H2 envelopes of the design model without and with
+    ``preview_s`` of road preview (:func:`controllers.h2.cached_envelope`: the best a
+    full-state linear controller reaches at each RMS travel over all weights, its RMS
+    command at most half the actuator's delta range), as (RMS travel, ride index) points."""
     from controllers.design_choice import design_model_for
     from controllers.estimation import road_velocity_intensity
-    from controllers.h2 import FRONT_WEIGHTS, h2_front
+    from controllers.h2 import cached_envelope
     from controllers.lqg import DESIGN_REGULATION
     from envs.config import EnvConfig
 
     dt = EnvConfig().control_period_s
-    if make_actuator(actuator).capabilities.design_model is None:
+    model_of = make_actuator(actuator)
+    if model_of.capabilities.design_model is None:
         return {}  # no linear model to bound it with
-    model = design_model_for(make_actuator(actuator), car, dt, DESIGN_REGULATION)
+    model = design_model_for(model_of, car, dt, DESIGN_REGULATION)
+    limit = envelope_command_limit(actuator, car)
+    cmd = model_of.command(car)
+    scale = (cmd.high - cmd.low) / car.valve.solenoid.rated_current_A
     out = {}
     for sc in suite:
         classes, speeds = sc.env.get("road_classes", ()), sc.env.get("speed_range_m_s", ())
@@ -644,11 +667,18 @@ def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
         q = road_velocity_intensity(classes[0], speeds[0])
         out[sc.name] = {
             label: [(p["travel_rms_m"], p["ride_index"])
-                    for p in h2_front(model, dt, q, preview_steps=steps, **FRONT_WEIGHTS)]
-            for label, steps in (("H2 bound (design model, full state)", 0),
+                    for p in cached_envelope(model, dt, q, limit, steps, scale)]
+            for label, steps in ((f"H2 envelope (full state, RMS command <= {limit:.3g} "
+                                  f"{cmd.unit})", 0),
                                  (f"with {preview_s:g} s preview", round(preview_s / dt)))
         }  # fmt: skip
     return out
+
+
+def envelope_command_limit(actuator: str, car: PlantParams) -> float:
+    """The RMS command the envelope allows: half the actuator's default delta range (a
+    Gaussian command of that RMS stays inside the range 95 % of the time), command unit."""
+    return 0.5 * make_actuator(actuator).default_delta(car)
 
 
 def _linear_body(actuator: str, car: PlantParams):

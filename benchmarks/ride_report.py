@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from controllers.h2 import FRONT_WEIGHTS
+from controllers.h2 import ENVELOPE_GRID
 from suspension import metric_table
 from suspension.metrics import SEED_BANDS_HZ
 
@@ -36,13 +36,21 @@ BASELINES = (
     "force_lag), passive is the sealed strut (ports blocked: gas spring and damping orifice) "
     "with the same height hold and otherwise zero force."
 )
+
+
+def _grid_size(grid: dict) -> int:
+    return int(np.prod([len(v) for v in grid.values()]))
+
+
 FRONT_NOTE = (
-    "Lines: the H2 front of the design model (controllers/h2.py), the lowest ride index a "
-    "linear controller with the full state reaches on it at each RMS travel, its command "
-    f"weighted at {FRONT_WEIGHTS['command_ref']:g} A (solid: no preview; dashed: with the road "
-    "ahead, as the legend says). It is a bound on the linear design model, identified from the "
-    "full valve's describing functions (how closely it follows the nonlinear car at each "
-    "frequency: python -m benchmarks.design_validation), not a proof about the nonlinear car."
+    "Lines: the H2 envelope of the linear design model (controllers/h2.py, h2_envelope): over "
+    f"{_grid_size(ENVELOPE_GRID)} weight sets of travel, command, height hold and 2-6 Hz band "
+    "(solid; dashed: with the road ahead, as the legend says), the lowest ride index a "
+    "full-state linear controller reaches at each RMS travel with its RMS command at most half "
+    "the actuator's delta range, so that it stays in the range. Nothing is drawn beyond its "
+    "last design. It bounds the linear design model, identified from the full valve's "
+    "describing functions (how closely it follows the nonlinear car at each frequency: "
+    "python -m benchmarks.design_validation), not the nonlinear car."
 )
 
 
@@ -267,10 +275,11 @@ def _ended(tr, car: int) -> int:
 
 
 def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | None:
-    """Ride index against RMS travel, one point per controller (spread as bars), per road.
+    """Ride index against RMS travel (top) and against the pump's mean shaft power (bottom),
+    one point per controller (spread as bars), per road.
 
     ``fronts`` (optional) maps a scenario to ``{label: [(travel_m, ride_index), ...]}``:
-    the H2 fronts of the design model (:func:`controllers.h2.h2_front`), drawn as lines.
+    the H2 envelopes of the design model (:func:`controllers.h2.h2_envelope`), drawn as lines.
     """
     import matplotlib.pyplot as plt
 
@@ -278,27 +287,31 @@ def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | Non
     if not rand:
         return None
     fig, axes = plt.subplots(
-        1, len(rand), figsize=(4.4 * len(rand), 3.4), squeeze=False, layout="constrained"
+        2, len(rand), figsize=(4.4 * len(rand), 6.6), squeeze=False, layout="constrained"
     )
     colours = plt.get_cmap("tab20" if len(names) > 10 else "tab10")
-    for ax, sc in zip(axes[0], rand, strict=True):
-        for j, n in enumerate(names):
-            s = stats(runs, n, sc.name)
-            if not s["mean"]:
-                continue
-            x, y = 1e3 * s["mean"]["travel_rms_m"], s["mean"]["ride_index"]
-            ax.errorbar(x, y, xerr=1e3 * s["sd"]["travel_rms_m"], yerr=s["sd"]["ride_index"],
-                        fmt="x" if s["failed"] else "o", capsize=3, color=colours(j % 20),
-                        label=n + (" (failed runs)" if s["failed"] else ""))  # fmt: skip
-            ax.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
-        for label, pts in (fronts or {}).get(sc.name, {}).items():
-            xs, ys = zip(*sorted(pts), strict=True)
-            ax.plot(1e3 * np.array(xs), ys, "--" if "preview" in label else "-", color="0.4",
-                    lw=1, label=label)  # fmt: skip
-        ax.set_xlabel("RMS travel, mm")
-        ax.set_ylabel("ride index (lower is better)")
-        ax.set_title(sc.description, fontsize=10)
-        ax.grid(alpha=0.3)
+    panels = (("travel_rms_m", 1e3, "RMS travel, mm"), ("pump_power_W", 1.0,
+              "pump shaft power, W (mean)"))  # fmt: skip
+    for row, (key, scale, xlabel) in enumerate(panels):
+        for ax, sc in zip(axes[row], rand, strict=True):
+            for j, n in enumerate(names):
+                s = stats(runs, n, sc.name)
+                if not s["mean"] or key not in s["mean"]:
+                    continue
+                x, y = scale * s["mean"][key], s["mean"]["ride_index"]
+                ax.errorbar(x, y, xerr=scale * s["sd"][key], yerr=s["sd"]["ride_index"],
+                            fmt="x" if s["failed"] else "o", capsize=3, color=colours(j % 20),
+                            label=n + (" (failed runs)" if s["failed"] else ""))  # fmt: skip
+                ax.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+            if row == 0:
+                for label, pts in (fronts or {}).get(sc.name, {}).items():
+                    xs, ys = zip(*sorted(pts), strict=True)
+                    ax.plot(1e3 * np.array(xs), ys, "--" if "preview" in label else "-",
+                            color="0.4", lw=1, label=label)  # fmt: skip
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel("ride index (lower is better)")
+            ax.set_title(sc.description, fontsize=10)
+            ax.grid(alpha=0.3)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside right upper", fontsize=7)  # off the points
     return _png(fig)

@@ -1,5 +1,8 @@
 """Ship a trained agent: ``python -m benchmarks.ship_agent RUN_DIR --name NAME``.
 
+``python -m benchmarks.ship_agent --rescore NAME`` measures a shipped agent's card figures
+again when the benchmark changes under it (the car's supply, a metric).
+
 Copies the agent that :mod:`controllers.rl.train` wrote in ``RUN_DIR`` (its best
 evaluated model by default, ``--model final`` for the last one) with its observation
 normalisation into ``controllers/agents/NAME/``, runs the benchmark's quick suite on the
@@ -99,6 +102,24 @@ def ship(run_dir: Path, name: str, model: str = "best", dest: Path = AGENTS_DIR)
     return card
 
 
+def rescore(name: str, dest: Path = AGENTS_DIR) -> dict:
+    """Measure a shipped agent's quick-suite scores again on today's benchmark (its car,
+    supply or metrics changed: the agent itself did not) and write them into its card, the
+    manifest's hashes with them; returns the card."""
+    folder = Path(dest) / name
+    if not (folder / "card.json").exists():
+        raise ValueError(f"no shipped agent {name!r} in {dest}")
+    card = read_card(folder / "card.json")
+    scores = quick_suite_scores(folder)  # loads the agent as shipped (hashes checked)
+    card["quick_suite"] = scores
+    card["rescored_at"] = _git_commit()
+    tmp = folder / "card.json.tmp"
+    tmp.write_text(json.dumps(card, indent=1))
+    tmp.replace(folder / "card.json")
+    _record_hashes(Path(dest), folder)
+    return card
+
+
 def _record_hashes(dest: Path, folder: Path) -> None:
     """The SHA-256 of each of the shipped agent's files into ``dest/manifest.json``, checked
     whenever it is loaded (:func:`controllers.rl.agent_files.check_shipped`)."""
@@ -122,13 +143,20 @@ def _git_commit() -> str:
 
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("run_dir", type=Path, help="a folder written by controllers.rl.train")
-    ap.add_argument("--name", required=True,
+    ap.add_argument("run_dir", type=Path, nargs="?", default=None,
+                    help="a folder written by controllers.rl.train")  # fmt: skip
+    ap.add_argument("--name", default=None,
                     help="the controller's name (its folder in controllers/agents)")  # fmt: skip
     ap.add_argument("--model", choices=("best", "final"), default="best")
+    ap.add_argument("--rescore", metavar="NAME", default=None,
+                    help="measure shipped agent NAME's card figures again on today's "
+                         "benchmark (no run folder needed)")  # fmt: skip
     args = ap.parse_args(argv)
+    if args.rescore is None and (args.run_dir is None or args.name is None):
+        ap.error("give RUN_DIR and --name to ship an agent, or --rescore NAME")
     try:
-        card = ship(args.run_dir, args.name, args.model)
+        card = (rescore(args.rescore) if args.rescore is not None
+                else ship(args.run_dir, args.name, args.model))  # fmt: skip
     except ValueError as e:
         ap.error(str(e))
     nan = float("nan")
@@ -139,7 +167,8 @@ def main(argv: list[str] | None = None) -> dict:
             f"passive), travel {r.get('travel_rms_m', nan):.2f} x, handling "
             f"{r.get('handling_index', nan):.3f} x, ended early {a['ended_early']}/{a['runs']}"
         )
-    print(f"shipped {args.name} to {AGENTS_DIR / args.name}")
+    done = f"rescored {args.rescore}" if args.rescore else f"shipped {args.name}"
+    print(f"{done} in {AGENTS_DIR / (args.rescore or args.name)}")
     return card
 
 

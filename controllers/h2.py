@@ -37,6 +37,7 @@ with the full state reaches on the design model, ride index against RMS travel.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -218,9 +219,18 @@ class ShapedDesign:
         }
 
     def _response(self, acl: np.ndarray, c: np.ndarray, f_Hz: np.ndarray) -> np.ndarray:
-        eye = np.eye(acl.shape[0])
+        """``c (zI - A_cl)^-1 g`` at ``z = exp(2 pi i f dt)``: a small loop's every frequency
+        in one stacked solve (several times faster), a long preview's one at a time (its
+        stacked matrices outgrow the caches)."""
+        n = acl.shape[0]
         zs = np.exp(2j * np.pi * f_Hz * self.dt)
-        return np.array([c @ np.linalg.solve(z * eye - acl, self.noise[:, 0]) for z in zs])
+        g = self.noise[:, 0]
+        if n > 40:
+            eye = np.eye(n)
+            return np.array([c @ np.linalg.solve(z * eye - acl, g) for z in zs])
+        m = zs[:, None, None] * np.eye(n) - acl
+        rhs = np.broadcast_to(g.astype(complex), (zs.size, n))[..., None]
+        return np.linalg.solve(m, rhs)[..., 0] @ c
 
 
 def _dlyap(a: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -262,4 +272,103 @@ def front_at(points, travel_m: float) -> float:
     """The ride index of a front (``(RMS travel, ride index)`` points) at ``travel_m``:
     linear between its points, flat past its ends (the front falls with travel)."""
     x, y = zip(*sorted(points), strict=True)
+    return float(np.interp(travel_m, x, y))
+
+
+#: The weights the envelope is taken over (:func:`h2_envelope`): the travel's reference
+#: from 1.5 mm to 0.3 m, the command's from a tenth of a typical range to twice the rated
+#: current's share, the tyre load's, the height hold's and the 2-6 Hz band's relative weight.
+ENVELOPE_GRID = {
+    "travel_ref_m": tuple(float(x) for x in np.geomspace(0.0015, 0.3, 14)),
+    "command_ref": (0.025, 0.05, 0.1, 0.2, 0.8),
+    "tyre_ref_N": (1.0e4,),
+    "height_ref_m_s": (0.05, 0.5),
+    "band_2_6_weight": (0.5, 1.0, 2.0),
+}
+#: The preview envelope's grid (a preview design is several times costlier).
+PREVIEW_ENVELOPE_GRID = ENVELOPE_GRID | {"height_ref_m_s": (0.5,), "band_2_6_weight": (1.0,)}
+
+
+def h2_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
+                command_rms_limit: float, preview_steps: int = 0,
+                grid: dict | None = None) -> list[dict]:  # fmt: skip
+    """The lower envelope over weights of what a full-state linear controller reaches on the
+    design model, its command within the actuator's range: ``(RMS travel, ride index)``
+    points, each the design that reaches it.
+
+    Every weight set of ``grid`` (:data:`ENVELOPE_GRID`; ``command_ref`` in the command's
+    unit: scaled by the caller for a force actuator) is designed (:class:`ShapedDesign`)
+    and predicted on the road; a design whose RMS command exceeds ``command_rms_limit``
+    (it would leave the range) or whose loop is unstable is dropped, and of the rest the
+    envelope keeps those that no design with less travel rides better than (the Pareto
+    set, by travel). Between its points the envelope is linear; beyond its last design
+    there is none (:func:`envelope_at` gives None there, never a flat extrapolation).
+    """
+    limit = _positive("command_rms_limit", command_rms_limit)
+    grid = ENVELOPE_GRID if grid is None else grid
+    keys = list(grid)
+    designs = []
+    for values in itertools.product(*(grid[k] for k in keys)):
+        w = dict(zip(keys, values, strict=True))
+        try:
+            d = ShapedDesign(model, ScoreWeights(**w), dt, preview_steps)
+            p = d.predicted(road_intensity_m2_s)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            continue
+        if p["command_rms"] <= limit:
+            designs.append(p | {"weights": w})
+    designs.sort(key=lambda p: (p["travel_rms_m"], p["ride_index"]))
+    out, best = [], np.inf
+    for p in designs:
+        if p["ride_index"] < best:
+            out.append(p)
+            best = p["ride_index"]
+    return out
+
+
+def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
+                    command_rms_limit: float, preview_steps: int = 0,
+                    command_scale: float = 1.0) -> list[dict]:  # fmt: skip
+    """:func:`h2_envelope` on its default grid (:data:`PREVIEW_ENVELOPE_GRID` with preview;
+    its ``command_ref`` times ``command_scale``, the command unit's share of the valve's
+    rated current: 1 on a valve, newtons per ampere on a force actuator), kept on disk
+    (:func:`suspension.cache_dir`, keyed by the sources, the model and the road: a few
+    hundred designs take 5-15 s)."""
+    import hashlib
+    import json
+
+    from suspension import cache_dir
+    from suspension._artefacts import DamagedArtefactError, discard, read_sealed, write_sealed
+
+    grid = dict(PREVIEW_ENVELOPE_GRID if preview_steps else ENVELOPE_GRID)
+    grid["command_ref"] = tuple(command_scale * c for c in grid["command_ref"])
+    h = hashlib.sha1()
+    for a in (model.A, model.B, model.G, model.C):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    h.update(repr((dt, road_intensity_m2_s, command_rms_limit, preview_steps, grid,
+                   model.states)).encode())  # fmt: skip
+    path = cache_dir("h2_envelope", __name__) / f"{h.hexdigest()[:20]}.json"
+    try:
+        return json.loads(read_sealed(path))
+    except FileNotFoundError:
+        pass
+    except (DamagedArtefactError, ValueError, OSError) as e:
+        discard(path, f"the H2 envelope {path} is unreadable ({e})")
+    env = h2_envelope(model, dt, road_intensity_m2_s, command_rms_limit, preview_steps, grid)
+    env = [
+        {k: p[k] for k in ("travel_rms_m", "ride_index", "command_rms", "tyre_load_rms_N")}
+        | {"weights": {k: float(x) for k, x in p["weights"].items()}}
+        for p in env
+    ]
+    write_sealed(path, json.dumps(env).encode())
+    return env
+
+
+def envelope_at(points, travel_m: float) -> float | None:
+    """The envelope's ride index at ``travel_m`` (linear between its ``(RMS travel, ride
+    index)`` points; None below its first design's travel or beyond its last's: it bounds
+    nothing there)."""
+    x, y = zip(*sorted(points), strict=True)
+    if not x[0] <= travel_m <= x[-1]:
+        return None
     return float(np.interp(travel_m, x, y))

@@ -44,7 +44,10 @@ class Traces:
     accel_wk_sq: np.ndarray  # the env's online Wk-weighted acceleration, squared
     travel_m: np.ndarray
     tyre_load_N: np.ndarray
-    power_W: np.ndarray
+    power_W: np.ndarray  # the valve's supply draw (a force actuator's F x rate), W
+    pump_power_W: np.ndarray
+    strut_power_W: np.ndarray
+    coil_power_W: np.ndarray
     road_m: np.ndarray
     body_m: np.ndarray
     command: np.ndarray  # the actuator's command (A or N)
@@ -70,7 +73,7 @@ def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
             c.reset()
     n = env.core.n_steps
     rec = {k: np.empty((n, n_c * n_s)) for k in
-           ("a", "wk", "s", "f", "p", "zr", "zb", "i", "r")}  # fmt: skip
+           ("a", "wk", "s", "f", "p", "pp", "sp", "cp", "zr", "zb", "i", "r")}  # fmt: skip
     starts = np.ones(n_s, dtype=bool)
     ended_at = np.full(n_c * n_s, n)
     reasons = [""] * (n_c * n_s)
@@ -90,13 +93,16 @@ def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
         rec["s"][k] = info["travel_m"]
         rec["f"][k] = info["tyre_load_N"]
         rec["p"][k] = info["hydraulic_power_W"]
+        rec["pp"][k] = info["pump_power_W"]
+        rec["sp"][k] = info["strut_power_W"]
+        rec["cp"][k] = info["coil_power_W"]
         rec["zr"][k] = env.core.road_ctrl[np.arange(env.num_envs), k + 1, 0]
         rec["zb"][k] = info["body_position_m"]
         rec["i"][k] = info["command"]
     return Traces(
         (np.arange(n) + 1) * env.core.dt, rec["a"], rec["wk"], rec["s"], rec["f"], rec["p"],
-        rec["zr"], rec["zb"], rec["i"], rec["r"], env.core.sim.failed().copy(), ended_at, reasons,
-        env.core.car,
+        rec["pp"], rec["sp"], rec["cp"], rec["zr"], rec["zb"], rec["i"], rec["r"],
+        env.core.sim.failed().copy(), ended_at, reasons, env.core.car,
     )  # fmt: skip
 
 
@@ -116,6 +122,7 @@ def merge(parts: list[tuple[list[int], Traces]], n_seeds: int) -> Traces:
         raise ValueError("merge: the parts' controller indices must be 0..n-1, each once")
     cat = {f: np.concatenate([getattr(p, f) for _, p in parts], axis=-1)[..., order]
            for f in ("body_accel_m_s2", "accel_wk_sq", "travel_m", "tyre_load_N", "power_W",
+                     "pump_power_W", "strut_power_W", "coil_power_W",
                      "road_m", "body_m", "command", "reward", "diverged", "ended_at")}  # fmt: skip
     reasons = [r for _, p in parts for r in p.end_reason]
     return Traces(time_s=t, end_reason=[reasons[k] for k in order], car=parts[0][1].car, **cat)
@@ -164,7 +171,9 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
     segment = Segment(
         dt_s=dt, body_accel_m_s2=tr.body_accel_m_s2[cut, car], accel_wk_sq=tr.accel_wk_sq[cut, car],
         travel_m=tr.travel_m[cut, car], tyre_load_N=tr.tyre_load_N[cut, car],
-        power_W=tr.power_W[cut, car], command=tr.command[cut, car],
+        power_W=tr.power_W[cut, car], pump_power_W=tr.pump_power_W[cut, car],
+        strut_power_W=tr.strut_power_W[cut, car], coil_power_W=tr.coil_power_W[cut, car],
+        command=tr.command[cut, car],
         static_tyre_load_N=params.car.static_tyre_load_N,
         bump_travel_m=params.strut.bump_travel_m, rebound_travel_m=params.strut.rebound_travel_m,
     )  # fmt: skip

@@ -29,7 +29,7 @@ from .core import SuspensionBatch
 
 #: The physical signals every step's info carries (the whole info when an episode ends).
 STEP_SIGNALS = ("body_accel_m_s2", "travel_m", "tyre_load_N", "strut_pressure_Pa", "command",
-                "accel_wk_m_s2", "hydraulic_power_W")  # fmt: skip
+                "accel_wk_m_s2", "hydraulic_power_W", "pump_power_W")  # fmt: skip
 
 
 def _step_infos(batch: dict, n: int) -> list[dict]:

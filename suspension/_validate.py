@@ -60,6 +60,13 @@ def in_range(
     return v
 
 
+def one_of(name: str, value: Any, choices: tuple) -> Any:
+    """``value`` if it is one of ``choices``, else ValueError naming ``name`` and them."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+    return value
+
+
 def check_dataclass(obj: Any, rules: dict[str, tuple]) -> None:
     """Apply ``rules`` (field -> (checker, *args)) to a dataclass instance.
 

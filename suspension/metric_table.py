@@ -35,6 +35,9 @@ class Segment:
     travel_m: np.ndarray  # from the static position, positive in rebound
     tyre_load_N: np.ndarray
     power_W: np.ndarray  # the actuator's power draw (the valve's supply draw), W
+    pump_power_W: np.ndarray  # the pump's shaft power, W
+    strut_power_W: np.ndarray  # net hydraulic power into the strut, W
+    coil_power_W: np.ndarray  # the coil's I^2 R, W
     command: np.ndarray  # the actuator's command (A or N)
     static_tyre_load_N: float
     bump_travel_m: float
@@ -136,9 +139,22 @@ METRICS: list[Metric] = [
            "RMS dynamic tyre load over the static load (the handling index, here with its "
            "change against passive)",
            lambda s: s.tyre_rms() / s.static_tyre_load_N, fmt=".4g"),
-    Metric("energy_J", "energy", "J",
-           "hydraulic energy delivered to the strut (valve) or the actuator's work",
-           lambda s: float(np.sum(s.power_W) * s.dt_s), fmt=".4g"),
+    Metric("pump_power_W", "pump power", "W",
+           "the pump's mean shaft power, supply pressure x delivery / efficiency (a fixed pump "
+           "delivers its whole flow at the relief whatever the valve takes; a pressure-"
+           "compensated one what the valve draws; a force actuator: its positive power over "
+           "the same efficiency)",
+           lambda s: float(np.mean(s.pump_power_W)), summary=True, fmt=".0f", since=4),
+    Metric("valve_power_W", "valve draw", "W",
+           "mean power the valve draws from the supply, P1 (Q_in + Q_pilot) (a force or "
+           "damper actuator: its mean F x travel rate)",
+           lambda s: float(np.mean(s.power_W)), fmt=".0f", since=4),
+    Metric("strut_power_W", "net strut power", "W",
+           "mean net hydraulic power into the strut, P_cyl Q_c (negative: the strut returns "
+           "more than it takes); a force or damper actuator: its mean F x travel rate",
+           lambda s: float(np.mean(s.strut_power_W)), fmt=".1f", since=4),
+    Metric("coil_power_W", "coil power", "W", "the coil's mean electrical power, I^2 R",
+           lambda s: float(np.mean(s.coil_power_W)), fmt=".2f", since=4),
     Metric("command_rms", "RMS command", "A or N",
            "the actuator's command about its mean (coil current, or force)",
            lambda s: float(np.std(s.command)), since=3, fmt=".4g"),

@@ -90,11 +90,12 @@ def test_the_ppo_agents_beat_passive_and_lqr_within_the_constraints(name, measur
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
 @pytest.mark.slow
-def test_every_agent_is_on_or_above_the_design_models_h2_front(name, measured):
-    """The best a linear full-state controller reaches on the design model (with 0.5 s of
-    preview for an agent that reads the road ahead): measured 1.16-2.7x of it."""
+def test_every_agent_is_on_or_above_the_design_models_h2_envelope(name, measured):
+    """The best a linear full-state controller reaches on the design model over all weights,
+    its command in range (with 0.5 s of preview for an agent that reads the road ahead),
+    where the envelope reaches the agent's travel."""
     from benchmarks.ride_comfort import h2_fronts
-    from controllers.h2 import front_at
+    from controllers.h2 import envelope_at
     from suspension.vehicle.corner import PlantParams
 
     quick = [sc for sc in suites()["quick"] if sc.name in SCENARIOS]
@@ -103,7 +104,8 @@ def test_every_agent_is_on_or_above_the_design_models_h2_front(name, measured):
         plain, ahead = fronts[sc].values()
         front = ahead if "preview" in name else plain
         travel = _mean(measured, sc, name, "travel_rms_m")
-        assert _mean(measured, sc, name, "ride_index") >= front_at(front, travel), sc
+        bound = envelope_at(front, travel)
+        assert bound is None or _mean(measured, sc, name, "ride_index") >= bound, sc
 
 
 @pytest.mark.slow

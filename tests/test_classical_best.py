@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from benchmarks.ride_comfort import h2_fronts, run_suite, suites
-from controllers.h2 import front_at
+from controllers.h2 import envelope_at
 from suspension.vehicle.corner import PlantParams
 
 pytestmark = pytest.mark.slow  # every test here runs the benchmark's roads
@@ -59,26 +59,34 @@ def test_the_best_classical_controllers_meet_the_targets(measured, sc):
 
 
 @pytest.mark.parametrize("sc", SCENARIOS)
-def test_every_point_is_on_or_above_the_h2_front(measured, sc):
+def test_every_point_is_on_or_above_the_h2_envelope(measured, sc):
     runs, fronts = measured
     (_, pts_plain), (ahead, pts_ahead) = fronts[sc].items()
     assert "preview" in ahead
 
-    # the preview front lies below the front without preview
-    for t in np.linspace(0.008, 0.012, 5):
-        assert front_at(pts_ahead, t) < front_at(pts_plain, t)
+    # the preview envelope lies below the one without preview where both reach
+    lo = max(min(pts_plain)[0], min(pts_ahead)[0])
+    hi = min(max(pts_plain)[0], max(pts_ahead)[0])
+    for t in np.linspace(lo, hi, 5):
+        assert envelope_at(pts_ahead, t) < envelope_at(pts_plain, t)
+    bounded = 0
     for n in NAMES:
         front = pts_ahead if n == "preview" else pts_plain
         travel, ride = _mean(runs, sc, n, "travel_rms_m"), _mean(runs, sc, n, "ride_index")
-        assert ride >= front_at(front, travel), (n, travel, ride, front_at(front, travel))
+        bound = envelope_at(front, travel)
+        if bound is not None:  # no bound beyond the envelope's last design
+            bounded += 1
+            assert ride >= bound, (n, travel, ride, bound)
+    assert bounded >= 3
 
 
 #: hinf at its defaults, as `python -m benchmarks.readme_figures --write` measured them
 #: (README, "Classical control at its best"): gamma, and on the quick suite's roads the
-#: ride index and RMS travel (m). Before the checked synthesis, gamma was 0.055 on one
+#: ride index and RMS travel (m) on the default corner (since its pump is pressure-compensated:
+#: 0.924 and 0.524 on the rig's fixed pump). Before the checked synthesis, gamma was 0.055 on one
 #: machine and 0.255 on another, and the ride index 0.976 against 1.089.
 HINF_GAMMA = 0.2471
-HINF_QUICK = {"iso_C_20": (0.924, 0.0129), "iso_B_30": (0.524, 0.0090)}
+HINF_QUICK = {"iso_C_20": (0.919, 0.0128), "iso_B_30": (0.520, 0.0094)}  # compensated pump
 
 
 def test_hinf_is_pinned(measured):

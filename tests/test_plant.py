@@ -11,7 +11,7 @@ from suspension.valve.model import N_VALVE_FLOWS, QF, VX, bulk_modulus, chamber_
 from suspension.valve.supply import relief_flow
 from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.corner_physics import cylinder_bulk_modulus, damper_flow
-from suspension.vehicle.layout import PP, Y
+from suspension.vehicle.layout import PP, Y, supply_delivery
 from suspension.vehicle.linearize import linearize
 from suspension.vehicle.plant import N_INPUTS, N_PLANT_STATES, U, X, tyre_force
 from suspension.vehicle.plant_model import Plant
@@ -77,7 +77,7 @@ def test_coupled_oil_volume_balance_holds_at_any_state(plant, rng):
         q = np.empty(N_VALVE_FLOWS)
         valve_flows(y, y[X.P_CYL], vp, q)
         net = (
-            pp[PP.Q_PUMP]
+            supply_delivery(y[VX.P1], pp)  # the default corner's compensated pump
             - relief_flow(y[VX.P1], pp[PP.P_CRACK], pp[PP.RELIEF_GAIN])
             - q[QF.Q_O]
             - q[QF.Q_R]

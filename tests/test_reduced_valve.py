@@ -1,5 +1,7 @@
 """The reduced valve against the full one it was identified from, and its kernel."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -16,12 +18,13 @@ from suspension.reduced.plant import (
     spool_stage,
     strut_pressure,
 )
-from suspension.reduced.steady_state import valve_steady_state
 from suspension.reduced.valve import ReducedValveParams, rig_step_response
 from suspension.rig.response_measures import settling_time
 from suspension.road import Bump, Sinusoid
 from suspension.simulator import BatchSimulator
 from suspension.valve.model import VP, VX
+from suspension.valve.steady_state import valve_steady_state
+from suspension.valve.supply import SupplyParams
 from suspension.vehicle.integrator import STATUS_NON_FINITE
 from suspension.vehicle.layout import PP, Y
 from suspension.vehicle.plant import X
@@ -264,12 +267,16 @@ def test_after_a_bump_the_reduced_car_drifts_as_the_full_one(plant):
 
     After a 5 cm bump at 10 m/s the full valve's poppet sticks, its spool
     stays a little open and the car sinks; the reduced valve's play does the
-    same. Travel 2 s after the bump within 10 % (of the full car's).
+    same. Travel 2 s after the bump within 10 % (of the full car's). On the rig's fixed
+    pump, whose supply stays at the relief as the reduced valve's does; on the default
+    corner's compensated pump the full valve's supply droops with its draw, which the
+    reduced valve does not follow (README, "Not done yet": -56 mm against -70 mm).
     """
     road = Bump(0.05, 0.5, 10.0, 0.5)
     travel = {}
+    car = dataclasses.replace(plant.params, supply=SupplyParams())
     for model in ("full_valve", "reduced_valve"):
-        sim = BatchSimulator(model, 1, car=plant.params, control_period_s=0.01)
+        sim = BatchSimulator(model, 1, car=car, control_period_s=0.01)
         cur = np.array([sim.rest_command])
         for _ in range(250):
             tt = sim.road_sample_times()

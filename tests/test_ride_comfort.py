@@ -65,7 +65,7 @@ def test_report_is_written_with_its_schema_and_figures(report):
         assert words in md, words
     summary = md[md.index("### reduced_valve: iso_B_30") :].splitlines()
     row = next(line for line in summary if line.startswith("| skyhook |"))
-    assert row.count("+-") == 5  # ride, handling, Wk, travel, travel use: mean +- spread
+    assert row.count("+-") == 6  # ride, handling, Wk, travel, travel use, pump power
 
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium not installed")

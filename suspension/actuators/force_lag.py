@@ -125,9 +125,10 @@ def force_lag_finish(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> tuple[int, 
 def force_lag_outputs(y: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     """Outputs (slots :class:`~suspension.vehicle.layout.Y`) of the force-actuator plant.
 
-    ``HYDRAULIC_POWER`` is the power the actuator puts into the suspension,
-    ``F d(travel)/dt`` (W, negative while it absorbs); there is no valve flow
-    or supply pressure (0).
+    ``HYDRAULIC_POWER`` and ``STRUT_POWER`` are the power the actuator puts into the
+    suspension, ``F d(travel)/dt`` (W, negative while it absorbs); ``PUMP_POWER`` its
+    positive part over the supply's efficiency (an ideal supply that recovers nothing);
+    there is no valve flow, supply pressure or coil (0).
     """
     travel, rate, p_cyl = sealed_strut(y, p)
     f_act = _actuator_force(y, u, p)
@@ -142,6 +143,9 @@ def force_lag_outputs(y: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarr
     out[Y.SUPPLY_PRESSURE] = 0.0
     out[Y.BODY_VELOCITY] = y[FX.V_BODY]
     out[Y.ACTUATOR_STATE] = f_act
+    out[Y.PUMP_POWER] = max(f_act * rate, 0.0) / p[PP.PUMP_EFF]
+    out[Y.STRUT_POWER] = f_act * rate
+    out[Y.COIL_POWER] = 0.0
 
 
 def valve_force_limit_N(params: PlantParams) -> float:

@@ -104,6 +104,9 @@ def semi_active_outputs(y: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.nda
     out[Y.SUPPLY_PRESSURE] = 0.0
     out[Y.BODY_VELOCITY] = y[SX.V_BODY]
     out[Y.ACTUATOR_STATE] = y[SX.C_ACT]
+    out[Y.PUMP_POWER] = 0.0  # a damper draws no hydraulic power
+    out[Y.STRUT_POWER] = f_damper * rate
+    out[Y.COIL_POWER] = 0.0  # its valve's few watts are not modelled
 
 
 class DamperRealiser(Realiser):

@@ -448,3 +448,8 @@ def reduced_outputs(
     out[Y.SUPPLY_PRESSURE] = rv[RV.P_SUPPLY]
     out[Y.BODY_VELOCITY] = y[X.V_BODY]
     out[Y.ACTUATOR_STATE] = y[VX.I_SOL]
+    # the pump delivers at the supply pressure: all its flow (fixed), or what the valve draws
+    delivery = pp[PP.Q_PUMP] if pp[PP.SUPPLY_KIND] == 0 else max(q_in, 0.0) + rv[RV.Q_PILOT]
+    out[Y.PUMP_POWER] = rv[RV.P_SUPPLY] * delivery / pp[PP.PUMP_EFF]
+    out[Y.STRUT_POWER] = p * q
+    out[Y.COIL_POWER] = y[VX.I_SOL] * y[VX.I_SOL] * pp[PP.COIL_R]

@@ -41,7 +41,7 @@ from suspension.valve.model import (
 )
 from suspension.valve.params import ValveParams, _is
 from suspension.valve.steady_state import residual_weights, valve_state_scale
-from suspension.valve.supply import SupplyParams, relief_flow
+from suspension.valve.supply import SupplyParams, pump_delivery, relief_flow
 
 
 @dataclass(frozen=True)
@@ -96,6 +96,9 @@ class RX(ZeroBasedEnum):
     DPCR_THROTTLE = auto()
     V_LINE = auto()
     BETA_HOSE = auto()
+    SUPPLY_KIND = auto()
+    P_COMP = auto()
+    COMP_BAND = auto()
 
 
 #: Index of the load pressure P7 in the rig state.
@@ -116,6 +119,9 @@ def pack_rig_params(rig: RigParams) -> tuple[np.ndarray, np.ndarray]:
     )
     r[RX.V_LINE] = rig.line_volume_m3
     r[RX.BETA_HOSE] = rig.hose_bulk_modulus_Pa
+    r[RX.SUPPLY_KIND] = rig.supply.kind_code
+    r[RX.P_COMP] = rig.supply.compensator_pressure_Pa
+    r[RX.COMP_BAND] = rig.supply.compensator_band_Pa
     return pack_valve_params(rig.valve), r
 
 
@@ -148,7 +154,8 @@ def rig_rhs(y: np.ndarray, i_cmd_A: float, vp: np.ndarray, rp: np.ndarray, dy: n
     with the throttle of eq. (9):
     ``dP7/dt = beta_line(P7) / V_line (Q_c - Q_th)``.
     """
-    q_supply = rp[RX.Q_PUMP] - rig_relief_flow(y[VX.P1], rp)
+    q_supply = pump_delivery(y[VX.P1], rp[RX.Q_PUMP], int(rp[RX.SUPPLY_KIND]), rp[RX.P_COMP],
+                             rp[RX.COMP_BAND]) - rig_relief_flow(y[VX.P1], rp)  # fmt: skip
     p7 = y[P7]
     q_c = valve_rhs(y[:N_VALVE_STATES], i_cmd_A, q_supply, p7, vp, dy[:N_VALVE_STATES])
     dy[P7] = line_bulk_modulus(p7, vp, rp) / rp[RX.V_LINE] * (q_c - throttle_flow(p7, vp, rp))

@@ -90,6 +90,9 @@ class SolenoidParams:
     time_constant_s: float = 0.078
     # Rated current range of the coil; the paper tests 0-0.7 A.
     rated_current_A: float = 0.8
+    # Coil resistance, not given: the 20 ohm of the class above (with the 78 ms L/R, 1.56 H);
+    # its I^2 R is the coil's electrical power.
+    coil_resistance_ohm: float = 20.0
     # Width of the smoothing of the dead-zone corner.
     dead_zone_smoothing_A: float = 1e-3
 
@@ -101,6 +104,7 @@ class SolenoidParams:
                 "dead_zone_current_A": (v.non_negative,),
                 "time_constant_s": (v.positive,),
                 "rated_current_A": (v.positive,),
+                "coil_resistance_ohm": (v.in_range, 0.1, 1000.0),
                 "dead_zone_smoothing_A": (v.positive,),
             },
         )

@@ -20,7 +20,7 @@ from suspension.valve.model import (
     chamber_volumes,
     valve_rhs,
 )
-from suspension.valve.supply import SupplyParams, relief_flow
+from suspension.valve.supply import SupplyParams
 
 #: Flow imbalance that counts as zero in a valve steady state, m^3/s.
 FLOW_TOL_M3_S = 1e-12
@@ -71,9 +71,7 @@ def valve_rates(
     itself: no flow through the control orifice).
     """
     dx = np.empty(N_VALVE_STATES)
-    q_supply = supply.pump_flow_m3_s - relief_flow(
-        x[VX.P1], supply.relief_cracking_pressure_Pa, supply.relief_gain_m3_s_Pa
-    )
+    q_supply = supply.net_flow_m3_s(x[VX.P1])
     q_c = valve_rhs(x, current_A, q_supply, x[VX.P3] if p_load_Pa is None else p_load_Pa, vp, dx)
     return dx, q_c
 

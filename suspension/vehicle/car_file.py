@@ -9,6 +9,7 @@ SI units in the field names; what a table leaves out keeps its default::
     precharge_Pa = 3.0e6
     [supply]                     # SupplyParams
     pump_flow_m3_s = 2.5e-4
+    kind = "fixed_pump"          # the rig's; the default corner's is "pressure_compensated"
 
 An ``[actuator.NAME]`` table sets the parameters of actuator ``NAME``
 (:func:`actuator_parameters`; ``[actuator.semi_active]`` ``c_max_N_s_m = 3000.0``), used
@@ -33,6 +34,8 @@ from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.quarter_car import QuarterCarParams
 from suspension.vehicle.strut import StrutParams
 
+#: The corner a car file's tables change.
+DEFAULT = PlantParams()
 #: The tables of a car file and the parameter class of each.
 SECTIONS: dict[str, type] = {"car": QuarterCarParams, "strut": StrutParams, "supply": SupplyParams}
 
@@ -56,7 +59,8 @@ def car_from_dict(d: dict) -> PlantParams:
             raise ValueError(
                 f"car: [{name}] has unknown field(s) {bad}; it takes {sorted(allowed)}"
             )
-        parts[name] = cls(**fields)
+        # what a table leaves out keeps the default corner's value (its supply's kind too)
+        parts[name] = dataclasses.replace(getattr(DEFAULT, name), **fields)
     return PlantParams(valve=valve_from_dict(d.get("valve", {})), **parts)
 
 

@@ -21,7 +21,9 @@ class PlantParams:
     """All parameters of one corner: valve, supply, strut, car."""
 
     valve: ValveParams = field(default_factory=ValveParams.seed_paper)
-    supply: SupplyParams = field(default_factory=SupplyParams)
+    #: a production slow-active corner's pressure-compensated pump (the rig keeps the
+    #: paper's fixed pump: :class:`~suspension.rig.test_rig.RigParams`)
+    supply: SupplyParams = field(default_factory=SupplyParams.production)
     strut: StrutParams = field(default_factory=StrutParams)
     car: QuarterCarParams = field(default_factory=QuarterCarParams)
 

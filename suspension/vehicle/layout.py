@@ -11,10 +11,12 @@ from __future__ import annotations
 from enum import auto
 
 import numpy as np
+from numba import njit
 
 from suspension._layout import ZeroBasedEnum
 from suspension.fluid import P_ATM_PA
 from suspension.valve.model import pack_valve_params
+from suspension.valve.supply import pump_delivery, relief_flow
 from suspension.vehicle.corner import PlantParams
 
 
@@ -32,6 +34,15 @@ class Y(ZeroBasedEnum):
     BODY_VELOCITY = auto()  #: body vertical velocity, m/s
     #: the actuator's own state in its command's unit: coil current (A) or force (N)
     ACTUATOR_STATE = auto()
+    #: the pump's shaft power, W: supply pressure x delivery / efficiency (a valve's
+    #: supply, :mod:`suspension.valve.supply`); a force actuator's positive power over the
+    #: same efficiency (an ideal supply without regeneration); 0 for a damper
+    PUMP_POWER = auto()
+    #: net hydraulic power into the strut, W: P_cyl Q_c for a valve (negative while the
+    #: strut returns oil), the actuator's F d(travel)/dt beside the strut otherwise
+    STRUT_POWER = auto()
+    #: the coil's electrical power, I^2 R, W (0 where there is no coil)
+    COIL_POWER = auto()
 
 
 N_OUTPUTS = len(Y)
@@ -47,6 +58,9 @@ OUTPUT_UNITS = {
     "SUPPLY_PRESSURE": "Pa",
     "BODY_VELOCITY": "m/s",
     "ACTUATOR_STATE": "the actuator's command unit (A or N)",
+    "PUMP_POWER": "W",
+    "STRUT_POWER": "W",
+    "COIL_POWER": "W",
 }
 
 
@@ -77,6 +91,11 @@ class PP(ZeroBasedEnum):
     G = auto()
     TYRE_PRELOAD = auto()
     VALVE_CONNECTED = auto()
+    SUPPLY_KIND = auto()
+    P_COMP = auto()
+    COMP_BAND = auto()
+    PUMP_EFF = auto()
+    COIL_R = auto()
 
 
 def pack_plant_params(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
@@ -107,4 +126,23 @@ def pack_plant_params(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
     p[PP.G] = c.gravity_m_s2
     p[PP.TYRE_PRELOAD] = c.static_tyre_deflection_m
     p[PP.VALVE_CONNECTED] = 1.0
+    p[PP.SUPPLY_KIND] = sup.kind_code
+    p[PP.P_COMP] = sup.compensator_pressure_Pa
+    p[PP.COMP_BAND] = sup.compensator_band_Pa
+    p[PP.PUMP_EFF] = sup.pump_efficiency
+    p[PP.COIL_R] = params.valve.solenoid.coil_resistance_ohm
     return pack_valve_params(params.valve), p
+
+
+@njit(cache=True, inline="always")
+def supply_delivery(p1_Pa: float, pp: np.ndarray) -> float:
+    """The pump's delivery at supply pressure ``p1_Pa``, m^3/s
+    (:func:`~suspension.valve.supply.pump_delivery` on the packed supply)."""
+    return pump_delivery(p1_Pa, pp[PP.Q_PUMP], int(pp[PP.SUPPLY_KIND]), pp[PP.P_COMP],
+                         pp[PP.COMP_BAND])  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def supply_net_flow(p1_Pa: float, pp: np.ndarray) -> float:
+    """Into the valve's supply chamber: the pump's delivery less the relief's spill, m^3/s."""
+    return supply_delivery(p1_Pa, pp) - relief_flow(p1_Pa, pp[PP.P_CRACK], pp[PP.RELIEF_GAIN])

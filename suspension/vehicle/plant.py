@@ -27,7 +27,6 @@ from numba import njit
 from suspension._layout import ZeroBasedEnum
 from suspension.valve.model import N_VALVE_STATES, VX, flows, valve_rhs
 from suspension.valve.steady_state import valve_state_scale
-from suspension.valve.supply import relief_flow
 from suspension.vehicle.corner_physics import (
     car_accelerations,
     car_rates,
@@ -36,7 +35,7 @@ from suspension.vehicle.corner_physics import (
     strut_force,
     tyre_contact_force,
 )
-from suspension.vehicle.layout import PP, Y
+from suspension.vehicle.layout import PP, Y, supply_delivery, supply_net_flow
 
 
 class X(IntEnum):
@@ -99,7 +98,7 @@ def plant_rhs(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray, dy: 
     ``m_u a_u = F_tyre - A_p P_cyl - F_stop - m_u g``.
     """
     p1 = y[VX.P1]
-    q_supply = pp[PP.Q_PUMP] - relief_flow(p1, pp[PP.P_CRACK], pp[PP.RELIEF_GAIN])
+    q_supply = supply_net_flow(p1, pp)
     p_cyl = y[X.P_CYL]
     # With the valve's ports blocked (VALVE_CONNECTED = 0) the control orifice
     # sees no pressure drop and passes nothing: the strut is a sealed gas spring.
@@ -140,6 +139,9 @@ def plant_outputs(
     out[Y.SUPPLY_PRESSURE] = y[VX.P1]
     out[Y.BODY_VELOCITY] = y[X.V_BODY]
     out[Y.ACTUATOR_STATE] = y[VX.I_SOL]
+    out[Y.PUMP_POWER] = y[VX.P1] * supply_delivery(y[VX.P1], pp) / pp[PP.PUMP_EFF]
+    out[Y.STRUT_POWER] = y[X.P_CYL] * q_c if pp[PP.VALVE_CONNECTED] > 0.5 else 0.0
+    out[Y.COIL_POWER] = y[VX.I_SOL] * y[VX.I_SOL] * pp[PP.COIL_R]
 
 
 def plant_state_scale() -> np.ndarray:

@@ -19,9 +19,9 @@ from suspension.fluid import (
 )
 from suspension.valve.jacobian import stop_force_partials, valve_jacobian
 from suspension.valve.model import N_VALVE_STATES, VP, VX
-from suspension.valve.supply import RELIEF_SMOOTHING_PA, relief_flow
+from suspension.valve.supply import RELIEF_SMOOTHING_PA, pump_delivery_slope
 from suspension.vehicle.corner_physics import damper_flow, gas_pressure
-from suspension.vehicle.layout import PP
+from suspension.vehicle.layout import PP, supply_net_flow
 from suspension.vehicle.plant import N_PLANT_STATES, U, X
 
 
@@ -35,7 +35,9 @@ def plant_jacobian(
             J[i, j] = 0.0
     p1 = y[VX.P1]
     relief_slope = pp[PP.RELIEF_GAIN] * smooth_pos_slope(p1 - pp[PP.P_CRACK], RELIEF_SMOOTHING_PA)
-    q_supply = pp[PP.Q_PUMP] - relief_flow(p1, pp[PP.P_CRACK], pp[PP.RELIEF_GAIN])
+    relief_slope -= pump_delivery_slope(p1, pp[PP.Q_PUMP], int(pp[PP.SUPPLY_KIND]),
+                                        pp[PP.P_COMP], pp[PP.COMP_BAND])  # fmt: skip
+    q_supply = supply_net_flow(p1, pp)
     travel = y[X.Z_BODY] - y[X.Z_WHEEL]
     rate = y[X.V_BODY] - y[X.V_WHEEL]
     connected = pp[PP.VALVE_CONNECTED] > 0.5

@@ -217,7 +217,7 @@ def force_design_model(car: PlantParams | None, lag_s: float) -> DesignModel:
 #: (``controllers.design_validation.identify()``; ``tests/test_design_validation.py``
 #: re-identifies them).
 IDENTIFIED_DEFAULT_CAR = {
-    "flow_gain_m3_s_Pa": 3.138e-10, "regulation_time_constant_s": 0.03549,
-    "damper_resistance_Pa_s_m3": 3.75e9, "gas_stiffness_Pa_m3": 7.368e10,
-    "set_pressure_slope_Pa_A": 1.516e7, "coil_time_constant_s": 0.135,
+    "flow_gain_m3_s_Pa": 3.177e-10, "regulation_time_constant_s": 0.03691,
+    "damper_resistance_Pa_s_m3": 3.72e9, "gas_stiffness_Pa_m3": 7.031e10,
+    "set_pressure_slope_Pa_A": 1.499e7, "coil_time_constant_s": 0.131,
 }  # fmt: skip

@@ -33,9 +33,9 @@ from .h2 import ScoreWeights, ShapedDesign
 #: derived secant it stays within the margin.
 DESIGN_REGULATION = "derived"
 
-HINF_TRAVEL_REF_M = 1.0
+HINF_TRAVEL_REF_M = 0.499
 HINF_TYRE_REF_N = 2.0e3
-HINF_CURRENT_REF_A = 0.0546
+HINF_CURRENT_REF_A = 0.0649
 HINF_HEIGHT_REF_M_S = 0.0648
 #: noise of the computed filter states and travel integral, in their units
 COMPUTED_SIGMA = 1e-3

@@ -82,11 +82,12 @@ def test_every_point_is_on_or_above_the_h2_envelope(measured, sc):
 
 #: hinf at its defaults, as `python -m benchmarks.readme_figures --write` measured them
 #: (README, "Classical control at its best"): gamma, and on the quick suite's roads the
-#: ride index and RMS travel (m) on the default corner (since its pump is pressure-compensated:
-#: 0.924 and 0.524 on the rig's fixed pump). Before the checked synthesis, gamma was 0.055 on one
-#: machine and 0.255 on another, and the ride index 0.976 against 1.089.
-HINF_GAMMA = 0.2471
-HINF_QUICK = {"iso_C_20": (0.919, 0.0128), "iso_B_30": (0.520, 0.0094)}  # compensated pump
+#: ride index and RMS travel (m) on the default corner (its pump pressure-compensated since,
+#: hinf retuned there; 0.924 and 0.524 at the old defaults on the rig's fixed pump). Before
+#: the checked synthesis, gamma was 0.055 on one machine and 0.255 on another, and the ride
+#: index 0.976 against 1.089.
+HINF_GAMMA = 0.2456
+HINF_QUICK = {"iso_C_20": (0.932, 0.0127), "iso_B_30": (0.530, 0.0092)}  # compensated pump
 
 
 def test_hinf_is_pinned(measured):

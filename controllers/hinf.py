@@ -33,10 +33,10 @@ from .h2 import ScoreWeights, ShapedDesign
 #: derived secant it stays within the margin.
 DESIGN_REGULATION = "derived"
 
-HINF_TRAVEL_REF_M = 0.499
+HINF_TRAVEL_REF_M = 0.325
 HINF_TYRE_REF_N = 2.0e3
-HINF_CURRENT_REF_A = 0.0649
-HINF_HEIGHT_REF_M_S = 0.0648
+HINF_CURRENT_REF_A = 0.0137
+HINF_HEIGHT_REF_M_S = 0.042
 #: noise of the computed filter states and travel integral, in their units
 COMPUTED_SIGMA = 1e-3
 #: the regularising disturbance of every state, in units of its RMS (module docstring)

@@ -194,6 +194,25 @@ def _round(x: float, digits: int) -> float:
     return float(f"{x:.{digits}g}")
 
 
+#: A model-based candidate must also design on these (their own design model, the force
+#: lag's): a default that fails its checks there is no default
+#: (``tests/test_controllers.py`` builds every controller on every actuator).
+ALSO_DESIGNS_ON = ("ideal_force", "force_lag")
+
+
+def _designs_everywhere(make: Callable[..., object]) -> Callable[..., object]:
+    """``make`` that also builds the candidate on :data:`ALSO_DESIGNS_ON` (a DesignError there
+    drops it, as one on the full valve does) and returns the full valve's."""
+    from envs.config import EnvConfig
+
+    def build(**k):
+        for actuator in ALSO_DESIGNS_ON:
+            make(config=EnvConfig(actuator=actuator), **k)
+        return make(**k)
+
+    return build
+
+
 def specs() -> dict:
     """Each tuned controller: ``(factory of the parameters, defaults now, criterion key)``."""
     from . import classical as cl
@@ -221,9 +240,10 @@ def specs() -> dict:
                 {"travel_ref": lqg.LQG_TRAVEL_REF_M, "tyre_ref": lqg.LQG_TYRE_REF_N,
                  "current_ref": lqg.LQG_CURRENT_REF_A, "height_ref": lqg.LQG_HEIGHT_REF_M_S,
                  "band_2_6_weight": lqg.LQG_BAND_2_6_WEIGHT}, "ride_index"),
-        "hinf": (lambda **k: hinf.HInfinity(travel_ref_m=k["travel_ref"],
-                                            current_ref_A=k["current_ref"],
-                                            height_ref_m_s=k["height_ref"]),
+        "hinf": (_designs_everywhere(
+                     lambda config=None, **k: hinf.HInfinity(config, travel_ref_m=k["travel_ref"],
+                                                             current_ref_A=k["current_ref"],
+                                                             height_ref_m_s=k["height_ref"])),
                  {"travel_ref": hinf.HINF_TRAVEL_REF_M, "current_ref": hinf.HINF_CURRENT_REF_A,
                   "height_ref": hinf.HINF_HEIGHT_REF_M_S}, "ride_index"),
         "preview": (lambda **k: lqg.Preview(_preview_config(), travel_ref_m=k["travel_ref"],

@@ -86,8 +86,8 @@ def test_every_point_is_on_or_above_the_h2_envelope(measured, sc):
 #: hinf retuned there; 0.924 and 0.524 at the old defaults on the rig's fixed pump). Before
 #: the checked synthesis, gamma was 0.055 on one machine and 0.255 on another, and the ride
 #: index 0.976 against 1.089.
-HINF_GAMMA = 0.2456
-HINF_QUICK = {"iso_C_20": (0.932, 0.0127), "iso_B_30": (0.530, 0.0092)}  # compensated pump
+HINF_GAMMA = 0.3705
+HINF_QUICK = {"iso_C_20": (0.903, 0.0119), "iso_B_30": (0.508, 0.0078)}  # compensated pump
 
 
 def test_hinf_is_pinned(measured):

@@ -45,6 +45,7 @@ SOAK_ENV = {
     "road_classes": ("A", "B", "C", "D", "E", "F", "G", "H"),
     "speed_range_m_s": (5.0, 40.0),
     "vehicle_randomisation": 0.2,
+    "payload_randomisation": 0.2,  # the sprung mass, drawn on its own since issue 24
     "sensor_noise": 0.05,
     "episode_s": 5.0,
 }

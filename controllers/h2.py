@@ -332,8 +332,8 @@ def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
     """:func:`h2_envelope` on its default grid (:data:`PREVIEW_ENVELOPE_GRID` with preview;
     its ``command_ref`` times ``command_scale``, the command unit's share of the valve's
     rated current: 1 on a valve, newtons per ampere on a force actuator), kept on disk
-    (:func:`suspension.cache_dir`, keyed by the sources, the model and the road: a few
-    hundred designs take 5-15 s)."""
+    (:func:`suspension.cache_dir`, keyed by the sources, the model and the road: its
+    hundreds of designs take tens of seconds)."""
     import hashlib
     import json
 

@@ -236,6 +236,11 @@ class SuspensionBatch:
         self.p_static = np.zeros(n_cars)
         self.f_static = np.zeros(n_cars)
         self.rest = np.tile(self.sim.rest_state, (n_cars, 1))
+        #: the design car's rest state: what the full-state observation is taken about (the
+        #: driven car's own rest would hand the controller its true trim)
+        design_rest = self.sim.rest_state if self.design == self.car else (
+            self.model.rest(self.design)[0])  # fmt: skip
+        self.reference_state = np.array(design_rest, dtype=float)
         self._parked_rest: np.ndarray | None = None  # the car parked, filled for the design
         #: the reference command of each car (the design car's rest command, whatever car
         #: is driven: the env levels no car; a delta action is an offset from it)
@@ -443,7 +448,7 @@ class SuspensionBatch:
             )
             col += self.n_preview
         if self.config.full_state:
-            st = (self.sim.y[sel] - self.rest[sel]) / self._state_scale
+            st = (self.sim.y[sel] - self.reference_state) / self._state_scale
             full[sel, col:] = np.clip(np.nan_to_num(st), -OBS_CLIP, OBS_CLIP)
 
     def _delayed(self, obs: np.ndarray, sel: np.ndarray, reset: bool) -> np.ndarray:

@@ -42,6 +42,13 @@ def test_the_env_references_the_design_car_not_the_car_driven():
     p_obs = ecu.obs[0, 3] * 3e6
     assert p_obs == pytest.approx(HEAVY.static_pressure_Pa - NOMINAL.static_pressure_Pa, rel=0.02)
     assert free.obs[0, 3] == pytest.approx(0.0, abs=0.02)
+    # the full state, too, is taken about the design car's rest, not the driven car's
+    full = SuspensionBatch(EnvConfig(car=HEAVY, design_car=NOMINAL, full_state=True), 1)
+    full.reset_cars(np.array([0]))
+    offset = (full.rest[0] - nominal.rest[0]) / full._state_scale
+    assert np.abs(offset).max() > 0.1  # the heavy car's rest differs from the nominal's
+    np.testing.assert_allclose(full.obs[0, -full.model.n_states :],
+                               np.clip(offset, -10.0, 10.0), atol=1e-9)  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -82,6 +82,7 @@ from suspension.numerics.kernel_status import (
 )
 from suspension.numerics.kernel_template import PARALLEL_LOOP, ROLLOUT_LOOPS, instantiate
 from suspension.valve.model import N_VALVE_PARAMS, VP, VX, metering_area_slopes, metering_areas
+from suspension.valve.supply import FIXED_PUMP
 from suspension.vehicle.corner_physics import (
     car_accelerations,
     car_range_status,
@@ -449,7 +450,9 @@ def reduced_outputs(
     out[Y.BODY_VELOCITY] = y[X.V_BODY]
     out[Y.ACTUATOR_STATE] = y[VX.I_SOL]
     # the pump delivers at the supply pressure: all its flow (fixed), or what the valve draws
-    delivery = pp[PP.Q_PUMP] if pp[PP.SUPPLY_KIND] == 0 else max(q_in, 0.0) + rv[RV.Q_PILOT]
+    delivery = (
+        pp[PP.Q_PUMP] if pp[PP.SUPPLY_KIND] == FIXED_PUMP else max(q_in, 0.0) + rv[RV.Q_PILOT]
+    )
     out[Y.PUMP_POWER] = rv[RV.P_SUPPLY] * delivery / pp[PP.PUMP_EFF]
     out[Y.STRUT_POWER] = p * q
     out[Y.COIL_POWER] = y[VX.I_SOL] * y[VX.I_SOL] * pp[PP.COIL_R]

@@ -517,8 +517,9 @@ def main(argv: list[str] | None = None) -> Path:
                          "default corner")  # fmt: skip
     ap.add_argument("--supply", choices=SUPPLY_KINDS, default=None,
                     help="the car's hydraulic supply (suspension.valve.supply): the rig's "
-                         "fixed_pump or a pressure_compensated pump; default: the car's own "
-                         "(the car file's [supply] kind, else the default corner's)")  # fmt: skip
+                         "fixed_pump, a pressure_compensated pump, or an accumulator charged "
+                         "by a pump through an unloading valve; default: the car's own (the "
+                         "car file's [supply] kind, else the default corner's)")  # fmt: skip
     ap.add_argument("--agent", nargs="+", type=Path, default=[],
                     help="folders of agents saved by python -m controllers.rl.train")  # fmt: skip
     ap.add_argument("--valve-model", default=None, help=argparse.SUPPRESS)

@@ -16,6 +16,7 @@ from envs.observation import OBS_SLOT
 from envs.sb3 import SB3VecEnv
 from envs.vector import ActiveSuspensionVectorEnv
 from suspension.actuators import ACTUATORS as REGISTRY
+from suspension.vehicle.plant import state_names
 
 FAST = {"actuator": "reduced_valve", "episode_s": 2.0}
 ACTUATORS = tuple(REGISTRY)  # every registered actuator goes through the checkers
@@ -148,7 +149,7 @@ def test_info_carries_state_signals_and_every_reward_term():
     env = make(reward_weights={"ride": 2.0, "power": 0.0})
     env.reset(seed=1)
     _, r, _, _, info = env.step(np.array([0.3]))
-    assert info["state"].shape == (19,)
+    assert info["state"].shape == (len(state_names()),)
     assert set(info["reward_terms"]) == set(REWARD_TERMS)
     w = env.unwrapped.config.reward_weights
     assert r == pytest.approx(-sum(w[k] * v for k, v in info["reward_terms"].items()))

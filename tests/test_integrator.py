@@ -25,7 +25,7 @@ from suspension.vehicle.integrator import (
     rollout_batch,
     step_matrix_plan,
 )
-from suspension.vehicle.plant import X, state_names
+from suspension.vehicle.plant import N_PLANT_STATES, X, state_names
 from suspension.vehicle.plant_model import Plant
 
 PLAN = tuple(step_matrix_plan())
@@ -136,7 +136,9 @@ def test_single_car_rollout_raises_a_clear_error(plant):
     y0[X.P_CYL] = np.inf
     with pytest.raises(ValueError, match=r"y0 must be finite; not finite: \['P_CYL'\]"):
         rollout(plant, None, 0.01, y0=y0)
-    with pytest.raises(ValueError, match=r"y0 must be 19 values .* got shape \(5,\)"):
+    with pytest.raises(
+        ValueError, match=rf"y0 must be {N_PLANT_STATES} values .* got shape \(5,\)"
+    ):
         rollout(plant, None, 0.01, y0=np.zeros(5))  # it used to corrupt the heap
     y0 = plant.equilibrium().state.copy()
     y0[X.P_CYL] = 80e6  # finite, but outside physics: the kernel says which and when

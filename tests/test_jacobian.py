@@ -3,7 +3,10 @@
 import numpy as np
 import pytest
 
-from suspension.vehicle.plant import N_PLANT_STATES, state_names
+from suspension.valve.model import VX
+from suspension.valve.supply import SupplyParams
+from suspension.vehicle.corner import PlantParams
+from suspension.vehicle.plant import N_PLANT_STATES, X, state_names
 from suspension.vehicle.plant_model import Plant
 
 
@@ -13,8 +16,12 @@ def plant():
 
 
 def fd_jacobian(plant, y, u, rel):
-    J = np.empty((N_PLANT_STATES, N_PLANT_STATES))
+    J = np.zeros((N_PLANT_STATES, N_PLANT_STATES))
+    # the unloading valve's state is discrete (0 or 1, switched after a step, its rate 0):
+    # its column is zero by definition, and the step never moves it
     for j in range(N_PLANT_STATES):
+        if j == X.SUPPLY_LOADED:
+            continue
         h = rel * plant.scale[j]
         a, b = y.copy(), y.copy()
         a[j] += h
@@ -61,3 +68,19 @@ def test_jacobian_with_the_valve_blocked(plant, rng):
     y[13] += 2e5
     y[4] = 0.35e-3  # land 1 open past its chamfer (0.3 mm is the chamfer edge: a kink)
     assert_jacobians_match(blocked, y, eq.inputs, rel=1e-3, tol=1e-4)
+
+
+def test_jacobian_on_the_accumulator_circuit(rng):
+    """The supply chamber's row scaled by the accumulator's compliance, and its slope."""
+    acc = Plant(PlantParams(supply=SupplyParams.accumulator()))
+    eq = acc.equilibrium()
+    assert eq.state[X.SUPPLY_LOADED] == 0.0  # charged, the pump unloaded
+    for loaded in (0.0, 1.0):
+        for _ in range(6):
+            y = eq.state.copy()
+            y[X.SUPPLY_LOADED] = loaded
+            y[VX.P1] = rng.uniform(8.3e6, 10.1e6)
+            y[4] = rng.uniform(-0.5e-3, 0.5e-3)
+            y[13] += rng.uniform(-1e6, 1e6)
+            u = eq.inputs + np.array([rng.uniform(0, 0.3), 0.0, 0.1])
+            assert_jacobians_match(acc, y, u, rel=1e-3, tol=1e-4)

@@ -6,9 +6,10 @@ import re
 import numpy as np
 import pytest
 
+from suspension.fluid import P_ATM_PA
 from suspension.road import Bump, Pothole
 from suspension.valve.model import N_VALVE_FLOWS, QF, VX, bulk_modulus, chamber_volumes, valve_flows
-from suspension.valve.supply import relief_flow
+from suspension.valve.supply import SupplyParams, relief_flow
 from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.corner_physics import cylinder_bulk_modulus, damper_flow
 from suspension.vehicle.layout import PP, Y, supply_delivery
@@ -47,13 +48,17 @@ def test_static_equilibrium_carries_the_weight(plant):
     assert abs(dy[X.P_CYL]) < 1.0  # Pa/s
 
 
-def test_coupled_oil_volume_balance_holds_at_any_state(plant, rng):
-    """What the chambers, cylinder and sphere store is what the pump gives less what
-    leaves for tank, at any state (displacement terms cancel)."""
+@pytest.mark.parametrize("supply", ["production", "accumulator"])
+def test_coupled_oil_volume_balance_holds_at_any_state(plant, rng, supply):
+    """What the chambers, cylinder and sphere (and a supply accumulator) store is what the
+    pump gives less what leaves for tank, at any state (displacement terms cancel)."""
+    if supply == "accumulator":
+        plant = Plant(PlantParams(supply=SupplyParams.accumulator()))
     vp, pp = plant.vp, plant.pp
     eq = plant.equilibrium()
-    for _ in range(40):
+    for k in range(40):
         y = eq.state.copy()
+        y[X.SUPPLY_LOADED] = float(k % 2)
         y[VX.P1 : VX.P6 + 1] += rng.uniform(-2e6, 2e6, 6)
         y[VX.X_S] = rng.uniform(-0.8e-3, 0.8e-3)
         y[VX.V_S] = rng.normal(0, 0.05)
@@ -74,10 +79,18 @@ def test_coupled_oil_volume_balance_holds_at_any_state(plant, rng):
         stored += v_cyl / cylinder_bulk_modulus(y[X.P_CYL], vp, pp) * dy[X.P_CYL]
         stored += pp[PP.A_PISTON] * (y[X.V_BODY] - y[X.V_WHEEL])  # the cylinder's growth
         stored += -dy[X.V_GAS]  # oil into the sphere
+        if supply == "accumulator":  # oil into the supply's accumulator: C dP1/dt
+            stored += (
+                plant.params.supply.accumulator_gas_volume_m3(y[VX.P1])
+                / (plant.params.supply.accumulator_polytropic_index * (y[VX.P1] + P_ATM_PA))
+                * dy[VX.P1]
+            )
         q = np.empty(N_VALVE_FLOWS)
         valve_flows(y, y[X.P_CYL], vp, q)
         net = (
-            supply_delivery(y[VX.P1], pp)  # the default corner's compensated pump
+            supply_delivery(
+                y[VX.P1], pp, y[X.SUPPLY_LOADED]
+            )  # the default corner's compensated pump
             - relief_flow(y[VX.P1], pp[PP.P_CRACK], pp[PP.RELIEF_GAIN])
             - q[QF.Q_O]
             - q[QF.Q_R]

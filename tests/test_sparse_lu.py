@@ -5,6 +5,7 @@ import pytest
 
 from suspension.numerics.sparse_lu import plan_elimination, sparse_lu_factor, sparse_lu_solve
 from suspension.vehicle.integrator import GAMMA, step_matrix_plan
+from suspension.vehicle.plant import N_PLANT_STATES
 from suspension.vehicle.plant_jacobian import sample_plant_states
 from suspension.vehicle.plant_model import Plant
 
@@ -16,7 +17,7 @@ def plant():
 
 def test_plan_covers_the_jacobian_at_fresh_states(plant, rng):
     plan = step_matrix_plan()
-    n = 19
+    n = N_PLANT_STATES
     filled = np.zeros((n, n), dtype=bool)
     for k in range(n):
         filled[plan.lower_rows[plan.lower_ptr[k] : plan.lower_ptr[k + 1]], k] = True
@@ -35,10 +36,10 @@ def test_sparse_lu_solves_like_numpy(plant, rng, h):
     eq = plant.equilibrium()
     for _ in range(100):
         y, u = sample_plant_states(eq.state, eq.inputs, rng)
-        w = np.eye(19) - GAMMA * h * plant.jacobian(y, u)
+        w = np.eye(N_PLANT_STATES) - GAMMA * h * plant.jacobian(y, u)
         lu = w.copy()
         assert sparse_lu_factor(lu, *plan)
-        b = rng.normal(size=19)
+        b = rng.normal(size=N_PLANT_STATES)
         x = b.copy()
         sparse_lu_solve(lu, *plan, x)
         # componentwise backward error (the rows' scales differ by 1e15)

@@ -1,8 +1,9 @@
 """``full_valve``: the seed paper's valve, every chamber and body, on the ROS2 kernel.
 
 The plant of :mod:`suspension.vehicle.plant` (valve of :mod:`suspension.valve.model`,
-strut, quarter car; 19 states, :class:`~suspension.vehicle.plant.X`) integrated by the
-compiled ROS2 kernel with the analytic Jacobian (:mod:`suspension.vehicle.integrator`).
+strut, quarter car, the supply's unloading valve; 20 states,
+:class:`~suspension.vehicle.plant.X`) integrated by the compiled ROS2 kernel with the
+analytic Jacobian (:mod:`suspension.vehicle.integrator`).
 Command: the solenoid current, 0 A to the rated current.
 """
 
@@ -92,7 +93,7 @@ def valve_command(params: PlantParams) -> Command:
 
 
 def valve_state_scale() -> np.ndarray:
-    """Excursions of the 19 valve-plant states (:class:`~suspension.vehicle.plant.X`)."""
+    """Excursions of the 20 valve-plant states (:class:`~suspension.vehicle.plant.X`)."""
     s = np.empty(len(state_names()))
     s[VX.I_SOL] = 0.8
     s[[VX.X_P]] = 1e-4
@@ -104,6 +105,7 @@ def valve_state_scale() -> np.ndarray:
     s[X.V_GAS] = 1e-4
     s[[X.Z_BODY, X.Z_WHEEL]] = 0.1
     s[[X.V_BODY, X.V_WHEEL]] = 1.0
+    s[X.SUPPLY_LOADED] = 1.0
     return s
 
 

@@ -77,6 +77,9 @@ def reduced_equilibrium(params: PlantParams, rv: ReducedValveParams) -> tuple[np
     y[SPOOL] = 0.0  # centred: both lands closed, the set pressure is the strut's
     y[X.P_CYL] = p_static
     y[X.V_GAS] = params.strut.gas_volume_at(p_static)
+    if params.supply.kind == "accumulator":  # charged to its cut-out, the pump unloaded
+        y[VX.P1] = rv.supply_pressure_Pa
+        y[X.SUPPLY_LOADED] = 0.0
     return y, i_rest
 
 

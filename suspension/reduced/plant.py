@@ -1,6 +1,6 @@
 """The plant with the reduced valve: compiled right-hand side, outputs, and its RK4 model.
 
-State layout: the full plant's (:class:`~suspension.vehicle.plant.X`, 19 slots), so
+State layout: the full plant's (:class:`~suspension.vehicle.plant.X`, 20 slots), so
 that every consumer reads one layout. The reduced model advances the coil
 current ``VX.I_SOL``, the spool's position ``VX.X_S`` (:data:`SPOOL`), the
 gas volume and the car, and keeps the pilot's stiction state in the
@@ -22,7 +22,10 @@ stage with everything faster than the spool's travel taken as instantaneous:
 - the control chamber P3 is incompressible, so the flow the lands pass goes
   through the control orifice; the lands see the supply at its relief
   pressure and P3 at its set value; the inflow is capped by what the pump
-  gives less the pilot's flow.
+  gives less the pilot's flow. On an accumulator circuit the supply line's pressure
+  ``VX.P1`` is a state (the accumulator's compliance over what the pump delivers less
+  what the lands and the pilot draw, :func:`supply_line_rate`; the unloading valve
+  switched after each step) and the inflow is not capped.
 
 At a spool position ``x`` the lands pass ``Q(x)`` (eqs. 1-2, 8 with the
 full model's land areas, eqs. 10-12), and the spool's force balance (eq. 21
@@ -81,7 +84,14 @@ from suspension.numerics.kernel_status import (
     set_status,
 )
 from suspension.numerics.kernel_template import PARALLEL_LOOP, ROLLOUT_LOOPS, instantiate
-from suspension.valve.model import N_VALVE_PARAMS, VP, VX, metering_area_slopes, metering_areas
+from suspension.valve.model import (
+    N_VALVE_PARAMS,
+    VP,
+    VX,
+    bulk_modulus,
+    metering_area_slopes,
+    metering_areas,
+)
 from suspension.valve.supply import FIXED_PUMP
 from suspension.vehicle.corner_physics import (
     car_accelerations,
@@ -90,7 +100,15 @@ from suspension.vehicle.corner_physics import (
     strut_force,
     strut_pressure_from_flow,
 )
-from suspension.vehicle.layout import PP, Y
+from suspension.vehicle.layout import (
+    PP,
+    Y,
+    is_accumulator,
+    next_unloader_state,
+    supply_compliance,
+    supply_net_flow,
+    supply_shaft_power,
+)
 from suspension.vehicle.plant import X, tyre_force
 
 #: ``h lambda`` of the spool's regulating mode above which its rate is filtered.
@@ -193,14 +211,34 @@ def spool_stage(x_m: float, p_set_Pa: float, rv: np.ndarray, vp: np.ndarray):
     (:func:`set_pressure`). Returns ``(q, s, dq_dx, ds_dx, q_in)``: the flow
     into the strut ``Q(x)`` (m^3/s), the pressure error ``s(x)`` at which
     the spool is at rest there (Pa, module docstring), their slopes (m^2/s,
-    Pa/m) and the flow drawn through land 1 from the supply (m^3/s).
+    Pa/m) and the flow drawn through land 1 from the supply (m^3/s). The supply is
+    at its rest pressure, the inflow capped by the pump (:func:`spool_stage_at`).
     """
+    return spool_stage_at(x_m, p_set_Pa, rv[RV.P_SUPPLY], rv[RV.Q_MAX], vp)
+
+
+@njit(cache=True, inline="always")
+def supplied_spool_stage(y: np.ndarray, x_m: float, p_set_Pa: float, rv: np.ndarray,
+                         vp: np.ndarray, pp: np.ndarray):  # fmt: skip
+    """:func:`spool_stage` on the car's supply: a pump's at its rest pressure, capped by its
+    flow; an accumulator circuit's at the line pressure ``y[VX.P1]``, uncapped (the
+    accumulator gives what the lands pass, and its pressure falls)."""
+    if is_accumulator(pp):
+        return spool_stage_at(x_m, p_set_Pa, y[VX.P1], 0.0, vp)
+    return spool_stage_at(x_m, p_set_Pa, rv[RV.P_SUPPLY], rv[RV.Q_MAX], vp)
+
+
+@njit(cache=True)
+def spool_stage_at(x_m: float, p_set_Pa: float, p_supply_Pa: float, q_max_m3_s: float,
+                   vp: np.ndarray):  # fmt: skip
+    """:func:`spool_stage` with the supply at ``p_supply_Pa`` and the inflow capped at
+    ``q_max_m3_s`` (no cap if it is 0)."""
     c_ff, a_s, k_s = vp[VP.SP_FLOW_FORCE], vp[VP.SP_AREA], vp[VP.SP_SPRING]
     f0 = vp[VP.SP_PRELOAD]
     if -vp[VP.SP_OVERLAP2] <= x_m <= vp[VP.SP_OVERLAP]:  # both lands closed: the spring alone
         return 0.0, (k_s * x_m + f0) / a_s, 0.0, k_s / a_s, 0.0
     p3 = p_set_Pa
-    dp1 = rv[RV.P_SUPPLY] - p3
+    dp1 = p_supply_Pa - p3
     a1, a2 = metering_areas(x_m, vp)
     da1, da2 = metering_area_slopes(x_m, vp)
     rho = vp[VP.RHO]
@@ -208,8 +246,8 @@ def spool_stage(x_m: float, p_set_Pa: float, rv: np.ndarray, vp: np.ndarray):
     if x_m > 0.0:  # land 1 open: supply to strut
         u1 = orifice_flow(vp[VP.SP_CD], 1.0, dp1, rho, vp[VP.SP_DP_CR])  # flow per unit area
         q_in, dq_in = u1 * a1, u1 * da1
-        if q_in > 0.0:  # no more than the pump can give (a smooth minimum)
-            r = q_in / rv[RV.Q_MAX]
+        if q_in > 0.0 and q_max_m3_s > 0.0:  # no more than the pump can give (smooth minimum)
+            r = q_in / q_max_m3_s
             f = 1.0 / math.sqrt(math.sqrt(1.0 + r * r * r * r))
             q_in, dq_in = q_in * f, dq_in * f**5
     else:  # land 2 open: strut to tank
@@ -305,7 +343,7 @@ def reduced_rhs(
     rate = y[X.V_BODY] - y[X.V_WHEEL]
     x = y[SPOOL]
     p_set = set_pressure(y[VX.I_SOL], rv)
-    q, s, dq, ds, _ = spool_stage(x, p_set, rv, vp)
+    q, s, dq, ds, q_in = supplied_spool_stage(y, x, p_set, rv, vp, pp)
     p, dp_dq = strut_pressure_and_slope(q, y[X.V_GAS], rate, vp, pp)
     y[X.P_CYL] = p
     v, dv = spool_speed(p_set - p - s, y[PILOT_PLAY], rv, vp)
@@ -319,15 +357,33 @@ def reduced_rhs(
     dy[VX.I_SOL] = (i_cmd_A - y[VX.I_SOL]) / rv[RV.TAU]
     dy[SPOOL] = v
     dy[X.V_GAS] = -(q - pp[PP.A_PISTON] * rate)
+    dy[VX.P1] = supply_line_rate(y, q_in, rv, vp, pp)
     f_strut = strut_force(p, travel, rate, pp)
     f_tyre = tyre_force(y, road_m, road_rate_m_s, pp)
     car_rates(y, f_strut, f_tyre, pp, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL, dy)
     return lam
 
 
-#: Slots the reduced plant advances (the others hold their values).
+@njit(cache=True, inline="always")
+def supply_line_rate(y: np.ndarray, q_in_m3_s: float, rv: np.ndarray, vp: np.ndarray,
+                     pp: np.ndarray) -> float:  # fmt: skip
+    """``dP1/dt`` of an accumulator circuit's line (Pa/s); 0 for a pump, held at its rest.
+
+    What the pump delivers (while loaded) less the relief's spill, the lands' inflow and
+    the pilot's flow, over the accumulator's compliance and the supply chamber's.
+    """
+    if not is_accumulator(pp):
+        return 0.0
+    p1 = y[VX.P1]
+    net = supply_net_flow(p1, pp, y[X.SUPPLY_LOADED]) - max(q_in_m3_s, 0.0) - rv[RV.Q_PILOT]
+    c_acc = supply_compliance(p1, pp)[0]
+    return net / (c_acc + vp[VP.V1] / bulk_modulus(p1, vp))
+
+
+#: Slots the reduced plant advances (the others hold their values; the supply line's
+#: pressure moves only on an accumulator circuit).
 ADVANCED = np.array(
-    [VX.I_SOL, SPOOL, X.V_GAS, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL], dtype=np.int64
+    [VX.I_SOL, SPOOL, X.V_GAS, X.Z_BODY, X.V_BODY, X.Z_WHEEL, X.V_WHEEL, VX.P1], dtype=np.int64
 )
 
 #: Offsets of the valve's, the plant's and the reduced valve's parts of a packed array.
@@ -400,11 +456,13 @@ def reduced_rollout_one(
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         y[PILOT_PLAY] = pilot_play(y[PILOT_PLAY], vp[VP.SP_AREA] * (y[SPOOL] - x_old) / h, rv)
         ys[PILOT_PLAY] = y[PILOT_PLAY]  # the next step's stages see the play as it now is
+        y[X.SUPPLY_LOADED] = next_unloader_state(y[X.SUPPLY_LOADED], y[VX.P1], pp)
+        ys[X.SUPPLY_LOADED] = y[X.SUPPLY_LOADED]
         for i in ADVANCED:
             if not math.isfinite(y[i]):
                 set_status(status, STATUS_NON_FINITE, i, t0 + (k + 1) * h)
                 return
-    q = spool_stage(y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv, vp)[0]
+    q = supplied_spool_stage(y, y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv, vp, pp)[0]
     y[X.P_CYL] = strut_pressure(q, y[X.V_GAS], y[X.V_BODY] - y[X.V_WHEEL], vp, pp)
     if not (MIN_PRESSURE_PA <= y[X.P_CYL] <= MAX_PRESSURE_PA):
         set_status(status, STATUS_PRESSURE_RANGE, _P_CYL, t0 + n_steps * h)
@@ -436,23 +494,29 @@ def reduced_outputs(
     """
     travel = y[X.Z_BODY] - y[X.Z_WHEEL]
     rate = y[X.V_BODY] - y[X.V_WHEEL]
-    q, _, _, _, q_in = spool_stage(y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv, vp)
+    q, _, _, _, q_in = supplied_spool_stage(y, y[SPOOL], set_pressure(y[VX.I_SOL], rv), rv,
+                                            vp, pp)  # fmt: skip
     p = strut_pressure(q, y[X.V_GAS], rate, vp, pp)
+    p1 = y[VX.P1] if is_accumulator(pp) else rv[RV.P_SUPPLY]
     f_strut = strut_force(p, travel, rate, pp)
     out[Y.BODY_ACCEL] = car_accelerations(f_strut, 0.0, pp)[0]
     out[Y.TRAVEL] = travel
     out[Y.TRAVEL_RATE] = rate
     out[Y.TYRE_LOAD] = tyre_force(y, road_m, road_rate_m_s, pp)
     out[Y.STRUT_PRESSURE] = p
-    out[Y.HYDRAULIC_POWER] = rv[RV.P_SUPPLY] * (max(q_in, 0.0) + rv[RV.Q_PILOT])
+    out[Y.HYDRAULIC_POWER] = p1 * (max(q_in, 0.0) + rv[RV.Q_PILOT])
     out[Y.VALVE_FLOW] = q
-    out[Y.SUPPLY_PRESSURE] = rv[RV.P_SUPPLY]
+    out[Y.SUPPLY_PRESSURE] = p1
     out[Y.BODY_VELOCITY] = y[X.V_BODY]
     out[Y.ACTUATOR_STATE] = y[VX.I_SOL]
-    # the pump delivers at the supply pressure: all its flow (fixed), or what the valve draws
-    delivery = (
-        pp[PP.Q_PUMP] if pp[PP.SUPPLY_KIND] == FIXED_PUMP else max(q_in, 0.0) + rv[RV.Q_PILOT]
-    )
-    out[Y.PUMP_POWER] = rv[RV.P_SUPPLY] * delivery / pp[PP.PUMP_EFF]
+    # the pump delivers at the supply pressure: all its flow (fixed), what the valve draws
+    # (compensated), or its whole flow while the unloading valve is shut (accumulator)
+    if is_accumulator(pp):
+        out[Y.PUMP_POWER] = supply_shaft_power(p1, pp, y[X.SUPPLY_LOADED])
+    else:
+        delivery = (
+            pp[PP.Q_PUMP] if pp[PP.SUPPLY_KIND] == FIXED_PUMP else max(q_in, 0.0) + rv[RV.Q_PILOT]
+        )
+        out[Y.PUMP_POWER] = rv[RV.P_SUPPLY] * delivery / pp[PP.PUMP_EFF]
     out[Y.STRUT_POWER] = p * q
     out[Y.COIL_POWER] = y[VX.I_SOL] * y[VX.I_SOL] * pp[PP.COIL_R]

@@ -73,6 +73,11 @@ class RigParams:
                 "valve": (_is(ValveParams),),
             },
         )
+        if self.supply.kind == "accumulator":
+            raise ValueError(
+                "RigParams.supply: the test rig is fed by a pump (fixed_pump or "
+                "pressure_compensated); the accumulator circuit is modelled in the car only"
+            )
 
     @classmethod
     def seed_paper(cls) -> RigParams:
@@ -155,7 +160,7 @@ def rig_rhs(y: np.ndarray, i_cmd_A: float, vp: np.ndarray, rp: np.ndarray, dy: n
     ``dP7/dt = beta_line(P7) / V_line (Q_c - Q_th)``.
     """
     q_supply = pump_delivery(y[VX.P1], rp[RX.Q_PUMP], int(rp[RX.SUPPLY_KIND]), rp[RX.P_COMP],
-                             rp[RX.COMP_BAND]) - rig_relief_flow(y[VX.P1], rp)  # fmt: skip
+                             rp[RX.COMP_BAND], 1.0) - rig_relief_flow(y[VX.P1], rp)  # fmt: skip
     p7 = y[P7]
     q_c = valve_rhs(y[:N_VALVE_STATES], i_cmd_A, q_supply, p7, vp, dy[:N_VALVE_STATES])
     dy[P7] = line_bulk_modulus(p7, vp, rp) / rp[RX.V_LINE] * (q_c - throttle_flow(p7, vp, rp))

@@ -88,7 +88,8 @@ def valve_steady_state(
     Newton's method from ``x0`` (a nearby rest state). At rest every velocity is
     zero, so the friction bristles have relaxed and every chamber's net flow is
     zero (eqs. 16-25 with ``d/dt = 0``). ``p_load_Pa=None`` blocks the control
-    port: the pressure the valve holds with no flow.
+    port: the pressure the valve holds with no flow. An accumulator circuit, which has no
+    steady state of its own, is solved at its rest (:meth:`SupplyParams.at_rest`).
 
     Raises
     ------
@@ -98,6 +99,6 @@ def valve_steady_state(
     w = residual_weights(x0, vp, FLOW_TOL_M3_S)
     scale = np.array([0.01, 1e-6, 1e-3, 1e-7, 1e-6, 1e-3, 1e-7] + [1e4] * 6)
     return newton_solve(
-        lambda x: valve_rates(x, current_A, p_load_Pa, vp, supply)[0] * w,
+        lambda x: valve_rates(x, current_A, p_load_Pa, vp, supply.at_rest())[0] * w,
         np.array(x0, dtype=float), scale, what="valve steady state",
     )  # fmt: skip

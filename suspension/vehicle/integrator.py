@@ -43,6 +43,7 @@ from suspension.numerics.ros2 import GAMMA, lu_factor, lu_solve, ros2_kernels  #
 from suspension.numerics.sparse_lu import EliminationPlan, plan_elimination
 from suspension.valve.model import N_VALVE_PARAMS, VP, VX
 from suspension.vehicle.corner_physics import car_range_status
+from suspension.vehicle.layout import next_unloader_state
 from suspension.vehicle.plant import X, plant_rhs
 from suspension.vehicle.plant_jacobian import jacobian_pattern, plant_jacobian
 from suspension.vehicle.plant_model import Plant
@@ -62,6 +63,7 @@ def _step_error_scale() -> np.ndarray:
     s[X.V_GAS] = 1e-6  # m^3
     s[[X.Z_BODY, X.Z_WHEEL]] = 1e-3  # m
     s[[X.V_BODY, X.V_WHEEL]] = 1e-2  # m/s
+    s[X.SUPPLY_LOADED] = 1.0  # switched by the projection, never integrated
     return s
 
 
@@ -162,8 +164,10 @@ def full_jacobian(y: np.ndarray, u: np.ndarray, p: np.ndarray, jac: np.ndarray) 
 
 @njit(cache=True)
 def full_project(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
-    """The projection after a step: :func:`bound_bristles`."""
+    """The projection after a step: :func:`bound_bristles`, then the supply's unloading valve
+    switched on the step's end pressure (:func:`~suspension.vehicle.layout.next_unloader_state`)."""
     bound_bristles(y, p[:NV])
+    y[X.SUPPLY_LOADED] = next_unloader_state(y[X.SUPPLY_LOADED], y[VX.P1], p[NV:])
 
 
 @njit(cache=True)
@@ -218,7 +222,7 @@ def rollout_batch(y, current_A, road_m, road_rate_m_s, vp, pp, h, t0, status, pl
 
     Parameters
     ----------
-    y : ndarray, shape (B, 19)
+    y : ndarray, shape (B, 20)
         States, advanced in place.
     current_A : ndarray, shape (B,)
         Commanded current of each car, held over the call.

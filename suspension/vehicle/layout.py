@@ -16,7 +16,14 @@ from numba import njit
 from suspension._layout import ZeroBasedEnum
 from suspension.fluid import P_ATM_PA
 from suspension.valve.model import pack_valve_params
-from suspension.valve.supply import pump_delivery, relief_flow
+from suspension.valve.supply import (
+    ACCUMULATOR,
+    accumulator_compliance,
+    pump_delivery,
+    pump_shaft_power,
+    relief_flow,
+    unloader_loaded,
+)
 from suspension.vehicle.corner import PlantParams
 
 
@@ -96,6 +103,12 @@ class PP(ZeroBasedEnum):
     COMP_BAND = auto()
     PUMP_EFF = auto()
     COIL_R = auto()
+    ACC_V0 = auto()  #: the supply accumulator's volume, m^3
+    ACC_P_PRE_ABS = auto()  #: its precharge, absolute, Pa
+    ACC_N = auto()  #: its gas's polytropic index
+    CUT_IN = auto()  #: the unloading valve's cut-in pressure, Pa
+    CUT_OUT = auto()  #: its cut-out pressure, Pa
+    P_UNLOADED = auto()  #: the unloaded pump's circulating pressure, Pa
 
 
 def pack_plant_params(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
@@ -131,18 +144,59 @@ def pack_plant_params(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
     p[PP.COMP_BAND] = sup.compensator_band_Pa
     p[PP.PUMP_EFF] = sup.pump_efficiency
     p[PP.COIL_R] = params.valve.solenoid.coil_resistance_ohm
+    p[PP.ACC_V0] = sup.accumulator_volume_m3
+    p[PP.ACC_P_PRE_ABS] = sup.accumulator_precharge_abs_Pa
+    p[PP.ACC_N] = sup.accumulator_polytropic_index
+    p[PP.CUT_IN] = sup.cut_in_pressure_Pa
+    p[PP.CUT_OUT] = sup.cut_out_pressure_Pa
+    p[PP.P_UNLOADED] = sup.unloaded_pressure_Pa
     return pack_valve_params(params.valve), p
 
 
 @njit(cache=True, inline="always")
-def supply_delivery(p1_Pa: float, pp: np.ndarray) -> float:
-    """The pump's delivery at supply pressure ``p1_Pa``, m^3/s
-    (:func:`~suspension.valve.supply.pump_delivery` on the packed supply)."""
+def supply_delivery(p1_Pa: float, pp: np.ndarray, loaded: float) -> float:
+    """The pump's delivery into the line at supply pressure ``p1_Pa``, m^3/s
+    (:func:`~suspension.valve.supply.pump_delivery` on the packed supply; ``loaded``: the
+    accumulator circuit's unloading valve state, ignored by the other supplies)."""
     return pump_delivery(p1_Pa, pp[PP.Q_PUMP], int(pp[PP.SUPPLY_KIND]), pp[PP.P_COMP],
-                         pp[PP.COMP_BAND])  # fmt: skip
+                         pp[PP.COMP_BAND], loaded)  # fmt: skip
 
 
 @njit(cache=True, inline="always")
-def supply_net_flow(p1_Pa: float, pp: np.ndarray) -> float:
+def supply_net_flow(p1_Pa: float, pp: np.ndarray, loaded: float) -> float:
     """Into the valve's supply chamber: the pump's delivery less the relief's spill, m^3/s."""
-    return supply_delivery(p1_Pa, pp) - relief_flow(p1_Pa, pp[PP.P_CRACK], pp[PP.RELIEF_GAIN])
+    return supply_delivery(p1_Pa, pp, loaded) - relief_flow(p1_Pa, pp[PP.P_CRACK],
+                                                            pp[PP.RELIEF_GAIN])  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def supply_shaft_power(p1_Pa: float, pp: np.ndarray, loaded: float) -> float:
+    """The pump's shaft power at supply pressure ``p1_Pa``, W
+    (:func:`~suspension.valve.supply.pump_shaft_power` on the packed supply)."""
+    return pump_shaft_power(p1_Pa, supply_delivery(p1_Pa, pp, loaded), pp[PP.Q_PUMP],
+                            int(pp[PP.SUPPLY_KIND]), loaded, pp[PP.P_UNLOADED],
+                            pp[PP.PUMP_EFF])  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def is_accumulator(pp: np.ndarray) -> bool:
+    """Is the packed supply the accumulator circuit?"""
+    return int(pp[PP.SUPPLY_KIND]) == ACCUMULATOR
+
+
+@njit(cache=True, inline="always")
+def supply_compliance(p1_Pa: float, pp: np.ndarray) -> tuple[float, float]:
+    """The supply accumulator's compliance and its slope at ``p1_Pa``
+    (:func:`~suspension.valve.supply.accumulator_compliance`; zero without one)."""
+    if not is_accumulator(pp):
+        return 0.0, 0.0
+    return accumulator_compliance(p1_Pa, pp[PP.ACC_V0], pp[PP.ACC_P_PRE_ABS], pp[PP.ACC_N])
+
+
+@njit(cache=True, inline="always")
+def next_unloader_state(loaded: float, p1_Pa: float, pp: np.ndarray) -> float:
+    """The unloading valve's state after a step ending at ``p1_Pa``
+    (:func:`~suspension.valve.supply.unloader_loaded`; held without an accumulator)."""
+    if not is_accumulator(pp):
+        return loaded
+    return unloader_loaded(loaded, p1_Pa, pp[PP.CUT_IN], pp[PP.CUT_OUT])

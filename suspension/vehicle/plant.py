@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from suspension._layout import ZeroBasedEnum
-from suspension.valve.model import N_VALVE_STATES, VX, flows, valve_rhs
+from suspension.valve.model import N_VALVE_STATES, VP, VX, bulk_modulus, flows, valve_rhs
 from suspension.valve.steady_state import valve_state_scale
 from suspension.vehicle.corner_physics import (
     car_accelerations,
@@ -35,7 +35,13 @@ from suspension.vehicle.corner_physics import (
     strut_force,
     tyre_contact_force,
 )
-from suspension.vehicle.layout import PP, Y, supply_delivery, supply_net_flow
+from suspension.vehicle.layout import (
+    PP,
+    Y,
+    supply_compliance,
+    supply_net_flow,
+    supply_shaft_power,
+)
 
 
 class X(IntEnum):
@@ -47,6 +53,10 @@ class X(IntEnum):
     V_BODY = N_VALVE_STATES + 3  #: body velocity, m/s
     Z_WHEEL = N_VALVE_STATES + 4  #: wheel position z_u, m
     V_WHEEL = N_VALVE_STATES + 5  #: wheel velocity, m/s
+    #: the supply's unloading valve: 1 while the pump charges the accumulator, 0 while it
+    #: is unloaded (the accumulator circuit's; constant for the other supplies): switched
+    #: after each step (:func:`~suspension.vehicle.layout.next_unloader_state`), its rate 0
+    SUPPLY_LOADED = N_VALVE_STATES + 6
 
 
 N_PLANT_STATES = N_VALVE_STATES + len(X)
@@ -63,6 +73,7 @@ PLANT_STATE_UNITS = {
     "V_BODY": "m/s",
     "Z_WHEEL": "m",
     "V_WHEEL": "m/s",
+    "SUPPLY_LOADED": "- (1 loaded, 0 unloaded)",
 }
 
 
@@ -83,6 +94,14 @@ def tyre_force(y: np.ndarray, road_m: float, road_rate_m_s: float, pp: np.ndarra
     return tyre_contact_force(y[X.Z_WHEEL], y[X.V_WHEEL], road_m, road_rate_m_s, pp)
 
 
+@njit(cache=True, inline="always")
+def supply_rate_factor(p1_Pa: float, c_acc_m3_Pa: float, vp: np.ndarray) -> tuple[float, float]:
+    """``f = 1 / (1 + C beta(P1) / V_1)`` and ``g = C beta / V_1``: the share of the supply
+    chamber's rate that an accumulator of compliance ``C`` leaves (:func:`plant_rhs`)."""
+    g = c_acc_m3_Pa * bulk_modulus(p1_Pa, vp) / vp[VP.V1]
+    return 1.0 / (1.0 + g), g
+
+
 @njit(cache=True)
 def plant_rhs(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray, dy: np.ndarray) -> None:
     """Time derivative of the plant state.
@@ -96,15 +115,23 @@ def plant_rhs(y: np.ndarray, u: np.ndarray, vp: np.ndarray, pp: np.ndarray, dy: 
 
     Car: ``m_s a_s = A_p P_cyl + F_stop - m_s g`` and
     ``m_u a_u = F_tyre - A_p P_cyl - F_stop - m_u g``.
+
+    Supply: an accumulator on the supply line adds its gas's compliance ``C`` to the
+    supply chamber's ``V_1 / beta``, so that ``dP1/dt`` is the valve's times
+    ``1 / (1 + C beta / V_1)`` (:func:`supply_rate_factor`).
     """
     p1 = y[VX.P1]
-    q_supply = supply_net_flow(p1, pp)
+    q_supply = supply_net_flow(p1, pp, y[X.SUPPLY_LOADED])
     p_cyl = y[X.P_CYL]
     # With the valve's ports blocked (VALVE_CONNECTED = 0) the control orifice
     # sees no pressure drop and passes nothing: the strut is a sealed gas spring.
     connected = pp[PP.VALVE_CONNECTED] > 0.5
     p_load = p_cyl if connected else y[VX.P3]
     q_c = valve_rhs(y[:N_VALVE_STATES], u[U.CURRENT], q_supply, p_load, vp, dy[:N_VALVE_STATES])
+    c_acc = supply_compliance(p1, pp)[0]
+    if c_acc > 0.0:
+        dy[VX.P1] *= supply_rate_factor(p1, c_acc, vp)[0]
+    dy[X.SUPPLY_LOADED] = 0.0
 
     travel = y[X.Z_BODY] - y[X.Z_WHEEL]
     rate = y[X.V_BODY] - y[X.V_WHEEL]
@@ -139,7 +166,7 @@ def plant_outputs(
     out[Y.SUPPLY_PRESSURE] = y[VX.P1]
     out[Y.BODY_VELOCITY] = y[X.V_BODY]
     out[Y.ACTUATOR_STATE] = y[VX.I_SOL]
-    out[Y.PUMP_POWER] = y[VX.P1] * supply_delivery(y[VX.P1], pp) / pp[PP.PUMP_EFF]
+    out[Y.PUMP_POWER] = supply_shaft_power(y[VX.P1], pp, y[X.SUPPLY_LOADED])
     out[Y.STRUT_POWER] = y[X.P_CYL] * q_c if pp[PP.VALVE_CONNECTED] > 0.5 else 0.0
     out[Y.COIL_POWER] = y[VX.I_SOL] * y[VX.I_SOL] * pp[PP.COIL_R]
 
@@ -153,6 +180,7 @@ def plant_state_scale() -> np.ndarray:
     s[X.V_GAS] = 1e-7
     s[[X.Z_BODY, X.Z_WHEEL]] = 1e-4
     s[[X.V_BODY, X.V_WHEEL]] = 1e-3
+    s[X.SUPPLY_LOADED] = 1.0
     return s
 
 

@@ -18,11 +18,11 @@ from suspension.fluid import (
     smooth_pos_slope,
 )
 from suspension.valve.jacobian import stop_force_partials, valve_jacobian
-from suspension.valve.model import N_VALVE_STATES, VP, VX
+from suspension.valve.model import N_VALVE_STATES, VP, VX, flows
 from suspension.valve.supply import RELIEF_SMOOTHING_PA, pump_delivery_slope
 from suspension.vehicle.corner_physics import damper_flow, gas_pressure
-from suspension.vehicle.layout import PP, supply_net_flow
-from suspension.vehicle.plant import N_PLANT_STATES, U, X
+from suspension.vehicle.layout import PP, supply_compliance, supply_net_flow
+from suspension.vehicle.plant import N_PLANT_STATES, U, X, supply_rate_factor
 
 
 @njit(cache=True)
@@ -37,7 +37,7 @@ def plant_jacobian(
     relief_slope = pp[PP.RELIEF_GAIN] * smooth_pos_slope(p1 - pp[PP.P_CRACK], RELIEF_SMOOTHING_PA)
     relief_slope -= pump_delivery_slope(p1, pp[PP.Q_PUMP], int(pp[PP.SUPPLY_KIND]),
                                         pp[PP.P_COMP], pp[PP.COMP_BAND])  # fmt: skip
-    q_supply = supply_net_flow(p1, pp)
+    q_supply = supply_net_flow(p1, pp, y[X.SUPPLY_LOADED])
     travel = y[X.Z_BODY] - y[X.Z_WHEEL]
     rate = y[X.V_BODY] - y[X.V_WHEEL]
     connected = pp[PP.VALVE_CONNECTED] > 0.5
@@ -50,6 +50,17 @@ def plant_jacobian(
         y[:N_VALVE_STATES], u[U.CURRENT], q_supply, -relief_slope, p_load, connected, vp, J,
         X.P_CYL if connected else -1,
     )  # fmt: skip
+    c_acc, dc_acc = supply_compliance(p1, pp)
+    if c_acc > 0.0:  # the P1 row times f(P1) = 1 / (1 + C beta / V_1) (plant_rhs)
+        q_i, _, _, q_s, _, _, _, _ = flows(y[:N_VALVE_STATES], p_load, vp)
+        beta1, dbeta1 = effective_bulk_modulus_and_slope(p1, vp[VP.BETA], vp[VP.AIR],
+                                                         vp[VP.N_AIR])  # fmt: skip
+        r_valve = beta1 / vp[VP.V1] * (q_supply - q_i - q_s)
+        f, _ = supply_rate_factor(p1, c_acc, vp)
+        dg = (dc_acc * beta1 + c_acc * dbeta1) / vp[VP.V1]
+        for j in range(N_PLANT_STATES):
+            J[VX.P1, j] *= f
+        J[VX.P1, VX.P1] -= r_valve * f * f * dg
 
     a_p = pp[PP.A_PISTON]
     # Cylinder: r = beta_c / V_c * (Q_c - Q_d - A_p rate)

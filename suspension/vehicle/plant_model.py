@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -102,12 +102,23 @@ class Plant:
         """
         if self._equilibrium is not None:
             return self._equilibrium
+        if self.params.supply.kind == "accumulator":
+            # No steady state of its own (it cycles): the car starts with the accumulator
+            # just charged to its cut-out pressure and the pump unloaded.
+            rest = Plant(replace(self.params, supply=self.params.supply.at_rest()),
+                         valve_connected=self.valve_connected).equilibrium(rig_state)  # fmt: skip
+            y = rest.state.copy()
+            y[X.SUPPLY_LOADED] = 0.0
+            self._equilibrium = Equilibrium(y, rest.current_A, rest.strut_pressure_Pa)
+            return self._equilibrium
         p_static = self.params.static_pressure_Pa
         y = self._equilibrium_guess(p_static, rig_state)
         w = self._residual_weights(y)
+        n = X.SUPPLY_LOADED  # the unknowns: every slot but the unloading valve's (held)
 
         def unpack(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            yy = z.copy()
+            yy = y.copy()
+            yy[:n] = z
             yy[VX.X_S] = 0.0
             u = np.zeros(N_INPUTS)
             u[U.CURRENT] = z[VX.X_S]
@@ -115,11 +126,11 @@ class Plant:
 
         def residual(z: np.ndarray) -> np.ndarray:
             yy, u = unpack(z)
-            return self.rhs(yy, u) * w
+            return self.rhs(yy, u)[:n] * w[:n]
 
-        z0 = y.copy()
+        z0 = y[:n].copy()
         z0[VX.X_S] = y[VX.I_SOL]
-        scale = self.scale.copy()
+        scale = self.scale[:n].copy()
         scale[VX.X_S] = 1e-2
         z = newton_solve(residual, z0, scale, what="plant equilibrium")
         yy, u = unpack(z)
@@ -167,6 +178,7 @@ class Plant:
         w[[X.Z_BODY, X.Z_WHEEL]] = 1e9
         w[X.V_BODY] = self.params.car.sprung_mass_kg / 1e-4
         w[X.V_WHEEL] = self.params.car.unsprung_mass_kg / 1e-4
+        w[X.SUPPLY_LOADED] = 1.0
         return w
 
     # --- simulation ------------------------------------------------------------------
@@ -194,6 +206,11 @@ class Plant:
         y0 : ndarray, optional
             Initial state; the equilibrium by default.
         """
+        if self.params.supply.kind == "accumulator":
+            raise ValueError(
+                "Plant.simulate: the reference solve does not switch the supply's unloading "
+                "valve; run an accumulator supply on the compiled kernel (suspension.simulator)"
+            )
         road = road if road is not None else Flat()
         eq = self.equilibrium()
         sol = self.params.valve.solenoid

@@ -92,6 +92,8 @@ def _check_run(path: Path, i: int, run, version: int) -> None:
         if m.key not in metrics:
             continue
         x = metrics[m.key]
+        if x is None and m.optional:  # it does not apply to this run
+            continue
         if m.kind == "bands":
             if not isinstance(x, dict) or any(b not in x for b in BANDS):
                 raise SchemaError(f"{where}: metric {m.key} must be an object of the bands "

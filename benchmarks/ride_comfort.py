@@ -118,6 +118,7 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
         traces[sc.name] = tr
         for c, name in enumerate(names):
             sees = getattr(ctrls[c], "preview", None)
+            predicted = design_prediction(ctrls[c], sc)
             for s, seed in enumerate(sc.seeds):
                 k = c * len(sc.seeds) + s
                 ended = int(tr.ended_at[k])
@@ -129,10 +130,38 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
                              "diverged": bool(tr.diverged[k]),
                              "ended_early_at_s": float(tr.time_s[ended - 1]) if failed else None,
                              "end_reason": tr.end_reason[k],
+                             "design_prediction": predicted,
                              "metrics": metrics(tr, k, p, skip_s=sc.lead_in_s)})  # fmt: skip
         if progress:
             progress.update(1, f"{actuator}: {sc.name}")
     return runs, traces
+
+
+def design_prediction(controller, sc: Scenario) -> dict | None:
+    """What a model-based controller's own design model predicts for it on the scenario's
+    road: the ride index and RMS travel of its full-state design
+    (:meth:`controllers.h2.ShapedDesign.predicted`) where the law it runs is that design's
+    (``predicts_with_design``: lqg, preview), for a random road of one class and speed;
+    None for another controller, another road, or an unstable prediction. Set beside the
+    measured point, it is the design model's error where the H2 envelope is drawn."""
+    from controllers.estimation import road_velocity_intensity
+    from controllers.h2 import ShapedDesign
+
+    design = getattr(controller, "design", None)
+    classes, speeds = sc.env.get("road_classes", ()), sc.env.get("speed_range_m_s", ())
+    if (
+        not getattr(controller, "predicts_with_design", False)
+        or not isinstance(design, ShapedDesign)
+        or sc.kind != "random"
+        or len(classes) != 1
+        or len(set(speeds)) != 1
+    ):
+        return None
+    try:
+        p = design.predicted(road_velocity_intensity(classes[0], speeds[0]))
+    except RuntimeError:  # its loop is unstable on the design model
+        return None
+    return {"ride_index": p["ride_index"], "travel_rms_m": p["travel_rms_m"]}
 
 
 def with_supply(car: PlantParams, kind: str) -> PlantParams:

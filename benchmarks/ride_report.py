@@ -75,10 +75,20 @@ def front_note(suite, names: list[str], runs: list[dict], fronts: dict | None) -
             t = s["mean"]["travel_rms_m"]
             if x[0] <= t <= x[-1]:
                 ratios.append(s["mean"]["ride_index"] / float(np.interp(t, x, y)))
+    errors = [f"{n} {meas['ride_index'] / pred['ride_index'] - 1:+.0%} in ride index, "
+              f"{meas['travel_rms_m'] / pred['travel_rms_m'] - 1:+.0%} in travel ({sc.name})"
+              for sc in suite if (fronts or {}).get(sc.name)
+              for n, (pred, meas) in design_predictions(runs, names, sc.name).items()]  # fmt: skip
+    error_note = (" The design model's own error, measured against its full-state predictions "
+                  "for the controllers designed on it (hollow markers; for an output-feedback "
+                  "design the gap holds its estimator's loss too): " + "; ".join(errors) + "."
+                  if errors else "")  # fmt: skip
     if not ratios:
-        return FRONT_NOTE + " No measured point here lies within a front's travel range."
+        return (FRONT_NOTE + error_note
+                + " No measured point here lies within a front's travel range.")  # fmt: skip
     below = sum(r < 1.0 for r in ratios)
-    return (FRONT_NOTE + f" In this run, {len(ratios)} measured points lie within a front's "
+    return (FRONT_NOTE + error_note
+            + f" In this run, {len(ratios)} measured points lie within a front's "
             f"travel range, at {min(ratios):.2f}-{max(ratios):.2f}x the front's ride index"
             + (f"; {below} of them below it (the design model is not the car)." if below
                else "; none below it."))  # fmt: skip
@@ -304,6 +314,7 @@ def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | Non
                             label=n + (" (failed runs)" if s["failed"] else ""))  # fmt: skip
                 ax.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
             if row == 0:
+                _draw_predictions(ax, runs, names, sc.name, colours)
                 for label, pts in (fronts or {}).get(sc.name, {}).items():
                     xs, ys = zip(*sorted(pts), strict=True)
                     ax.plot(1e3 * np.array(xs), ys, "--" if "preview" in label else "-",
@@ -315,6 +326,34 @@ def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | Non
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside right upper", fontsize=7)  # off the points
     return _png(fig)
+
+
+def design_predictions(runs: list[dict], names: list[str], scenario: str) -> dict:
+    """Per model-based controller, its design model's prediction on ``scenario``'s road
+    (``design_prediction`` of its runs: ride index, RMS travel) and its measured seed mean,
+    ``{name: (predicted, measured)}``; controllers without a prediction are left out."""
+    out = {}
+    for n in names:
+        preds = [r.get("design_prediction") for r in select(runs, n, scenario)]
+        s = stats(runs, n, scenario)
+        if preds and preds[0] and s["mean"]:
+            out[n] = (preds[0], s["mean"])
+    return out
+
+
+def _draw_predictions(ax, runs: list[dict], names: list[str], scenario: str, colours) -> None:
+    """Each model-based controller's design-model prediction as a hollow marker joined to its
+    measured point: the design model's error beside the envelope it draws."""
+    first = True
+    for n, (pred, meas) in design_predictions(runs, names, scenario).items():
+        j = names.index(n)
+        xp, yp = 1e3 * pred["travel_rms_m"], pred["ride_index"]
+        ax.plot([xp, 1e3 * meas["travel_rms_m"]], [yp, meas["ride_index"]], ":",
+                color=colours(j % 20), lw=1)  # fmt: skip
+        ax.plot(xp, yp, "o", mfc="none", color=colours(j % 20),
+                label="design model's prediction (hollow), joined to the measured point"
+                if first else None)  # fmt: skip
+        first = False
 
 
 def figures(suite, names, runs, traces, command_unit: str = "A", car=None,

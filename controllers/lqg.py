@@ -56,6 +56,10 @@ class LQG(Controller):
 
     name = "lqg"
     requires = ("design_model",)
+    #: the law it runs is its design's gain on the estimated state, so the design's
+    #: full-state prediction (:meth:`~controllers.h2.ShapedDesign.predicted`) is what its
+    #: design model promises it: the benchmark sets it beside the measured point
+    predicts_with_design = True
 
     def __init__(self, config=None, travel_ref_m: float = LQG_TRAVEL_REF_M,
                  tyre_ref_N: float = LQG_TYRE_REF_N, current_ref_A: float = LQG_CURRENT_REF_A,

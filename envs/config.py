@@ -25,7 +25,7 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "ride": 1.0,
     "handling": 0.2,
     "travel": 0.15,
-    "power": 0.05,
+    "power": 0.5,
     "chatter": 0.0,
 }
 

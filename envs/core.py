@@ -31,7 +31,7 @@ from numba import njit
 
 from suspension.actuators import make_actuator
 from suspension.actuators.valve_force_map import CHATTER_REF_A as VALVE_CHATTER_REF_A
-from suspension.road import FadeIn, RandomRoad, Road, iso8608_gd0, make_road
+from suspension.road import FadeIn, RandomRoad, Road, iso8608_gd0, make_road, road_speed_m_s
 from suspension.score import REFERENCE_BAND_RMS_M_S2, RIDE_BANDS
 from suspension.simulator import BatchSimulator
 from suspension.vehicle.corner import PlantParams
@@ -121,7 +121,7 @@ def _post_step(
         a_lo = _sos_step(sos_lo, lo_zi[b], a) / ride_ref[0]
         a_band = _sos_step(sos_band, band_zi[b], a) / ride_ref[1]
         reward_terms(a_lo, a_band, severity[b], travel, band_m, out[b, Y.TYRE_LOAD], f_static[b],
-                     out[b, Y.HYDRAULIC_POWER], (command[b] - prev_command[b]) / chatter_ref,
+                     out[b, Y.PUMP_POWER], (command[b] - prev_command[b]) / chatter_ref,
                      terms[b])  # fmt: skip
         r = step_reward(terms[b], weights)
         if out[b, Y.TYRE_LOAD] <= 0.0:
@@ -257,6 +257,9 @@ class SuspensionBatch:
         self.terminated = np.zeros(n_cars, dtype=bool)
         self.truncated = np.zeros(n_cars, dtype=bool)
         self.road_info = ["" for _ in range(n_cars)]
+        #: each car's forward speed on its road, m/s (NaN on a road that has none: a flat
+        #: road, a sine sweep), for the energy per distance
+        self.road_speed_m_s = np.full(n_cars, np.nan)
         self._fixed_road = self._fixed_road_tables() if c.road != "random" else None
         self._state_scale = self.model.state_scale()
         self._out = np.zeros((n_cars, len(Y)))
@@ -273,6 +276,7 @@ class SuspensionBatch:
     def _fixed_road_tables(self):
         c = self.config
         road = c.road if isinstance(c.road, Road) else make_road(c.road, **c.road_kwargs)
+        self._fixed_road_speed_m_s = road_speed_m_s(road)
         if c.fade_in_s > 0:
             road = FadeIn(road, c.fade_in_s)
         return self._tabulate(road), repr(road)
@@ -310,7 +314,7 @@ class SuspensionBatch:
             road = FadeIn(road, c.fade_in_s)
         info = f"ISO 8608 class {cls} at {speed:.1f} m/s (profile seed {seed})"
         severity = iso8608_gd0(cls) / SEVERITY_REF_GD0_M3 * speed / SEVERITY_REF_SPEED_M_S
-        return self._tabulate(road), info, severity
+        return self._tabulate(road), info, severity, speed
 
     def reset_cars(self, cars: np.ndarray) -> None:
         """Start a new episode for each of ``cars`` (indices), drawing from its generator."""
@@ -318,10 +322,13 @@ class SuspensionBatch:
         for b in np.atleast_1d(cars):
             rng = self.rngs[b]
             if self._fixed_road is None:
-                (z, dz, ctrl, prev), info, self.severity[b] = self._random_road_tables(rng)
+                (z, dz, ctrl, prev), info, self.severity[b], speed = self._random_road_tables(rng)
+                self.road_speed_m_s[b] = speed
             else:
                 (z, dz, ctrl, prev), info = self._fixed_road
                 self.severity[b] = 1.0
+                speed = self._fixed_road_speed_m_s
+                self.road_speed_m_s[b] = np.nan if speed is None else speed
             self.road_z[b], self.road_dz[b], self.road_ctrl[b] = z, dz, ctrl
             if self.n_preview:
                 self.road_preview[b] = prev

@@ -59,6 +59,8 @@ class Traces:
     end_reason: list
     #: the env's car (its nominal parameters; the metrics' static tyre load and stops)
     car: PlantParams | None = None
+    #: each car's forward speed on its road, m/s (NaN where the road has none), (n_cars,)
+    speed_m_s: np.ndarray | None = None
 
 
 def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
@@ -68,6 +70,7 @@ def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
     kw = dict(env_kwargs) | {"episode_s": duration_s}
     env = ActiveSuspensionVectorEnv(n_c * n_s, **kw)
     obs, _ = env.reset(seed=[s for _ in controllers for s in seeds])
+    speeds = env.core.road_speed_m_s.copy()  # each car's first episode's (the one scored)
     for c in controllers:
         if callable(getattr(c, "reset", None)):  # optional (controllers.registry)
             c.reset()
@@ -102,7 +105,7 @@ def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
     return Traces(
         (np.arange(n) + 1) * env.core.dt, rec["a"], rec["wk"], rec["s"], rec["f"], rec["p"],
         rec["pp"], rec["sp"], rec["cp"], rec["zr"], rec["zb"], rec["i"], rec["r"],
-        env.core.sim.failed().copy(), ended_at, reasons, env.core.car,
+        env.core.sim.failed().copy(), ended_at, reasons, env.core.car, speeds,
     )  # fmt: skip
 
 
@@ -123,7 +126,8 @@ def merge(parts: list[tuple[list[int], Traces]], n_seeds: int) -> Traces:
     cat = {f: np.concatenate([getattr(p, f) for _, p in parts], axis=-1)[..., order]
            for f in ("body_accel_m_s2", "accel_wk_sq", "travel_m", "tyre_load_N", "power_W",
                      "pump_power_W", "strut_power_W", "coil_power_W",
-                     "road_m", "body_m", "command", "reward", "diverged", "ended_at")}  # fmt: skip
+                     "road_m", "body_m", "command", "reward", "diverged", "ended_at",
+                     "speed_m_s")}  # fmt: skip
     reasons = [r for _, p in parts for r in p.end_reason]
     return Traces(time_s=t, end_reason=[reasons[k] for k in order], car=parts[0][1].car, **cat)
 
@@ -176,8 +180,16 @@ def metrics(tr: Traces, car: int, params: PlantParams, skip_s: float = 1.0) -> d
         command=tr.command[cut, car],
         static_tyre_load_N=params.car.static_tyre_load_N,
         bump_travel_m=params.strut.bump_travel_m, rebound_travel_m=params.strut.rebound_travel_m,
+        speed_m_s=_speed(tr, car),
     )  # fmt: skip
     return metric_table.compute(segment)
+
+
+def _speed(tr: Traces, car: int) -> float | None:
+    """Car ``car``'s forward speed, m/s, or None if its road has none."""
+    if tr.speed_m_s is None or not np.isfinite(tr.speed_m_s[car]):
+        return None
+    return float(tr.speed_m_s[car])
 
 
 def score(controllers: list[Policy], env_kwargs: dict, seeds: list[int],

@@ -16,7 +16,12 @@ so that no step's reward can blow up a return's normalisation:
 - ``travel``: ``(travel / t_ref)^2 / severity`` (quadratic from zero: hold the ride
   height; :data:`TRAVEL_REF_M`) plus ``((|travel| - comfort_band_m) / 1 cm)^2`` beyond
   the band (the stops' margin, much costlier);
-- ``power``: ``P_hydraulic / 1 kW``;
+- ``power``: the supply's pump shaft power over 1 kW (``Y.PUMP_POWER``, the run's supply:
+  :mod:`suspension.valve.supply`): a compensated pump's or an accumulator circuit's follows
+  what the valve draws, so a policy that throttles less oil through the lands pays less;
+  a fixed pump's 2.1 kW is a constant no policy changes (it shifts the return, not the
+  ranking). Its default weight (:data:`envs.config.DEFAULT_REWARD_WEIGHTS`) prices 100 W
+  per corner at 5 % of passive's ride cost;
 - ``chatter``: ``(delta command / ref)^2``, the command's change over one control period
   (the actuator's :meth:`~suspension.actuators.base.Actuator.command_step_reference`:
   10 mA on a valve, 2 % of the span elsewhere): an
@@ -73,7 +78,7 @@ SEVERITY_REF_GD0_M3 = 256e-6
 SEVERITY_REF_SPEED_M_S = 20.0
 #: Travel beyond the comfort band is priced per this much, m.
 BAND_EXCESS_REF_M = 0.01
-#: Hydraulic power is priced per this much, W.
+#: The pump's shaft power is priced per this much, W.
 POWER_REF_W = 1000.0
 
 

@@ -42,6 +42,8 @@ class Segment:
     static_tyre_load_N: float
     bump_travel_m: float
     rebound_travel_m: float
+    #: the forward speed, m/s; None on a road without one (a flat road, a sine sweep)
+    speed_m_s: float | None = None
 
     @property
     def fs_Hz(self) -> float:
@@ -70,7 +72,8 @@ class Metric:
     ``"bands"`` (a dict of the seed's bands, shown and compared per band as
     ``band_<name>``). ``summary`` and ``detail`` put it in the report's summary and
     detail tables, shown times ``scale`` with ``fmt``; ``since`` is the results schema
-    version from which every run carries it.
+    version from which every run carries it; an ``optional`` one is None where it does not
+    apply.
     """
 
     key: str
@@ -84,6 +87,8 @@ class Metric:
     since: int = 1
     scale: float = 1.0
     fmt: str = ".3f"
+    #: None where it does not apply to a run (an energy per km on a road without a speed)
+    optional: bool = False
 
     def header(self) -> str:
         return f"{self.label} {self.unit}".strip() if self.unit not in ("", "-") else self.label
@@ -164,6 +169,38 @@ METRICS: list[Metric] = [
 ]  # fmt: skip
 
 
+def _per_distance(power: Callable[[Segment], np.ndarray]) -> Callable[[Segment], float | None]:
+    """The energy per distance of a power signal, J/m (= kJ/km): its mean over the speed;
+    None where the road has no speed."""
+
+    def per_distance(s: Segment) -> float | None:
+        if s.speed_m_s is None:
+            return None
+        return float(np.mean(power(s))) / s.speed_m_s
+
+    return per_distance
+
+
+#: The energy per km of each power above, from schema 5: (key, label, what it is, signal).
+_ENERGIES = (
+    ("pump_energy_kJ_km", "pump energy", "the pump's shaft energy", lambda s: s.pump_power_W),
+    ("valve_energy_kJ_km", "valve draw energy", "the energy the valve draws from the supply",
+     lambda s: s.power_W),
+    ("strut_energy_kJ_km", "net strut energy", "the net hydraulic energy into the strut",
+     lambda s: s.strut_power_W),
+    ("coil_energy_kJ_km", "coil energy", "the coil's electrical energy",
+     lambda s: s.coil_power_W),
+)  # fmt: skip
+METRICS += [
+    Metric(key, label, "kJ/km",
+           f"{what} per distance driven: its mean power over the speed (kJ/km = J/m; none on "
+           "a road without a speed, a sine sweep)",
+           _per_distance(signal), detail=key == "pump_energy_kJ_km", fmt=".2f", since=5,
+           optional=True)
+    for key, label, what, signal in _ENERGIES
+]  # fmt: skip
+
+
 def register(metric: Metric) -> None:
     """Add ``metric`` (a user's own) to :data:`METRICS`; ValueError if its key is taken."""
     if any(m.key == metric.key for m in METRICS):
@@ -212,6 +249,8 @@ def flat(metrics: dict) -> dict[str, float]:
         if m.key not in metrics:
             continue
         x = metrics[m.key]
+        if x is None:  # not defined for this run (an energy per km without a speed)
+            continue
         if m.kind == "bands":
             out.update({f"band_{b}": float(v) for b, v in x.items()})
         elif m.kind == "number":

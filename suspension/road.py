@@ -469,3 +469,12 @@ def make_road(name: str, **kwargs: Any) -> Road:
             f"road {name!r} got unknown keyword(s) {unknown}; it takes {sorted(allowed)}"
         )
     return cls(**kwargs)
+
+
+def road_speed_m_s(road: Road) -> float | None:
+    """The forward speed a road is driven at, m/s, or None for a road without one (a flat
+    road, a sine sweep: a rig's input, not a distance); through a :class:`FadeIn`."""
+    while isinstance(road, FadeIn):
+        road = road.road
+    speed = getattr(road, "speed_m_s", None)
+    return None if speed is None else float(speed)

@@ -76,3 +76,32 @@ def test_a_file_lacking_a_metric_of_its_own_schema_is_refused(tmp_path):
     bad.write_text(json.dumps(data))
     with pytest.raises(compare.SchemaError, match="lacks metric"):
         compare.load_results(bad)
+
+
+def test_energy_per_km_is_the_mean_power_over_the_speed_and_absent_without_one():
+    """Each power's energy per distance is its mean over the road's speed (kJ/km = J/m), on
+    the speed the env drew for the car; a road without a speed (a sine sweep) has none,
+    and the flattened metrics leave it out rather than carry a NaN."""
+    from controllers.classical import Passive
+    from envs.config import EnvConfig
+    from envs.evaluation import metrics, run
+
+    kw = {"actuator": "reduced_valve", "road_classes": ("C",), "speed_range_m_s": (12.0, 18.0)}
+    cfg = EnvConfig.from_kwargs(**kw, episode_s=4.0)
+    tr = run([Passive(cfg)], kw, [1, 2], 4.0)
+    assert 12.0 <= tr.speed_m_s.min() and tr.speed_m_s.max() <= 18.0
+    assert tr.speed_m_s[0] != tr.speed_m_s[1]  # drawn per car
+    for car in (0, 1):
+        m = metrics(tr, car, cfg.car)
+        for energy, power in (("pump_energy_kJ_km", "pump_power_W"),
+                              ("valve_energy_kJ_km", "valve_power_W"),
+                              ("strut_energy_kJ_km", "strut_power_W"),
+                              ("coil_energy_kJ_km", "coil_power_W")):  # fmt: skip
+            assert m[energy] == pytest.approx(m[power] / tr.speed_m_s[car], rel=1e-12)
+        assert m["pump_energy_kJ_km"] > 0.0
+    kw = {"actuator": "reduced_valve", "road": "sine_sweep"}
+    cfg = EnvConfig.from_kwargs(**kw, episode_s=4.0)
+    tr = run([Passive(cfg)], kw, [1], 4.0)
+    m = metrics(tr, 0, cfg.car)
+    assert m["pump_energy_kJ_km"] is None and m["pump_power_W"] > 0.0
+    assert "pump_energy_kJ_km" not in metric_table.flat(m)

@@ -10,6 +10,8 @@ from both so that the model and its validation import neither each other nor thi
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from suspension.actuators import Actuator
 from suspension.vehicle.corner import PlantParams
 
@@ -24,7 +26,8 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
     ``regulation`` (valve actuators): ``"derived"``, the reduced valve's secant at
     :data:`E_TYP_PA` (module docstring), or ``"identified"``, its constants fitted to the
     full-valve car's describing functions (:func:`controllers.design_validation.identify`;
-    stored for the default car, identified on first use for another, about 20 s).
+    stored for the default car, identified on first use for another, about 20 s; an
+    accumulator circuit's car on its steady rest supply, :meth:`SupplyParams.at_rest`).
     """
     if regulation not in ("derived", "identified"):
         raise ValueError(f"regulation must be 'derived' or 'identified', got {regulation!r}")
@@ -34,7 +37,10 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
             return design_model(car)
         if car == PlantParams():
             return design_model(car, **IDENTIFIED_DEFAULT_CAR)
-        return design_model(car, **identify(car))
+        # identified as on a test bench, on a steady supply: an accumulator circuit at its
+        # cut-out pressure (its swing between cut-in and cut-out is a disturbance the
+        # controller meets on the road, not part of the valve's dynamics)
+        return design_model(car, **identify(replace(car, supply=car.supply.at_rest())))
     if family == "force":
         lag = actuator.design_lag_s()
         return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)

@@ -262,3 +262,26 @@ def test_compare_refuses_what_it_cannot_compare(report, tmp_path, capsys):
     (tmp_path / "c" / "compare.md").write_text("mine")
     assert "--force" in refused(data)
     assert (tmp_path / "c" / "compare.md").read_text() == "mine"
+
+
+def test_the_designs_own_prediction_is_kept_beside_the_measured_point():
+    """lqg runs its design's gain, so each of its random-road runs keeps that design's
+    full-state prediction; passive and hinf (whose design is a weighting, not its law) keep
+    none, nor does a bump. The report pairs the prediction with the measured mean and its
+    note gives the gap."""
+    from benchmarks import ride_report as rr
+
+    runs, _ = run_suite(MINI, ["passive", "lqg", "hinf"], "full_valve")
+    by = {(r["controller"], r["scenario"]): r["design_prediction"] for r in runs}
+    pred = by[("lqg", "iso_C_20")]
+    assert 0.1 < pred["ride_index"] < 2.0 and 1e-3 < pred["travel_rms_m"] < 0.05
+    assert by[("passive", "iso_C_20")] is None and by[("hinf", "iso_C_20")] is None
+    assert by[("lqg", "bump")] is None
+    pairs = rr.design_predictions(runs, ["passive", "lqg", "hinf"], "iso_C_20")
+    assert list(pairs) == ["lqg"]
+    measured = rr.stats(runs, "lqg", "iso_C_20")["mean"]
+    assert pairs["lqg"] == (pred, measured)
+    fronts = {"iso_C_20": {"H2": [(0.005, 1.5), (0.02, 0.5)]}}
+    note = rr.front_note(MINI, ["passive", "lqg", "hinf"], runs, fronts)
+    gap = measured["ride_index"] / pred["ride_index"] - 1
+    assert f"lqg {gap:+.0%} in ride index" in note

@@ -264,12 +264,15 @@ def main(argv: list[str] | None = None) -> list[dict]:
                      f"{r['b']:.5g} | {100 * r['rel']:+.2f} % | {r['spread']:.3g} | "
                      f"{'**yes**' if r['flagged'] else ''} |")  # fmt: skip
     if only_a or only_b:
-        lines += ["", f"Only in A: {_md(str(only_a))}", f"Only in B: {_md(str(only_b))}"]
+        lines += ["", "Not compared, in one run only:", "", "| in | controller | scenario |",
+                  "|---|---|---|"]  # fmt: skip
+        lines += [f"| {side} | {_md(c)} | {_md(sc)} |"
+                  for side, only in (("A", only_a), ("B", only_b)) for c, sc in only]  # fmt: skip
     newer = newer_metrics(a, b)
     if newer:
         lines += [
             "",
-            f"Not compared: {newer}, newer than the older run's schema (version "
+            f"Not compared: {', '.join(newer)}, newer than the older run's schema (version "
             f"{min(_version(a), _version(b))}); that run was written before them.",
         ]
     if any(failed.values()):
@@ -282,11 +285,18 @@ def main(argv: list[str] | None = None) -> list[dict]:
         print(f"CHANGED {r['controller']:>10} {r['scenario']:>10} {r['metric']:<28} "
               f"{r['a']:.5g} -> {r['b']:.5g} ({100 * r['rel']:+.2f} %)")  # fmt: skip
     if newer:
-        print(f"not compared: {newer}, in one run only (written before them)")
+        print(f"not compared: {', '.join(newer)}, in one run only (written before them)")
     print(
         f"{len(flagged)} of {len(rows)} metrics changed beyond the spread; wrote {out}/compare.md"
     )
     return rows
+
+
+def cli() -> int:
+    """The console command ``suspension-compare`` (pyproject's scripts): :func:`main` on
+    the command line's arguments, exit status 0 (its errors exit with their own)."""
+    main()
+    return 0
 
 
 if __name__ == "__main__":

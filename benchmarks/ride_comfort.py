@@ -5,7 +5,8 @@ Run: ``python -m benchmarks.ride_comfort [--suite quick|standard] [--controllers
 arguments: the quick suite on the full valve model, written to ``reports/<timestamp>/``
 (never over an existing folder without ``--force``):
 
-- ``results.json``: every run's metrics, the configuration and the versions;
+- ``results.json``: every run's metrics, the configuration and the versions, and
+  ``runs.csv``, every run's metrics one row each (for a spreadsheet or pandas);
 - ``report.md`` and a self-contained ``report.html`` (images embedded): a summary per
   scenario (each controller's ride index, handling index, Wk RMS and RMS travel as mean
   +- spread over seeds, runs that ended early, the best controller under a travel and
@@ -32,9 +33,11 @@ from __future__ import annotations
 import argparse
 import base64
 import dataclasses
+import functools
 import json
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -73,21 +76,62 @@ def suites() -> dict[str, list[Scenario]]:
 
 
 class Progress:
-    """A one-line progress bar on stderr."""
+    """A one-line progress bar on stderr over runs (controller x scenario x seed).
+
+    :meth:`update` counts runs done; :meth:`partial` redraws it within a batch of runs
+    (a scenario's, stepped together) at most every :data:`REDRAW_S` seconds.
+    """
+
+    #: The shortest time between two redraws of a partial batch, s.
+    REDRAW_S = 1.0
 
     def __init__(self, total: int, label: str = "") -> None:
         self.total, self.done, self.label, self.t0 = max(total, 1), 0, label, time.perf_counter()
+        self._drawn = -np.inf
+
+    def _draw(self, done: float) -> None:
+        frac = min(done / self.total, 1.0)
+        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
+        el = time.perf_counter() - self.t0
+        sys.stderr.write(f"\r[{bar}] {done:6.1f}/{self.total} runs {el:6.1f} s  "
+                         f"{self.label:<40}")  # fmt: skip
+        sys.stderr.flush()
+
+    def partial(self, fraction: float, runs: int, label: str | None = None) -> None:
+        """``fraction`` of the next ``runs`` runs are done (a batch on its way)."""
+        self.label = label or self.label
+        now = time.perf_counter()
+        if now - self._drawn >= self.REDRAW_S:
+            self._drawn = now
+            self._draw(self.done + fraction * runs)
 
     def update(self, n: int = 1, label: str | None = None) -> None:
         self.done += n
         self.label = label or self.label
-        frac = self.done / self.total
-        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
-        el = time.perf_counter() - self.t0
-        sys.stderr.write(f"\r[{bar}] {100 * frac:5.1f} % {el:6.1f} s  {self.label:<40}")
-        sys.stderr.flush()
+        self._draw(self.done)
         if self.done >= self.total:
             sys.stderr.write("\n")
+
+
+def suites_help() -> str:
+    """The built-in suites and their scenarios, for ``--help``."""
+    parts = []
+    for name in builtin_suites():
+        try:
+            names = [sc.name for sc in load_suite(name)]
+        except SuiteError as e:  # a damaged install says so, the help still prints
+            parts.append(f"{name} (unreadable: {e})")
+            continue
+        shown = ", ".join(names[:6]) + (f", ... ({len(names)} in all)" if len(names) > 6 else "")
+        parts.append(f"{name}{' (default)' if name == 'quick' else ''}: {shown}")
+    return "; ".join(parts)
+
+
+def _feed(progress: Progress, before: int, k: int, n_names: int, n_runs: int, label: str,
+          fraction: float) -> None:  # fmt: skip
+    """A scenario's batch of ``k`` of its ``n_names`` controllers, after ``before`` of them,
+    ``fraction`` done: that share of its ``n_runs`` runs, on the progress bar."""
+    progress.partial((before + fraction * k) / n_names, n_runs, label)
 
 
 def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_valve",
@@ -112,8 +156,14 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
         # a scenario may drive its own car; every controller is designed for the run's car
         p = sc.car if sc.car is not None else params
         ctrls, groups = controllers_for(sc, factories, names, plants, params)
-        parts = [(ix, run([ctrls[i] for i in ix], env_kw, list(sc.seeds), sc.duration_s))
-                 for env_kw, ix in groups]  # fmt: skip
+        parts, before = [], 0
+        n_runs, label = len(names) * len(sc.seeds), f"{actuator}: {sc.name}"
+        for env_kw, ix in groups:
+            feed = (functools.partial(_feed, progress, before, len(ix), len(names), n_runs, label)
+                    if progress else None)  # fmt: skip
+            parts.append((ix, run([ctrls[i] for i in ix], env_kw, list(sc.seeds),
+                                  sc.duration_s, feed)))  # fmt: skip
+            before += len(ix)
         tr = merge(parts, len(sc.seeds))
         traces[sc.name] = tr
         for c, name in enumerate(names):
@@ -133,7 +183,7 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
                              "design_prediction": predicted,
                              "metrics": metrics(tr, k, p, skip_s=sc.lead_in_s)})  # fmt: skip
         if progress:
-            progress.update(1, f"{actuator}: {sc.name}")
+            progress.update(len(names) * len(sc.seeds), f"{actuator}: {sc.name}")
     return runs, traces
 
 
@@ -219,7 +269,10 @@ def versions() -> dict:
                                 cwd=Path(__file__).parent, check=False).stdout.strip()  # fmt: skip
     except OSError:
         commit = ""
-    return {"python": platform.python_version(), "numpy": np.__version__,
+    import suspension
+
+    return {"suspension-testbed": suspension.__version__,
+            "python": platform.python_version(), "numpy": np.__version__,
             "scipy": scipy.__version__, "numba": numba.__version__,
             "control": control.__version__, "gymnasium": gymnasium.__version__,
             "git_commit": commit}  # fmt: skip
@@ -242,10 +295,17 @@ def _shade(cell: str) -> str:
     return f"<td style='background:{colour}'>{cell}</td>" if colour else f"<td>{cell}</td>"
 
 
+#: A detail cell: a value and its change in brackets.
+_VALUE_AND_CHANGE = re.compile(r"^(\S+) \((.+)\)$")
+
+
 def _html_table(header, rows, shade: bool = False) -> str:
     def cell(c: str) -> str:
         if shade or "FAILED" in c:
             return _shade(c)
+        m = _VALUE_AND_CHANGE.match(c)
+        if m:  # the value, and its change on a line of its own: neither wraps inside
+            return f"<td>{_md_bold(m[1])}<br><span class='chg'>{_md_bold(m[2])}</span></td>"
         return f"<td>{_md_bold(c)}</td>"
 
     return ("<table><tr>" + "".join(f"<th>{escape(h)}</th>" for h in header) + "</tr>"
@@ -279,7 +339,9 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
     html = ["<!doctype html><html><head><meta charset='utf-8'><title>Ride-comfort report</title>",
             "<style>body{font-family:sans-serif;max-width:1150px;margin:2em auto}"
             "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;"
-            "padding:3px 6px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
+            "padding:3px 6px;text-align:right;white-space:nowrap}th{background:#eee}"
+            "td:first-child{text-align:left}.chg{color:#555;font-size:11px}"
+            "th{white-space:normal;vertical-align:bottom}"
             ".note{font-size:13px;color:#333}</style></head><body>",
             f"<h1>{escape(title[2:])}</h1><p>{escape(intro)}</p>"]  # fmt: skip
     # --- summary
@@ -395,25 +457,61 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
     write_text_atomic(out / "report.html", "\n".join(html))
 
 
+#: The screenshot's width, CSS pixels; its height is the page's (:func:`page_height`).
+SCREENSHOT_WIDTH_PX = 1200
+#: A page taller than this is cut there (Chromium's largest texture), px.
+SCREENSHOT_MAX_HEIGHT_PX = 16_000
+_HEIGHT_PROBE = (
+    "<script>window.addEventListener('load', () => { document.title = 'page-height:' + "
+    "document.documentElement.scrollHeight; });</script>"
+)
+
+
+def _chromium(exe: str, profile: str, *args: str, timeout_s: float = 120.0) -> str:
+    """Run headless Chromium with the flags this machine needs; its stdout ("" on a hang)."""
+    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+           "--no-first-run", "--disable-background-networking", "--disable-component-update",
+           "--disable-sync", f"--user-data-dir={profile}", "--hide-scrollbars", *args]  # fmt: skip
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s,
+                              check=False).stdout  # fmt: skip
+    except subprocess.TimeoutExpired:
+        return ""
+
+
+def page_height(html: Path, exe: str | None = None) -> int | None:
+    """The height of ``html`` laid out at :data:`SCREENSHOT_WIDTH_PX`, CSS px (Chromium
+    loads a copy that writes its scroll height into its title once loaded); None without
+    Chromium or if it did not answer."""
+    import re
+    import tempfile
+
+    exe = exe or shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        probe = Path(tmp) / "probe.html"
+        probe.write_text(html.read_text().replace("</body>", _HEIGHT_PROBE + "</body>", 1))
+        dom = _chromium(exe, str(Path(tmp) / "profile"), "--virtual-time-budget=10000",
+                        f"--window-size={SCREENSHOT_WIDTH_PX},800", "--dump-dom",
+                        probe.resolve().as_uri())  # fmt: skip
+    m = re.search(r"page-height:(\d+)", dom)
+    return int(m.group(1)) if m else None
+
+
 def screenshot(html: Path, png: Path) -> bool:
-    """A PNG of ``html`` rendered by headless Chromium; False if Chromium is not installed."""
+    """A PNG of the whole of ``html`` (its full height, :func:`page_height`) rendered by
+    headless Chromium; False if Chromium is not installed or gave no image."""
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     if exe is None:
         return False
     import tempfile
 
+    height = min(page_height(html, exe) or 5600, SCREENSHOT_MAX_HEIGHT_PX)
     part = png.with_name(f".{png.name}.part.png")
     with tempfile.TemporaryDirectory() as profile:
-        cmd = [
-            exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-            "--no-first-run", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", f"--user-data-dir={profile}", "--hide-scrollbars",
-            "--window-size=1200,5600", f"--screenshot={part}", html.resolve().as_uri(),
-        ]  # fmt: skip
-        try:
-            subprocess.run(cmd, capture_output=True, timeout=120, check=False)
-        except subprocess.TimeoutExpired:
-            pass
+        _chromium(exe, profile, f"--window-size={SCREENSHOT_WIDTH_PX},{height}",
+                  f"--screenshot={part}", html.resolve().as_uri())  # fmt: skip
     if not (part.exists() and part.stat().st_size > 0):
         part.unlink(missing_ok=True)
         return False
@@ -421,30 +519,85 @@ def screenshot(html: Path, png: Path) -> bool:
     return True
 
 
+#: The console summary's columns: (header, flattened metric key, scale, format).
+CONSOLE_COLUMNS = (("ride index", "ride_index", 1.0, ".3f"),
+                   ("handling", "handling_index", 1.0, ".3f"),
+                   ("Wk RMS m/s^2", "accel_wk_rms_m_s2", 1.0, ".3f"),
+                   ("travel RMS mm", "travel_rms_m", 1e3, ".1f"),
+                   ("pump W", "pump_power_W", 1.0, ".0f"))  # fmt: skip
+#: A controller's name longer than this is cut in the middle on the console (the report
+#: and results.json keep it whole).
+CONSOLE_NAME_WIDTH = 28
+
+
+def _short(name: str, width: int = CONSOLE_NAME_WIDTH) -> str:
+    """``name`` cut in the middle to ``width`` characters (an agent's long folder path)."""
+    if len(name) <= width:
+        return name
+    keep = width - 3
+    return name[: keep // 2] + "..." + name[len(name) - (keep - keep // 2) :]
+
+
+def console_table(runs, names, sc) -> list[str]:
+    """The console summary of one scenario: each controller's summary figures as mean +-
+    spread over seeds, and how many runs ended early, in columns sized to their content."""
+    header = ["controller", *(h for h, *_ in CONSOLE_COLUMNS), "ended early"]
+    rows = []
+    for n in names:
+        s = rr.stats(runs, n, sc.name)
+        m, sd = s["mean"], s["sd"]
+        cells = [_short(n)]
+        for _, key, scale, fmt in CONSOLE_COLUMNS:
+            if key not in m:
+                cells.append("n/a")
+            elif s["n"] > 1:
+                cells.append(f"{scale * m[key]:{fmt}} +- {scale * sd[key]:{fmt}}")
+            else:
+                cells.append(f"{scale * m[key]:{fmt}}")
+        rows.append([*cells, f"{len(s['failed'])}/{s['n']}"])
+    widths = [max(len(r[k]) for r in [header, *rows]) for k in range(len(header))]
+    line = lambda r: "  ".join(  # noqa: E731
+        c.ljust(w) if k == 0 else c.rjust(w) for k, (c, w) in enumerate(zip(r, widths, strict=True))
+    )
+    return [line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]
+
+
 def print_table(runs, names, suite, actuator: str = "") -> None:
     for sc in suite:
         print(f"\n{actuator + ': ' if actuator else ''}{sc.name}: {sc.description}")
-        print(
-            "  "
-            + " | ".join(
-                f"{h:>16}"
-                for h in [
-                    "controller",
-                    "ride index",
-                    "handling",
-                    "Wk RMS",
-                    "travel RMS mm",
-                    "failed",
-                ]
-            )
-        )
-        for n in names:
-            s = rr.stats(runs, n, sc.name)
-            m = s["mean"]
-            cells = [n] + ([f"{m['ride_index']:.3f}", f"{m['handling_index']:.3f}",
-                            f"{m['accel_wk_rms_m_s2']:.3f}", f"{1e3 * m['travel_rms_m']:.1f}"]
-                           if m else ["n/a"] * 4) + [f"{len(s['failed'])}/{s['n']}"]  # fmt: skip
-            print("  " + " | ".join(f"{c:>16}" for c in cells))
+        for text in console_table(runs, names, sc):
+            print("  " + text)
+
+
+#: The columns of runs.csv that say which run a row is, before its metrics.
+CSV_RUN_COLUMNS = ("controller", "scenario", "seed", "actuator", "failed", "ended_early_at_s",
+                   "end_reason")  # fmt: skip
+
+
+def runs_csv(runs: list[dict]) -> str:
+    """Every run's metrics as CSV, one row per run: which run it is (:data:`CSV_RUN_COLUMNS`),
+    then every metric of the metric table (bands flattened as ``band_<name>``, labels as
+    text) in SI units as results.json holds them; empty where a run has none."""
+    import csv
+    import io
+
+    keys: list[str] = []
+    for r in runs:
+        for k in metric_table.flat(r["metrics"] or {}) | {
+            m.key: 0 for m in metric_table.METRICS if m.kind == "label"
+        }:
+            if k not in keys:
+                keys.append(k)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*CSV_RUN_COLUMNS, *keys])
+    for r in runs:
+        m = r["metrics"] or {}
+        values = metric_table.flat(m) | {k: v for k, v in m.items() if isinstance(v, str)}
+        w.writerow([*("" if r.get(c) is None else r.get(c) for c in CSV_RUN_COLUMNS),
+                    *(repr(values[k]) if isinstance(values.get(k), float) else values.get(k, "")
+                      for k in keys)])  # fmt: skip
+    return buf.getvalue()
 
 
 def write_json_atomic(path: Path, data: dict) -> None:
@@ -505,7 +658,8 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument(
         "--suite",
         default="quick",
-        help="quick (default), standard, or a suite file (benchmarks/suite_files.py)",
+        help="a built-in suite or a suite file (benchmarks/suite_files.py; examples/my_suite"
+        ".toml): " + suites_help(),
     )
     ap.add_argument(
         "--seeds",
@@ -632,7 +786,8 @@ def main(argv: list[str] | None = None) -> Path:
     if problem:
         ap.error(f"--out {out}: {problem}")
     t0 = time.perf_counter()
-    progress = Progress(len(suite) * len(actuators), "starting")
+    progress = Progress(sum(len(names) * len(sc.seeds) for sc in suite) * len(actuators),
+                        "starting")  # fmt: skip
     runs, figs = [], {}
     for a in actuators:
         ran = [n for n in names if a not in refused.get(n, {})]
@@ -655,6 +810,7 @@ def main(argv: list[str] | None = None) -> Path:
     # results.json last: a folder holds one only when its reports are whole (each file is
     # written atomically), so a run killed on the way can be run again without --force
     write_reports(out, suite, names, runs, figs, config)
+    write_text_atomic(out / "runs.csv", runs_csv(runs))
     shot = screenshot(out / "report.html", out / "report.png")
     write_json_atomic(
         out / "results.json",
@@ -663,7 +819,7 @@ def main(argv: list[str] | None = None) -> Path:
     for a in actuators:
         print_table([r for r in runs if r["actuator"] == a], names, suite,
                     a if len(actuators) > 1 else "")  # fmt: skip
-    print(f"\nwrote {out}/results.json, report.md, report.html"
+    print(f"\nwrote {out}/results.json, runs.csv, report.md, report.html"
           + (", report.png (Chromium screenshot)" if shot else " (no Chromium: no screenshot)")
           + f" in {time.perf_counter() - t0:.0f} s")  # fmt: skip
     return out
@@ -725,6 +881,13 @@ def _linear_body(actuator: str, car: PlantParams):
         return lin.road_transmissibility(f_Hz, Y.BODY_ACCEL) / (2j * np.pi * f_Hz) ** 2
 
     return body
+
+
+def cli() -> int:
+    """The console command ``suspension-bench`` (pyproject's scripts): :func:`main` on
+    the command line's arguments, exit status 0 (its errors exit with their own)."""
+    main()
+    return 0
 
 
 if __name__ == "__main__":

@@ -187,7 +187,7 @@ def _pm(s: dict, key: str, scale: float = 1.0, fmt: str = ".3f") -> str:
 
 def ended_early_cell(s: dict) -> str:
     if not s["failed"]:
-        return ""
+        return f"0/{s['n']}"
     parts = [f"seed {r['seed']} at {r['ended_early_at_s']:.2f} s: {r['end_reason']}"
              for r in s["failed"]]  # fmt: skip
     return f"**{len(s['failed'])}/{s['n']} FAILED** (" + "; ".join(parts) + ")"
@@ -211,8 +211,24 @@ def summary_rows(runs: list[dict], names: list[str], scenario: str) -> list[list
     return rows
 
 
+#: A change is given in per cent of passive's value unless passive's is this small beside it
+#: (a command against passive's few mA would read thousands of per cent): then as a difference.
+NEAR_ZERO_BASELINE = 0.1
+
+
 def _pct(x: float, ref: float) -> str:
     return "" if ref == 0 or not math.isfinite(ref) else f"{100 * (x / ref - 1):+.1f} %"
+
+
+def _change(x: float, ref: float, m, command_unit: str) -> str:
+    """``x``'s change against passive's ``ref`` in per cent, or, against a near-zero baseline
+    (:data:`NEAR_ZERO_BASELINE`), as the difference in the column's unit."""
+    if not math.isfinite(ref):
+        return ""
+    if abs(ref) <= NEAR_ZERO_BASELINE * abs(x):
+        unit = command_unit if m.unit == "A or N" else m.unit
+        return f"{m.scale * (x - ref):+{m.fmt}} {unit}".rstrip(" -")
+    return _pct(x, ref)
 
 
 def detail_header() -> list[str]:
@@ -220,8 +236,10 @@ def detail_header() -> list[str]:
     return ["controller", *(h for _, h, _ in metric_table.columns("detail")), "ended early"]
 
 
-def table_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[str]]:
-    """The detailed table: each metric's seed mean and its change against passive."""
+def table_rows(runs: list[dict], names: list[str], scenario: str,
+               command_unit: str = "A") -> list[list[str]]:  # fmt: skip
+    """The detailed table: each metric's seed mean and its change against passive (per
+    cent, or a difference where passive's value is near zero: :func:`_change`)."""
     ref = stats(runs, "passive", scenario)["mean"]
     rows = []
     for n in names:
@@ -233,7 +251,8 @@ def table_rows(runs: list[dict], names: list[str], scenario: str) -> list[list[s
                 continue
             txt = f"{m.scale * s['mean'][c]:{m.fmt}}"
             if n != "passive" and c in ref:
-                txt += f" ({_pct(s['mean'][c], ref[c])})"
+                change = _change(s["mean"][c], ref[c], m, command_unit)
+                txt += f" ({change})" if change else ""
             cells.append(txt)
         cells.append(ended_early_cell(s))
         rows.append(cells)
@@ -280,52 +299,111 @@ def _png(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
+def _legend_outside(fig, ax) -> None:
+    """The legend of ``ax``'s lines beside the figure's axes, never on the data."""
+    handles, texts = ax.get_legend_handles_labels()
+    fig.legend(handles, texts, loc="outside right upper", fontsize=8)
+
+
 def _ended(tr, car: int) -> int:
     return int(tr.ended_at[car])
 
 
 def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | None:
-    """Ride index against RMS travel (top) and against the pump's mean shaft power (bottom),
-    one point per controller (spread as bars), per road.
+    """:func:`tradeoff_axes` as a base64 PNG (None without a trade-off scenario)."""
+    drawn = tradeoff_axes(suite, names, runs, fronts)
+    return None if drawn is None else _png(drawn[0])
 
+
+#: A point this many times further from the median of the others (either way) is drawn at
+#: the axis's edge with its value written, so that one outlier does not squeeze the rest.
+OUTLIER_FACTOR = 2.0
+
+
+def _axis_limits(xs: list[float]) -> tuple[float | None, float | None]:
+    """``(left, right)``: the x-limits that leave out points beyond :data:`OUTLIER_FACTOR`
+    times the median or below it over that factor (None: no outlier on that side)."""
+    if len(xs) < 3:
+        return None, None
+    med = float(np.median(xs))
+    inside = [x for x in xs if med / OUTLIER_FACTOR <= x <= OUTLIER_FACTOR * med]
+    if len(inside) == len(xs) or len(inside) < 2:
+        return None, None
+    pad = 0.12 * (max(inside) - min(inside)) or 0.1 * abs(med)
+    left = min(inside) - pad if min(xs) < min(inside) else None
+    right = max(inside) + pad if max(xs) > max(inside) else None
+    return left, right
+
+
+def tradeoff_axes(suite, names, runs, fronts: dict | None = None):
+    """Ride index against RMS travel (top) and against the pump's mean shaft power (bottom),
+    one point per controller (spread as bars) in its own look (:mod:`benchmarks.styles`),
+    per road; ``(figure, placed labels)`` or None.
+
+    Each point is labelled without overlap (:func:`benchmarks.labels.place_labels`; a label
+    with no room is left to the legend, beside the axes). A point far right of the rest
+    or left (:data:`OUTLIER_FACTOR`) sits on the axis's edge as a triangle with its value.
     ``fronts`` (optional) maps a scenario to ``{label: [(travel_m, ride_index), ...]}``:
     the H2 envelopes of the design model (:func:`controllers.h2.h2_envelope`), drawn as lines.
     """
     import matplotlib.pyplot as plt
 
+    from benchmarks.labels import place_labels
+    from benchmarks.styles import styles_for
+
     rand = [sc for sc in suite if "tradeoff" in sc.figures]
     if not rand:
         return None
+    look = styles_for(names)
     fig, axes = plt.subplots(
-        2, len(rand), figsize=(4.4 * len(rand), 6.6), squeeze=False, layout="constrained"
+        2, len(rand), figsize=(6.0 * len(rand), 9.0), squeeze=False, layout="constrained"
     )
-    colours = plt.get_cmap("tab20" if len(names) > 10 else "tab10")
     panels = (("travel_rms_m", 1e3, "RMS travel, mm"), ("pump_power_W", 1.0,
               "pump shaft power, W (mean)"))  # fmt: skip
+    to_label = []
     for row, (key, scale, xlabel) in enumerate(panels):
         for ax, sc in zip(axes[row], rand, strict=True):
-            for j, n in enumerate(names):
+            pts = []
+            for n in names:
                 s = stats(runs, n, sc.name)
-                if not s["mean"] or key not in s["mean"]:
+                if s["mean"] and key in s["mean"]:
+                    pts.append((n, s, scale * s["mean"][key], s["mean"]["ride_index"]))
+            left, right = _axis_limits([x for _, _, x, _ in pts])
+            labels = []
+            for n, s, x, y in pts:
+                st = look[n]
+                tag = n + (" (failed runs)" if s["failed"] else "")
+                edge = (right if right is not None and x > right else
+                        left if left is not None and x < left else None)  # fmt: skip
+                if edge is not None:  # an outlier: on the edge, pointing out, with its value
+                    unit = xlabel.split(", ")[-1].split(" ")[0]
+                    off = f"{tag} ({x:.0f} {unit}, off the axis)"
+                    ax.plot(edge, y, ">" if edge == right else "<", color=st.colour, ms=9,
+                            clip_on=False, label=off)  # fmt: skip
+                    labels.append((edge, y, f"{n}: {x:.0f}", st.colour))
                     continue
-                x, y = scale * s["mean"][key], s["mean"]["ride_index"]
                 ax.errorbar(x, y, xerr=scale * s["sd"][key], yerr=s["sd"]["ride_index"],
-                            fmt="x" if s["failed"] else "o", capsize=3, color=colours(j % 20),
-                            label=n + (" (failed runs)" if s["failed"] else ""))  # fmt: skip
-                ax.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+                            fmt="x" if s["failed"] else st.marker, capsize=3, ms=7,
+                            color=st.colour, label=tag)  # fmt: skip
+                labels.append((x, y, n, st.colour))
             if row == 0:
-                _draw_predictions(ax, runs, names, sc.name, colours)
-                for label, pts in (fronts or {}).get(sc.name, {}).items():
-                    xs, ys = zip(*sorted(pts), strict=True)
+                _draw_predictions(ax, runs, names, sc.name, look)
+                for label, line in (fronts or {}).get(sc.name, {}).items():
+                    xs, ys = zip(*sorted(line), strict=True)
                     ax.plot(1e3 * np.array(xs), ys, "--" if "preview" in label else "-",
                             color="0.4", lw=1, label=label)  # fmt: skip
+            ax.set_xlim(left=left, right=right)
             ax.set_xlabel(xlabel)
             ax.set_ylabel("ride index (lower is better)")
             ax.set_title(sc.description, fontsize=10)
             ax.grid(alpha=0.3)
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside right upper", fontsize=7)  # off the points
-    return _png(fig)
+            to_label.append((ax, labels))
+    handles, texts = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, texts, loc="outside right upper", fontsize=8)  # off the points
+    placed = []
+    for ax, labels in to_label:
+        placed += place_labels(ax, labels)[0]
+    return fig, placed
 
 
 def design_predictions(runs: list[dict], names: list[str], scenario: str) -> dict:
@@ -341,19 +419,54 @@ def design_predictions(runs: list[dict], names: list[str], scenario: str) -> dic
     return out
 
 
-def _draw_predictions(ax, runs: list[dict], names: list[str], scenario: str, colours) -> None:
+def _draw_predictions(ax, runs: list[dict], names: list[str], scenario: str, look) -> None:
     """Each model-based controller's design-model prediction as a hollow marker joined to its
     measured point: the design model's error beside the envelope it draws."""
     first = True
     for n, (pred, meas) in design_predictions(runs, names, scenario).items():
-        j = names.index(n)
+        st = look[n]
         xp, yp = 1e3 * pred["travel_rms_m"], pred["ride_index"]
         ax.plot([xp, 1e3 * meas["travel_rms_m"]], [yp, meas["ride_index"]], ":",
-                color=colours(j % 20), lw=1)  # fmt: skip
-        ax.plot(xp, yp, "o", mfc="none", color=colours(j % 20),
+                color=st.colour, lw=1)  # fmt: skip
+        ax.plot(xp, yp, st.marker, mfc="none", ms=7, color=st.colour,
                 label="design model's prediction (hollow), joined to the measured point"
                 if first else None)  # fmt: skip
         first = False
+
+
+#: The stretch of a random road the time history shows, s after the lead-in.
+HISTORY_WINDOW_S = 4.0
+
+
+def history_figure(sc, names, runs, tr, look, command_unit: str = "A") -> str | None:
+    """A time history of a random road (its first seed, :data:`HISTORY_WINDOW_S` after the
+    lead-in): body acceleration, travel and command of passive and of the scenario's best
+    controller under the constraint (:func:`best_controller`); None without both."""
+    import matplotlib.pyplot as plt
+
+    best, _ = best_controller(runs, names, sc.name)
+    shown = [n for n in dict.fromkeys(("passive", best)) if n in names]
+    if len(shown) < 2:
+        return None
+    dt = tr.time_s[1] - tr.time_s[0]
+    k0 = round(sc.lead_in_s / dt)
+    k1 = min(k0 + round(HISTORY_WINDOW_S / dt), tr.time_s.size)
+    fig, axes = plt.subplots(3, 1, figsize=(8.5, 6.5), sharex=True, layout="constrained")
+    for n in shown:
+        car = names.index(n) * len(sc.seeds)  # its first seed
+        end = min(k1, _ended(tr, car))
+        t = tr.time_s[k0:end]
+        kw = look[n].line_kwargs() | {"lw": 1.2}
+        axes[0].plot(t, tr.body_accel_m_s2[k0:end, car], label=n, **kw)
+        axes[1].plot(t, 1e3 * tr.travel_m[k0:end, car], **kw)
+        axes[2].plot(t, tr.command[k0:end, car], **kw)
+    axes[0].set_ylabel("body accel., m/s^2")
+    axes[1].set_ylabel("travel, mm (+ rebound)")
+    axes[2].set_ylabel(f"command, {command_unit}")
+    axes[2].set_xlabel("time, s")
+    axes[0].set_title(f"{sc.description}, seed {sc.seeds[0]}: passive and the best ({best})")
+    _legend_outside(fig, axes[0])
+    return _png(fig)
 
 
 def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
@@ -369,8 +482,10 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
     import matplotlib.pyplot as plt
     from scipy.signal import welch
 
+    from benchmarks.styles import styles_for
     from suspension.spectral import h1_estimate, invariant_frequencies_Hz
 
+    look = styles_for(names)
     figs = {}
     t = tradeoff_figure(suite, names, runs, fronts)
     if t:
@@ -378,25 +493,26 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         figs["front_note"] = front_note(suite, names, runs, fronts)
     rand = [sc for sc in suite if "bands" in sc.figures]
     if rand:
-        fig, axes = plt.subplots(1, len(rand), figsize=(4.2 * len(rand), 3.2), squeeze=False)
+        fig, axes = plt.subplots(1, len(rand), figsize=(5.0 * len(rand), 3.6), squeeze=False,
+                                 layout="constrained")  # fmt: skip
         for ax, sc in zip(axes[0], rand, strict=True):
             x = np.arange(len(BANDS))
             for j, n in enumerate(names):
                 m = mean_metrics(runs, n, sc.name)
                 ax.bar(x + (j - len(names) / 2 + 0.5) * 0.8 / len(names),
                        [m.get(f"band_{b}", np.nan) for b in BANDS], 0.8 / len(names),
-                       label=n)  # fmt: skip
+                       label=n, **look[n].bar_kwargs())  # fmt: skip
             ax.set_xticks(x, BANDS)
             ax.set_ylabel("body accel. RMS, m/s^2")
             ax.set_title(sc.description)
-        axes[0][0].legend(fontsize=8)
+        _legend_outside(fig, axes[0][0])
         figs["bands"] = _png(fig)
     psd_scenarios = [sc for sc in suite if "psd" in sc.figures]
     if psd_scenarios:
         sc = psd_scenarios[0]
         tr = traces[sc.name]
         fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
-        fig, ax = plt.subplots(figsize=(7, 3.6))
+        fig, ax = plt.subplots(figsize=(8.5, 3.8), layout="constrained")
         for j, n in enumerate(names):
             psd = []
             for s in range(len(sc.seeds)):
@@ -406,7 +522,8 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
                     f, p = welch(tr.body_accel_m_s2[100:k1, car_k], fs, nperseg=256)
                     psd.append(p)
             if psd:
-                ax.loglog(f[1:], np.mean(psd, axis=0)[1:], label=n)
+                ax.loglog(f[1:], np.mean(psd, axis=0)[1:], label=n, lw=1.2,
+                          **look[n].line_kwargs())  # fmt: skip
         ax.axvspan(0.1, 2.0, color="tab:blue", alpha=0.08)
         ax.axvspan(2.0, 6.0, color="tab:orange", alpha=0.12)
         ax.text(0.5, 0.02, "0-2 Hz: valve follows current", transform=ax.get_xaxis_transform())
@@ -416,27 +533,32 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         ax.set_ylabel("body accel. PSD, (m/s^2)^2/Hz")
         ax.set_title(f"{sc.description}, mean over {len(sc.seeds)} seeds")
         if ax.get_lines():  # a run shorter than the PSD's window draws none
-            ax.legend(fontsize=8)
+            _legend_outside(fig, ax)
         figs["psd"] = _png(fig)
     for sc in (s for s in suite if "trace" in s.figures):
         tr = traces[sc.name]
-        fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+        fig, axes = plt.subplots(3, 1, figsize=(8.5, 6.5), sharex=True, layout="constrained")
         for j, n in enumerate(names):
             k1 = _ended(tr, j)
-            axes[0].plot(tr.time_s[:k1], tr.body_accel_m_s2[:k1, j], label=n)
-            axes[1].plot(tr.time_s[:k1], 1e3 * tr.travel_m[:k1, j])
-            axes[2].plot(tr.time_s[:k1], tr.command[:k1, j])
+            kw = look[n].line_kwargs() | {"lw": 1.1}
+            axes[0].plot(tr.time_s[:k1], tr.body_accel_m_s2[:k1, j], label=n, **kw)
+            axes[1].plot(tr.time_s[:k1], 1e3 * tr.travel_m[:k1, j], **kw)
+            axes[2].plot(tr.time_s[:k1], tr.command[:k1, j], **kw)
         axes[0].set_ylabel("body accel., m/s^2")
         axes[1].set_ylabel("travel, mm (+ rebound)")
         axes[2].set_ylabel(f"command, {command_unit}")
         axes[2].set_xlabel("time, s")
         axes[0].set_title(sc.description)
-        axes[0].legend(fontsize=8)
+        _legend_outside(fig, axes[0])
         figs[f"trace_{sc.name}"] = _png(fig)
+    for sc in [s for s in suite if "tradeoff" in s.figures][:1]:
+        history = history_figure(sc, names, runs, traces[sc.name], look, command_unit)
+        if history:
+            figs[f"trace_{sc.name}"] = history
     for sc in (s for s in suite if "transmissibility" in s.figures):
         tr = traces[sc.name]
         fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
-        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.0), layout="constrained")
         outputs = (("body", "|z_body / z_road|", "body_accel", "sqrt(kt/mu)"),
                    ("travel", "|travel / z_road|", "travel", "sqrt(kt/(ms+mu))"))  # fmt: skip
         for ax, (what, ylabel, inv_key, inv_txt) in zip(axes, outputs, strict=True):
@@ -448,7 +570,8 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
                 est = h1_estimate(tr.road_m[:k1, j], y, fs)
                 keep = (est.frequency_Hz >= 0.5) & (est.frequency_Hz <= 20.0)
                 h = np.where(est.trusted(0.9), np.abs(est.response), np.nan)
-                ax.loglog(est.frequency_Hz[keep], h[keep], label=n)
+                ax.loglog(est.frequency_Hz[keep], h[keep], label=n, lw=1.1,
+                          **look[n].line_kwargs())  # fmt: skip
             if linear_body is not None and what == "body":
                 f_lin = np.geomspace(0.5, 20.0, 200)
                 ax.loglog(f_lin, np.abs(linear_body(f_lin)), "k--", lw=1,
@@ -462,7 +585,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
             ax.axvspan(2.0, 6.0, color="tab:orange", alpha=0.12)
             ax.set_xlabel("frequency, Hz")
             ax.set_ylabel(ylabel)
-            ax.legend(fontsize=7)
+        _legend_outside(fig, axes[0])
         axes[0].set_title(f"H1 (multitaper), coherence >= 0.9 shown; {sc.description}",
                           fontsize=9)  # fmt: skip
         figs["transmissibility"] = _png(fig)

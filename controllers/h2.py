@@ -336,9 +336,11 @@ def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
     hundreds of designs take tens of seconds)."""
     import hashlib
     import json
+    import sys
 
     from suspension import cache_dir
     from suspension._artefacts import DamagedArtefactError, discard, read_sealed, write_sealed
+    from suspension.numerics.first_use import ticking
 
     grid = dict(PREVIEW_ENVELOPE_GRID if preview_steps else ENVELOPE_GRID)
     grid["command_ref"] = tuple(command_scale * c for c in grid["command_ref"])
@@ -354,7 +356,13 @@ def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
         pass
     except (DamagedArtefactError, ValueError, OSError) as e:
         discard(path, f"the H2 envelope {path} is unreadable ({e})")
-    env = h2_envelope(model, dt, road_intensity_m2_s, command_rms_limit, preview_steps, grid)
+    n = int(np.prod([len(v) for v in grid.values()]))
+    what = f"the H2 envelope ({n} designs{', with preview' if preview_steps else ''})"
+    sys.stderr.write(f"{what}: computing, about 20 s, then kept "
+                     "on disk\n")  # fmt: skip
+    with ticking(what):
+        env = h2_envelope(model, dt, road_intensity_m2_s, command_rms_limit, preview_steps,
+                          grid)  # fmt: skip
     env = [
         {k: p[k] for k in ("travel_rms_m", "ride_index", "command_rms", "tyre_load_rms_N")}
         | {"weights": {k: float(x) for k, x in p["weights"].items()}}

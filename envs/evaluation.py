@@ -63,9 +63,13 @@ class Traces:
     speed_m_s: np.ndarray | None = None
 
 
-def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
-        duration_s: float) -> Traces:  # fmt: skip
-    """Drive ``len(controllers) * len(seeds)`` cars for ``duration_s`` (see module docstring)."""
+def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int], duration_s: float,
+        on_progress=None) -> Traces:  # fmt: skip
+    """Drive ``len(controllers) * len(seeds)`` cars for ``duration_s`` (see module docstring).
+
+    ``on_progress`` (optional) is called with the fraction of the run done (0 to 1), about
+    a hundred times over it (a progress bar's feed).
+    """
     n_c, n_s = len(controllers), len(seeds)
     kw = dict(env_kwargs) | {"episode_s": duration_s}
     env = ActiveSuspensionVectorEnv(n_c * n_s, **kw)
@@ -80,7 +84,10 @@ def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int],
     starts = np.ones(n_s, dtype=bool)
     ended_at = np.full(n_c * n_s, n)
     reasons = [""] * (n_c * n_s)
+    every = max(n // 100, 1)
     for k in range(n):
+        if on_progress is not None and k % every == 0:
+            on_progress(k / n)
         actions = np.concatenate(
             [c.predict(obs[j * n_s : (j + 1) * n_s], episode_start=starts)[0]
              for j, c in enumerate(controllers)]

@@ -15,6 +15,13 @@ from pathlib import Path
 
 from suspension import _kernel_cache
 
+try:  # the installed distribution's version (pyproject.toml), else the source tree's
+    from importlib.metadata import PackageNotFoundError, version
+
+    __version__: str = version("suspension-testbed")
+except PackageNotFoundError:  # run from a checkout that was never installed
+    __version__ = "0.1.0"
+
 
 def source_digest() -> str:
     """A hash of this package's sources."""

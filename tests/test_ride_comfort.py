@@ -3,6 +3,7 @@
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from benchmarks import compare, ride_comfort
@@ -78,6 +79,12 @@ def test_report_renders_in_headless_chromium(report, tmp_path):
     img = Image.open(png).convert("RGB")
     colours = img.resize((100, 250)).getcolors(maxcolors=100000)
     assert img.size[0] >= 1000 and len(colours) > 50  # text, tables and plots, not a blank page
+    # the whole page, to its last section: the screenshot is as tall as the page laid out
+    height = ride_comfort.page_height(report / "report.html")
+    assert height is not None and height > 3000
+    assert img.size[1] == min(height, ride_comfort.SCREENSHOT_MAX_HEIGHT_PX)
+    bottom = img.crop((0, img.size[1] - 400, img.size[0], img.size[1]))
+    assert len(bottom.getcolors(maxcolors=100000)) > 5  # the page's end is drawn, not blank
 
 
 def test_unknown_names_list_the_valid_ones(capsys):
@@ -285,3 +292,39 @@ def test_the_designs_own_prediction_is_kept_beside_the_measured_point():
     note = rr.front_note(MINI, ["passive", "lqg", "hinf"], runs, fronts)
     gap = measured["ride_index"] / pred["ride_index"] - 1
     assert f"lqg {gap:+.0%} in ride index" in note
+
+
+def test_twenty_controllers_each_have_their_own_look_and_no_labels_overlap():
+    """A trade-off plot of 20 controllers (the 12 named and 8 of a user's, clustered as the
+    quick suite's are between ride index 0.8 and 1.1): no two share a look, every look is
+    the same whatever else is in the run, and no two point labels overlap."""
+    from benchmarks import ride_report as rr
+    from benchmarks.labels import overlaps
+    from benchmarks.styles import NAMED, style_of, styles_for
+
+    names = [*NAMED, *(f"my_controllers:Variant{k}" for k in range(8))]
+    look = styles_for(names)
+    assert len(set(look.values())) == len(names)
+    assert look == styles_for(list(reversed(names))) | {}  # order does not matter
+    assert all(look[n] == style_of(n) for n in NAMED)
+    rng = np.random.default_rng(3)
+    runs = []
+    for j, n in enumerate(names):
+        ride = 1.8 if n == "sealed" else (0.42 if "preview" in n else rng.uniform(0.8, 1.1))
+        for seed in (1, 2, 3):
+            runs.append({"controller": n, "scenario": "iso_C_20", "seed": seed, "failed": False,
+                         "metrics": {"ride_index": ride + rng.normal(0, 0.005),
+                                     "travel_rms_m": (35e-3 if j == 19 else
+                                                      rng.uniform(10.5e-3, 12.5e-3)),
+                                     "pump_power_W": 0.0 if n == "sealed" else
+                                     rng.uniform(300, 420)}})  # fmt: skip
+    fig, labels = rr.tradeoff_axes(MINI[:1], names, runs)
+    assert overlaps(labels) == []
+    assert len(labels) >= 30  # of 40 points in the two panels, most labelled where they sit
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert all(any(x.startswith(n) for x in legend) for n in names)  # every one is named
+    # the outliers sit on the axes' edges, their values in the legend: the rest not squeezed
+    assert "my_controllers:Variant7 (35 mm, off the axis)" in legend
+    assert fig.axes[0].get_xlim()[1] < 20
+    assert any(t.get_text() == "sealed: 0" for t in labels)  # 0 W, on the power axis's edge
+    assert fig.axes[1].get_xlim()[0] > 100

@@ -238,6 +238,13 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(str(e))
 
 
+def cli() -> int:
+    """The console command ``suspension-train`` (pyproject's scripts): :func:`main` on
+    the command line's arguments, exit status 0 (its errors exit with their own)."""
+    main()
+    return 0
+
+
 if __name__ == "__main__":
     main()
     sys.exit(0)

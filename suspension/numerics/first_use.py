@@ -4,14 +4,17 @@ numba compiles a kernel the first time it is called and keeps it on disk
 (:func:`suspension.cache_dir`); the first call of a fresh install or of
 edited sources therefore takes seconds to tens of seconds. :func:`first_use`
 runs such a step and, if no earlier run left its marker beside the cache,
-prints one line before it and records how long it took.
+prints one line before it, then a line every :data:`TICK_S` seconds while it runs
+(:func:`ticking`), and records how long it took.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 
 from suspension import cache_dir
@@ -43,9 +46,35 @@ def first_use(what: str, about_s: float, build: Callable[[], object], module: st
     sys.stderr.write(f"{what}, about {about_s:.0f} s, cached under {folder.parent.parent}\n")
     sys.stderr.flush()
     t0 = time.perf_counter()
-    out = build()
+    with ticking(what):
+        out = build()
     _write(marker, f"{time.perf_counter() - t0:.1f} s\n")
     return out
+
+
+#: How often a long step says it is still at work, s.
+TICK_S = 10.0
+
+
+@contextmanager
+def ticking(what: str, every_s: float = TICK_S):
+    """While the body runs, write ``what: still at it, N s`` to stderr every ``every_s``
+    seconds (a daemon thread), so that a long first step never looks hung."""
+    done = threading.Event()
+    t0 = time.perf_counter()
+
+    def tick() -> None:
+        while not done.wait(every_s):
+            sys.stderr.write(f"  {what}: still at it, {time.perf_counter() - t0:.0f} s\n")
+            sys.stderr.flush()
+
+    thread = threading.Thread(target=tick, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
 
 
 def _write(path: Path, text: str) -> None:

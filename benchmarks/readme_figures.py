@@ -4,8 +4,9 @@ Run: ``python -m benchmarks.readme_figures --check`` (CI) or ``--write``, option
 ``--results DIR/results.json`` of a quick-suite main job already run (otherwise the main
 job's quick suite is run now, into a temporary folder).
 
-The README holds blocks between ``<!-- readme_figures:NAME -->`` and
-``<!-- /readme_figures:NAME -->``; each is generated here from the quick suite's
+The README and ``docs/measured.md`` (:data:`DOCUMENTS`) hold blocks between
+``<!-- readme_figures:NAME -->`` and ``<!-- /readme_figures:NAME -->``; each is generated
+here from the quick suite's
 ``results.json`` (and, for ``hinf``, from the controller built at its defaults):
 
 - ``summary``: per controller, on ISO C at 20 m/s and ISO B at 30 m/s, the ride index,
@@ -33,6 +34,9 @@ from pathlib import Path
 from benchmarks.ride_report import stats
 
 README = Path(__file__).resolve().parent.parent / "README.md"
+#: The documents whose blocks are generated here: the README's headline, the rest in
+#: docs/measured.md (a block is looked for in each, in this order).
+DOCUMENTS = (README, README.parent / "docs" / "measured.md")
 SCENARIOS = ("iso_C_20", "iso_B_30")
 #: How each controller is named in the README's tables.
 LABELS = {
@@ -207,7 +211,8 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="a quick-suite results.json (default: run the main job's quick suite)",
     )
-    ap.add_argument("--readme", type=Path, default=README, help=argparse.SUPPRESS)
+    ap.add_argument("--readme", type=Path, nargs="+", default=list(DOCUMENTS),
+                    help=argparse.SUPPRESS)  # fmt: skip
     args = ap.parse_args(argv)
     if args.results is None:
         from benchmarks import ride_comfort
@@ -220,20 +225,24 @@ def main(argv: list[str] | None = None) -> int:
         made = blocks(results)
     except (OSError, ValueError, KeyError) as e:
         ap.error(f"--results {args.results}: {e}")
-    text = args.readme.read_text()
+    texts = {path: path.read_text() for path in args.readme}
     problems = []
     for name, (header, rows) in made.items():
-        m = _block_re(name).search(text)
-        if m is None:
-            problems.append(f"{name}: no block <!-- readme_figures:{name} --> in {args.readme}")
+        where = next((p for p, t in texts.items() if _block_re(name).search(t)), None)
+        if where is None:
+            names = ", ".join(str(p) for p in args.readme)
+            problems.append(f"{name}: no block <!-- readme_figures:{name} --> in {names}")
             continue
+        text = texts[where]
+        m = _block_re(name).search(text)
         if args.write:
-            text = text[: m.start(2)] + markdown(header, rows) + "\n" + text[m.end(2) :]
+            texts[where] = text[: m.start(2)] + markdown(header, rows) + "\n" + text[m.end(2) :]
         else:
             problems += differences(name, m.group(2), header, rows)
     if args.write:
-        args.readme.write_text(text)
-        print(f"wrote {len(made)} blocks into {args.readme}")
+        for path, text in texts.items():
+            path.write_text(text)
+        print(f"wrote {len(made)} blocks into {', '.join(str(p) for p in args.readme)}")
     for p in problems:
         print(p)
     if args.check:

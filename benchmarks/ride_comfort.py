@@ -59,6 +59,7 @@ from benchmarks.suite_files import (
 )
 from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
+from suspension.numerics.first_use import line_open, say, ticking
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
 from suspension.valve.supply import SUPPLY_KINDS
 from suspension.vehicle.car_file import actuator_parameters, car_to_dict, load_car
@@ -96,6 +97,7 @@ class Progress:
         sys.stderr.write(f"\r[{bar}] {done:6.1f}/{self.total} runs {el:6.1f} s  "
                          f"{self.label:<40}")  # fmt: skip
         sys.stderr.flush()
+        line_open(True)
 
     def partial(self, fraction: float, runs: int, label: str | None = None) -> None:
         """``fraction`` of the next ``runs`` runs are done (a batch on its way)."""
@@ -111,6 +113,7 @@ class Progress:
         self._draw(self.done)
         if self.done >= self.total:
             sys.stderr.write("\n")
+            line_open(False)
 
 
 def suites_help() -> str:
@@ -155,7 +158,11 @@ def run_suite(suite: list[Scenario], names: list[str], actuator: str = "full_val
     for sc in suite:
         # a scenario may drive its own car; every controller is designed for the run's car
         p = sc.car if sc.car is not None else params
-        ctrls, groups = controllers_for(sc, factories, names, plants, params)
+        if progress:  # designing them can take seconds (an identification: its own lines)
+            progress.partial(0.0, len(names) * len(sc.seeds),
+                             f"{actuator}: {sc.name}: designing the controllers")  # fmt: skip
+        with ticking(f"{actuator}: {sc.name}: designing the controllers"):
+            ctrls, groups = controllers_for(sc, factories, names, plants, params)
         parts, before = [], 0
         n_runs, label = len(names) * len(sc.seeds), f"{actuator}: {sc.name}"
         for env_kw, ix in groups:
@@ -459,8 +466,9 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
 
 #: The screenshot's width, CSS pixels; its height is the page's (:func:`page_height`).
 SCREENSHOT_WIDTH_PX = 1200
-#: A page taller than this is cut there (Chromium's largest texture), px.
-SCREENSHOT_MAX_HEIGHT_PX = 16_000
+#: A page taller than this is cut there, px: a guard against a runaway page, far above a
+#: real report's (the four-actuator quick report is 43 763 px, shot whole in 28 s).
+SCREENSHOT_MAX_HEIGHT_PX = 200_000
 _HEIGHT_PROBE = (
     "<script>window.addEventListener('load', () => { document.title = 'page-height:' + "
     "document.documentElement.scrollHeight; });</script>"
@@ -511,7 +519,8 @@ def screenshot(html: Path, png: Path) -> bool:
     part = png.with_name(f".{png.name}.part.png")
     with tempfile.TemporaryDirectory() as profile:
         _chromium(exe, profile, f"--window-size={SCREENSHOT_WIDTH_PX},{height}",
-                  f"--screenshot={part}", html.resolve().as_uri())  # fmt: skip
+                  f"--screenshot={part}", html.resolve().as_uri(),
+                  timeout_s=120.0 + height / 200.0)  # fmt: skip
     if not (part.exists() and part.stat().st_size > 0):
         part.unlink(missing_ok=True)
         return False
@@ -756,14 +765,20 @@ def main(argv: list[str] | None = None) -> Path:
         ap.error("--controllers names none: give at least one, or leave it out for every one")
     names = list(dict.fromkeys(_split(args.controllers) or list(controller_factories())))
     names += [f"agent:{a}" for a in args.agent]
-    for n in names:
-        try:
-            resolve(n)
-        except ValueError as e:
-            ap.error(str(e))
+    say(
+        f"ride-comfort: the {args.suite} suite, {len(names)} controllers, on "
+        f"{', '.join(actuators)}: loading the controllers"
+    )
+    with ticking("loading the controllers"):
+        for n in names:
+            try:
+                resolve(n)
+            except ValueError as e:
+                ap.error(str(e))
     if "passive" not in names:
         names = ["passive", *names]  # the reference every change is measured against
-    refused = refusals(names, actuators)
+    with ticking("checking which controllers each actuator can run"):
+        refused = refusals(names, actuators)
     named = set(_split(args.controllers)) | {f"agent:{a}" for a in args.agent}
     for n, per in refused.items():
         if n in named and len(per) == len(actuators):
@@ -793,8 +808,11 @@ def main(argv: list[str] | None = None) -> Path:
         ran = [n for n in names if a not in refused.get(n, {})]
         ra, traces = run_suite(suite, ran, a, car, progress)
         runs += ra
-        figs[a] = rr.figures(suite, ran, ra, traces, make_actuator(a).command(car).unit, car,
-                             _linear_body(a, car), h2_fronts(suite, a, car))  # fmt: skip
+        fronts = h2_fronts(suite, a, car)
+        say(f"{a}: drawing the figures")
+        with ticking(f"{a}: drawing the figures"):
+            figs[a] = rr.figures(suite, ran, ra, traces, make_actuator(a).command(car).unit,
+                                 car, _linear_body(a, car), fronts)  # fmt: skip
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s, "lead_in_s": s.lead_in_s,
                   "figures": list(s.figures), "car_file": s.car_file,
@@ -809,9 +827,11 @@ def main(argv: list[str] | None = None) -> Path:
               "scenarios": scenarios}  # fmt: skip
     # results.json last: a folder holds one only when its reports are whole (each file is
     # written atomically), so a run killed on the way can be run again without --force
-    write_reports(out, suite, names, runs, figs, config)
-    write_text_atomic(out / "runs.csv", runs_csv(runs))
-    shot = screenshot(out / "report.html", out / "report.png")
+    say("writing the report (tables, then the screenshot if Chromium is installed)")
+    with ticking("writing the report"):
+        write_reports(out, suite, names, runs, figs, config)
+        write_text_atomic(out / "runs.csv", runs_csv(runs))
+        shot = screenshot(out / "report.html", out / "report.png")
     write_json_atomic(
         out / "results.json",
         {"schema": metric_table.schema(), "runs": runs, "config": config, "versions": versions()},

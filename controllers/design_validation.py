@@ -23,13 +23,12 @@ from __future__ import annotations
 
 import functools
 import math
-import sys
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from suspension.actuators import make_actuator
-from suspension.numerics.first_use import ticking
+from suspension.numerics.first_use import say, ticking
 from suspension.simulator import BatchSimulator
 from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.frequency_response import tone_amplitude
@@ -286,6 +285,6 @@ def identify(car: PlantParams | None = None) -> dict[str, float]:
     """:func:`fit` to :func:`identification_gains`: the identified constants of ``car``
     (about 10 s, said on stderr with a line every 10 s; cached per car)."""
     what = "identifying a design model from the full valve's describing functions"
-    sys.stderr.write(f"{what}, about 10 s\n")
+    say(f"{what}, about 10 s")
     with ticking(what):
         return fit(identification_gains(car), car)

@@ -336,11 +336,10 @@ def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
     hundreds of designs take tens of seconds)."""
     import hashlib
     import json
-    import sys
 
     from suspension import cache_dir
     from suspension._artefacts import DamagedArtefactError, discard, read_sealed, write_sealed
-    from suspension.numerics.first_use import ticking
+    from suspension.numerics.first_use import say, ticking
 
     grid = dict(PREVIEW_ENVELOPE_GRID if preview_steps else ENVELOPE_GRID)
     grid["command_ref"] = tuple(command_scale * c for c in grid["command_ref"])
@@ -358,8 +357,7 @@ def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
         discard(path, f"the H2 envelope {path} is unreadable ({e})")
     n = int(np.prod([len(v) for v in grid.values()]))
     what = f"the H2 envelope ({n} designs{', with preview' if preview_steps else ''})"
-    sys.stderr.write(f"{what}: computing, about 20 s, then kept "
-                     "on disk\n")  # fmt: skip
+    say(f"{what}: computing, about 8 s, then kept on disk")
     with ticking(what):
         env = h2_envelope(model, dt, road_intensity_m2_s, command_rms_limit, preview_steps,
                           grid)  # fmt: skip

@@ -154,15 +154,15 @@ def test_the_old_valve_model_option_names_its_replacement(capsys):
 
 
 def _readme_controller() -> str:
-    """The Python block of the README's "Add your controller" section."""
+    """The Python block of docs/architecture.md's "Add your controller" section."""
     from pathlib import Path
 
-    text = (Path(__file__).parent.parent / "README.md").read_text()
-    section = text.split("### Add your controller", 1)[1]
+    text = (Path(__file__).parent.parent / "docs" / "architecture.md").read_text()
+    section = text.split("## Add your controller", 1)[1]
     return section.split("```python\n", 1)[1].split("```", 1)[0]
 
 
-def test_the_readme_controller_runs_through_the_benchmark_by_module_and_class(
+def test_the_documented_controller_runs_through_the_benchmark_by_module_and_class(
     tmp_path, monkeypatch
 ):
     (tmp_path / "my_controller.py").write_text(_readme_controller())

@@ -19,6 +19,22 @@ from pathlib import Path
 
 from suspension import cache_dir
 
+#: Whether a progress bar's line is open on stderr (drawn with a carriage return, no newline
+#: yet): :func:`say` ends it first, so that a message never runs on after the bar.
+_OPEN_LINE = [False]
+
+
+def line_open(is_open: bool) -> None:
+    """A progress bar says whether its line on stderr is open (:data:`_OPEN_LINE`)."""
+    _OPEN_LINE[0] = is_open
+
+
+def say(text: str) -> None:
+    """Write ``text`` as a line of its own on stderr (after an open progress bar's line)."""
+    sys.stderr.write(("\n" if _OPEN_LINE[0] else "") + text + "\n")
+    sys.stderr.flush()
+    _OPEN_LINE[0] = False
+
 
 def first_use(what: str, about_s: float, build: Callable[[], object], module: str | None = None,
               compiled_only: bool = False) -> object:  # fmt: skip
@@ -43,8 +59,7 @@ def first_use(what: str, about_s: float, build: Callable[[], object], module: st
     marker = folder / f"{what.replace(' ', '_')}.built"
     if marker.exists():
         return build()
-    sys.stderr.write(f"{what}, about {about_s:.0f} s, cached under {folder.parent.parent}\n")
-    sys.stderr.flush()
+    say(f"{what}, about {about_s:.0f} s, cached under {folder.parent.parent}")
     t0 = time.perf_counter()
     with ticking(what):
         out = build()
@@ -65,8 +80,7 @@ def ticking(what: str, every_s: float = TICK_S):
 
     def tick() -> None:
         while not done.wait(every_s):
-            sys.stderr.write(f"  {what}: still at it, {time.perf_counter() - t0:.0f} s\n")
-            sys.stderr.flush()
+            say(f"  {what}: still at it, {time.perf_counter() - t0:.0f} s")
 
     thread = threading.Thread(target=tick, daemon=True)
     thread.start()

@@ -4,7 +4,7 @@ The stepper knows nothing of the model. It is written once, as templates
 that call the model's functions by name, and compiled once per model with that
 model's functions bound in (:mod:`~suspension.numerics.kernel_template`: cached on disk,
 called directly). The force actuators use it; the reduced valve keeps its own RK4
-(:func:`~suspension.reduced.plant.reduced_rollout_one`), faster on its 7 of 19 slots.
+(:func:`~suspension.reduced.plant.reduced_rollout_one`), faster on the slots it advances (8 of 20).
 A model is three ``@njit`` functions:
 
 - ``rhs(y, u, p, dy)``: ``dy <- dy/dt`` at state ``y``, inputs

@@ -59,6 +59,7 @@ from benchmarks.suite_files import (
 )
 from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
+from suspension.execution import BACKENDS, RAY_MISSING, Task, run_tasks
 from suspension.numerics.first_use import line_open, say, ticking
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
 from suspension.valve.supply import SUPPLY_KINDS
@@ -114,6 +115,48 @@ class Progress:
         if self.done >= self.total:
             sys.stderr.write("\n")
             line_open(False)
+
+
+def scenario_task(scenario: Scenario, names: list[str], actuator: str,
+                  car: PlantParams) -> tuple[list[dict], object]:  # fmt: skip
+    """One scenario on one actuator (:func:`run_suite`): its runs and traces. The unit of work
+    of a distributed run (:mod:`suspension.execution`), a pure function of its arguments."""
+    runs, traces = run_suite([scenario], names, actuator, car)
+    return runs, traces[scenario.name]
+
+
+def run_distributed(suite, names, refused, actuators, car, progress, backend, workers,
+                    address) -> dict:  # fmt: skip
+    """Every (actuator, scenario) as a task on ``backend`` (:func:`scenario_task`); per
+    actuator ``(runs, traces)`` in the suite's order, as :func:`run_suite` gives them. A task
+    that failed twice gives its runs as failed, with the error as their end reason."""
+    pairs = [(a, sc, [n for n in names if a not in refused.get(n, {})])
+             for a in actuators for sc in suite]  # fmt: skip
+    tasks = [Task("benchmarks.ride_comfort:scenario_task",
+                  {"scenario": sc, "names": ran, "actuator": a, "car": car}, f"{a}: {sc.name}")
+             for a, sc, ran in pairs]  # fmt: skip
+
+    def finished(i: int, outcome) -> None:
+        a, sc, ran = pairs[i]
+        progress.update(len(ran) * len(sc.seeds), f"{a}: {sc.name}"
+                        + ("" if outcome.ok else " (FAILED)"))  # fmt: skip
+
+    outcomes = run_tasks(tasks, backend, workers, address, finished)
+    done: dict = {a: ([], {}) for a in actuators}
+    for (a, sc, ran), o in zip(pairs, outcomes, strict=True):
+        if o.ok:
+            runs, traces = o.value
+            done[a][1][sc.name] = traces
+        else:
+            say(f"{a}: {sc.name}: its task failed twice: {o.error.strip().splitlines()[-1]}")
+            runs = [{"controller": n, "scenario": sc.name, "seed": int(seed), "actuator": a,
+                     "plant_actuator": a, "failed": True, "preview_s": 0.0,
+                     "preview_points": 0, "diverged": False, "ended_early_at_s": 0.0,
+                     "end_reason": f"task failed twice: {o.error.strip().splitlines()[-1]}",
+                     "design_prediction": None, "metrics": None}
+                    for n in ran for seed in sc.seeds]  # fmt: skip
+        done[a][0].extend(runs)
+    return done
 
 
 def suites_help() -> str:
@@ -726,7 +769,29 @@ def main(argv: list[str] | None = None) -> Path:
         action="store_true",
         help="write into an existing output folder that holds a results.json",
     )
+    ap.add_argument("--backend", choices=BACKENDS, default="local",
+                    help="where the runs go (suspension/execution.py): local (default: this "
+                         "process, or --workers N processes) or ray (a local Ray cluster, or "
+                         "the one at --ray-address; pip install -e \".[ray]\")")  # fmt: skip
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local: a pool of N worker processes; ray: the local cluster's CPUs",
+    )
+    ap.add_argument(
+        "--ray-address",
+        default=None,
+        help="join the Ray cluster at this address (ray start --head prints it)",
+    )
     args = ap.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        ap.error(f"--workers must be at least 1, got {args.workers}")
+    if args.backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            ap.error(RAY_MISSING)
     if args.valve_model is not None:
         ap.error("--valve-model is gone: use --actuator full_valve or --actuator reduced_valve")
     # "a,b" names two; "name:key=value,key=value" is one with its parameters
@@ -804,14 +869,19 @@ def main(argv: list[str] | None = None) -> Path:
     progress = Progress(sum(len(names) * len(sc.seeds) for sc in suite) * len(actuators),
                         "starting")  # fmt: skip
     runs, figs = [], {}
+    distributed = args.backend == "ray" or (args.workers or 1) > 1
+    if distributed:
+        done = run_distributed(suite, names, refused, actuators, car, progress, args.backend,
+                               args.workers, args.ray_address)  # fmt: skip
     for a in actuators:
         ran = [n for n in names if a not in refused.get(n, {})]
-        ra, traces = run_suite(suite, ran, a, car, progress)
+        ra, traces = done[a] if distributed else run_suite(suite, ran, a, car, progress)
         runs += ra
         fronts = h2_fronts(suite, a, car)
         say(f"{a}: drawing the figures")
         with ticking(f"{a}: drawing the figures"):
-            figs[a] = rr.figures(suite, ran, ra, traces, make_actuator(a).command(car).unit,
+            drawn = [sc for sc in suite if sc.name in traces]  # a failed task has none
+            figs[a] = rr.figures(drawn, ran, ra, traces, make_actuator(a).command(car).unit,
                                  car, _linear_body(a, car), fronts)  # fmt: skip
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s, "lead_in_s": s.lead_in_s,

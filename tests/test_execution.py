@@ -1,0 +1,119 @@
+"""The execution seam (suspension/execution.py): the same results wherever the tasks run, a
+task whose worker dies retried, a task that fails twice reported, never dropped."""
+
+from __future__ import annotations
+
+import builtins
+import json
+import os
+
+import pytest
+
+from benchmarks import ride_comfort
+from suspension import execution
+from suspension.execution import Outcome, Task, run_tasks
+
+try:  # Ray is an optional extra: the Ray tests skip without it
+    import ray
+except ImportError:
+    ray = None
+needs_ray = pytest.mark.skipif(ray is None, reason='Ray not installed (pip install -e ".[ray]")')
+
+TINY = ["--scenarios", "iso_C_20", "bump", "--controllers", "passive", "skyhook", "lqg",
+        "--actuator", "reduced_valve"]  # fmt: skip
+
+
+def fails_once(marker: str, value: int) -> int:
+    """Raises the first time (no file at ``marker``), returns ``value`` after."""
+    if not os.path.exists(marker):
+        open(marker, "w").close()
+        raise RuntimeError("the first attempt fails")
+    return value
+
+
+def always_fails() -> None:
+    raise ValueError("this task never works")
+
+
+def test_local_tasks_keep_their_order_and_a_failure_is_retried_then_reported(tmp_path):
+    done = []
+    tasks = [Task("test_execution:fails_once", {"marker": str(tmp_path / "m"), "value": 7}),
+             Task("test_execution:always_fails"),
+             Task("math:hypot", {})]  # fmt: skip
+    out = run_tasks(tasks, on_done=lambda i, o: done.append(i))
+    assert [o.task for o in out] == tasks and done == [0, 1, 2]
+    assert out[0].ok and out[0].value == 7 and out[0].attempts == 2
+    assert not out[1].ok and "never works" in out[1].error and out[1].attempts == 2
+    assert out[2].ok and out[2].value == 0.0  # hypot() of nothing
+    with pytest.raises(ValueError, match="backend"):
+        run_tasks(tasks, backend="spark")
+    with pytest.raises(ValueError, match="workers"):
+        run_tasks(tasks, workers=0)
+    with pytest.raises(ValueError, match="module:function"):
+        Task("no_colon")
+
+
+@pytest.mark.slow
+def test_a_pool_worker_that_dies_is_replaced_and_its_task_retried(tmp_path):
+    (tmp_path / "kept").touch()  # a task that returns at once
+    tasks = [Task("suspension.execution:die_once", {"marker": str(tmp_path / "a"), "value": 1}),
+             Task("suspension.execution:die_once", {"marker": str(tmp_path / "kept"),
+                                                    "value": 4})]  # fmt: skip
+    out = run_tasks(tasks, workers=2)
+    assert (tmp_path / "a").exists()  # the first attempt ran, and killed its worker
+    assert [o.value for o in out] == [1, 4] and all(isinstance(o, Outcome) for o in out)
+    assert all(o.ok for o in out)
+
+
+def _metrics(folder) -> list:
+    data = json.loads((folder / "results.json").read_text())
+    return [((r["controller"], r["scenario"], r["seed"]), r["metrics"]) for r in data["runs"]]
+
+
+@pytest.mark.slow
+def test_a_pool_of_workers_gives_the_local_runs_bit_for_bit(tmp_path):
+    ride_comfort.main([*TINY, "--out", str(tmp_path / "local")])
+    ride_comfort.main([*TINY, "--workers", "2", "--out", str(tmp_path / "pool")])
+    assert _metrics(tmp_path / "local") == _metrics(tmp_path / "pool")
+
+
+@needs_ray
+@pytest.mark.slow
+def test_a_local_ray_cluster_gives_the_local_runs_bit_for_bit_and_retries_a_dead_worker(
+    tmp_path,
+):
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+             runtime_env={"env_vars": dict(execution.WORKER_ENV)})  # fmt: skip
+    try:
+        ride_comfort.main([*TINY, "--out", str(tmp_path / "local")])
+        ride_comfort.main([*TINY, "--backend", "ray", "--out", str(tmp_path / "ray")])
+        assert _metrics(tmp_path / "local") == _metrics(tmp_path / "ray")
+        # a worker killed in the middle of a run: its task is retried, the results complete
+        marker, kept = tmp_path / "killed", tmp_path / "kept"
+        kept.touch()
+        tasks = [Task("suspension.execution:die_once", {"marker": str(kept), "value": k})
+                 for k in range(4)]  # fmt: skip
+        tasks.insert(2, Task("suspension.execution:die_once", {"marker": str(marker),
+                                                                "value": "survived"}))  # fmt: skip
+        out = run_tasks(tasks, backend="ray")
+        assert marker.exists()  # it did die once
+        assert [o.value for o in out] == [0, 1, "survived", 2, 3]
+        assert all(o.ok for o in out)
+    finally:
+        ray.shutdown()
+
+
+def test_without_ray_the_ray_backend_says_how_to_install_it(monkeypatch, capsys):
+    real_import = builtins.__import__
+
+    def no_ray(name, *args, **kwargs):
+        if name == "ray" or name.startswith("ray."):
+            raise ImportError("No module named 'ray'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_ray)
+    with pytest.raises(SystemExit):
+        ride_comfort.main([*TINY, "--backend", "ray"])
+    assert 'pip install -e ".[ray]"' in capsys.readouterr().err
+    with pytest.raises(RuntimeError, match=r"\.\[ray\]"):
+        run_tasks([Task("math:hypot")], backend="ray")

@@ -59,7 +59,7 @@ from benchmarks.suite_files import (
 )
 from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
-from suspension.execution import BACKENDS, RAY_MISSING, Task, run_tasks
+from suspension.execution import BACKENDS, RAY_MISSING, Task, one_blas_thread, run_tasks
 from suspension.numerics.first_use import line_open, say, ticking
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
 from suspension.valve.supply import SUPPLY_KINDS
@@ -121,41 +121,67 @@ def scenario_task(scenario: Scenario, names: list[str], actuator: str,
                   car: PlantParams) -> tuple[list[dict], object]:  # fmt: skip
     """One scenario on one actuator (:func:`run_suite`): its runs and traces. The unit of work
     of a distributed run (:mod:`suspension.execution`), a pure function of its arguments."""
-    runs, traces = run_suite([scenario], names, actuator, car)
+    with one_blas_thread():  # as the local run does (suspension.execution.one_blas_thread)
+        runs, traces = run_suite([scenario], names, actuator, car)
     return runs, traces[scenario.name]
+
+
+#: Each scenario's controllers are split into this many tasks (alternating), so that a
+#: suite of a few large scenarios still fills the workers.
+CONTROLLER_SPLIT = 3
 
 
 def run_distributed(suite, names, refused, actuators, car, progress, backend, workers,
                     address) -> dict:  # fmt: skip
-    """Every (actuator, scenario) as a task on ``backend`` (:func:`scenario_task`); per
-    actuator ``(runs, traces)`` in the suite's order, as :func:`run_suite` gives them. A task
-    that failed twice gives its runs as failed, with the error as their end reason."""
-    pairs = [(a, sc, [n for n in names if a not in refused.get(n, {})])
-             for a in actuators for sc in suite]  # fmt: skip
+    """Every (actuator, scenario, share of its controllers) as a task on ``backend``
+    (:func:`scenario_task`; :data:`CONTROLLER_SPLIT` shares); per actuator ``(runs,
+    traces)`` in the suite's and the controllers' order, as :func:`run_suite` gives them
+    (each car is independent of the others in its batch, so the split changes no bit). A
+    task that failed twice gives its runs as failed, with the error as their end reason."""
+    from envs.evaluation import merge
+
+    jobs = []  # (actuator, scenario, the scenario's controllers, this task's indices in them)
+    for a in actuators:
+        ran = [n for n in names if a not in refused.get(n, {})]
+        for sc in suite:
+            for k in range(min(CONTROLLER_SPLIT, len(ran))):
+                jobs.append((a, sc, ran, list(range(k, len(ran), CONTROLLER_SPLIT))))
     tasks = [Task("benchmarks.ride_comfort:scenario_task",
-                  {"scenario": sc, "names": ran, "actuator": a, "car": car}, f"{a}: {sc.name}")
-             for a, sc, ran in pairs]  # fmt: skip
+                  {"scenario": sc, "names": [ran[i] for i in ix], "actuator": a, "car": car},
+                  f"{a}: {sc.name}") for a, sc, ran, ix in jobs]  # fmt: skip
 
     def finished(i: int, outcome) -> None:
-        a, sc, ran = pairs[i]
-        progress.update(len(ran) * len(sc.seeds), f"{a}: {sc.name}"
+        a, sc, _, ix = jobs[i]
+        progress.update(len(ix) * len(sc.seeds), f"{a}: {sc.name}"
                         + ("" if outcome.ok else " (FAILED)"))  # fmt: skip
 
     outcomes = run_tasks(tasks, backend, workers, address, finished)
     done: dict = {a: ([], {}) for a in actuators}
-    for (a, sc, ran), o in zip(pairs, outcomes, strict=True):
-        if o.ok:
-            runs, traces = o.value
-            done[a][1][sc.name] = traces
-        else:
-            say(f"{a}: {sc.name}: its task failed twice: {o.error.strip().splitlines()[-1]}")
-            runs = [{"controller": n, "scenario": sc.name, "seed": int(seed), "actuator": a,
-                     "plant_actuator": a, "failed": True, "preview_s": 0.0,
-                     "preview_points": 0, "diverged": False, "ended_early_at_s": 0.0,
-                     "end_reason": f"task failed twice: {o.error.strip().splitlines()[-1]}",
-                     "design_prediction": None, "metrics": None}
-                    for n in ran for seed in sc.seeds]  # fmt: skip
-        done[a][0].extend(runs)
+    for a in actuators:
+        for sc in suite:
+            mine = [(job, o) for job, o in zip(jobs, outcomes, strict=True)
+                    if job[0] == a and job[1] is sc]  # fmt: skip
+            ran = mine[0][0][2]
+            by_name: dict[str, list[dict]] = {}
+            parts = []
+            for (_, _, _, ix), o in mine:
+                if o.ok:
+                    runs, traces = o.value
+                    parts.append((ix, traces))
+                else:
+                    why = o.error.strip().splitlines()[-1]
+                    say(f"{a}: {sc.name}: a task failed twice: {why}")
+                    runs = [{"controller": ran[i], "scenario": sc.name, "seed": int(seed),
+                             "actuator": a, "plant_actuator": a, "failed": True,
+                             "preview_s": 0.0, "preview_points": 0, "diverged": False,
+                             "ended_early_at_s": 0.0, "end_reason": f"task failed twice: {why}",
+                             "design_prediction": None, "metrics": None}
+                            for i in ix for seed in sc.seeds]  # fmt: skip
+                for r in runs:
+                    by_name.setdefault(r["controller"], []).append(r)
+            done[a][0].extend(r for n in ran for r in by_name.get(n, []))
+            if len(parts) == len(mine):  # every share ran: the scenario's traces, merged
+                done[a][1][sc.name] = merge(parts, len(sc.seeds))
     return done
 
 
@@ -875,7 +901,11 @@ def main(argv: list[str] | None = None) -> Path:
                                args.workers, args.ray_address)  # fmt: skip
     for a in actuators:
         ran = [n for n in names if a not in refused.get(n, {})]
-        ra, traces = done[a] if distributed else run_suite(suite, ran, a, car, progress)
+        if distributed:
+            ra, traces = done[a]
+        else:
+            with one_blas_thread():  # as a task on a worker does: the same bits
+                ra, traces = run_suite(suite, ran, a, car, progress)
         runs += ra
         fronts = h2_fronts(suite, a, car)
         say(f"{a}: drawing the figures")

@@ -11,8 +11,11 @@ result a value the caller merges. :func:`run_tasks` runs them and returns one
   cluster at ``ray_address`` or, without one, a local cluster started on this machine with
   ``workers`` CPUs (all of them by default). Each task takes one CPU and runs with one numba
   thread (``NUMBA_NUM_THREADS=1`` in the workers' environment), so that two tasks fill two
-  cores; a worker imports the project once and keeps its compiled kernels and identified
-  models for the tasks after (numba's cache on disk, the models' in memory).
+  cores, and with one BLAS thread, as every run is done wherever it runs
+  (:func:`one_blas_thread`: LAPACK's last bits depend on it); a worker imports the project
+  once and keeps its compiled
+  kernels and identified models for the tasks after (numba's cache on disk, the models' in
+  memory).
 
 A task whose worker dies or that raises is retried once (Ray: ``max_retries=1`` with
 ``retry_exceptions``; the pool: resubmitted once); if it fails again its outcome carries
@@ -33,8 +36,32 @@ from typing import Any
 BACKENDS = ("local", "ray")
 #: How often a failed task is run again before its outcome is the error.
 RETRIES = 1
-#: The environment each Ray worker runs with: one numba thread per task (a task per CPU).
-WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+#: The environment each worker runs with: one numba, OpenMP and BLAS thread per task (a task
+#: per CPU; OpenBLAS's idle threads spin, and two workers of two threads each on two cores
+#: ran the standard suite 1.5x slower, measured).
+WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "MKL_NUM_THREADS": "1"}  # fmt: skip
+
+
+def worker_env() -> dict[str, str]:
+    """The environment of a task's worker: :data:`WORKER_ENV`."""
+    return dict(WORKER_ENV)
+
+
+def one_blas_thread():
+    """A context in which numpy's BLAS and LAPACK run on one thread, in this process.
+
+    The last bits of a LAPACK solve depend on the BLAS library's thread count (the full
+    valve's static current, a Newton solve through ``lstsq``, moves by 5e-12 A between one
+    and two OpenBLAS threads, measured), so a job run here and the same job on workers with
+    one thread each agree bit for bit only if both count one: every run of a job is done in
+    this context, wherever it runs (threadpoolctl, about 0.4 ms to enter).
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 RAY_MISSING = ('--backend ray needs Ray, an optional extra: pip install -e ".[ray]" '
                "(or pip install ray)")  # fmt: skip
 
@@ -136,7 +163,8 @@ def _run_pool(tasks: list[Task], workers: int,
     pending = list(range(len(tasks)))
     while pending:
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
-                                 initializer=_pool_init) as pool:  # fmt: skip
+                                 initializer=_pool_init,
+                                 initargs=(worker_env(),)) as pool:  # fmt: skip
             futures = {}
             for i in pending:
                 attempts[i] += 1
@@ -161,8 +189,8 @@ def _run_pool(tasks: list[Task], workers: int,
     return [o for o in out if o is not None]
 
 
-def _pool_init() -> None:
-    os.environ.update(WORKER_ENV)
+def _pool_init(env: dict[str, str]) -> None:
+    os.environ.update(env)
 
 
 def _run_ray(tasks: list[Task], workers: int | None, address: str | None,
@@ -174,7 +202,7 @@ def _run_ray(tasks: list[Task], workers: int | None, address: str | None,
         raise RuntimeError(RAY_MISSING) from None
     started = False
     if not ray.is_initialized():
-        kw: dict[str, Any] = {"runtime_env": {"env_vars": dict(WORKER_ENV)},
+        kw: dict[str, Any] = {"runtime_env": {"env_vars": worker_env()},
                               "include_dashboard": False, "log_to_driver": False}  # fmt: skip
         if address:
             kw["address"] = address

@@ -19,8 +19,10 @@ except ImportError:
     ray = None
 needs_ray = pytest.mark.skipif(ray is None, reason='Ray not installed (pip install -e ".[ray]")')
 
+# the full valve too: its rest states are Newton solves through LAPACK, whose last bits
+# depend on the BLAS thread count that a worker must take over from the driver
 TINY = ["--scenarios", "iso_C_20", "bump", "--controllers", "passive", "skyhook", "lqg",
-        "--actuator", "reduced_valve"]  # fmt: skip
+        "--actuator", "reduced_valve", "full_valve"]  # fmt: skip
 
 
 def fails_once(marker: str, value: int) -> int:
@@ -83,7 +85,7 @@ def test_a_local_ray_cluster_gives_the_local_runs_bit_for_bit_and_retries_a_dead
     tmp_path,
 ):
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             runtime_env={"env_vars": dict(execution.WORKER_ENV)})  # fmt: skip
+             runtime_env={"env_vars": execution.worker_env()})  # fmt: skip
     try:
         ride_comfort.main([*TINY, "--out", str(tmp_path / "local")])
         ride_comfort.main([*TINY, "--backend", "ray", "--out", str(tmp_path / "ray")])

@@ -33,6 +33,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from suspension.numerics.blas import one_blas_thread  # noqa: F401 (the seam's API)
+
 BACKENDS = ("local", "ray")
 #: How often a failed task is run again before its outcome is the error.
 RETRIES = 1
@@ -46,20 +48,6 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_TH
 def worker_env() -> dict[str, str]:
     """The environment of a task's worker: :data:`WORKER_ENV`."""
     return dict(WORKER_ENV)
-
-
-def one_blas_thread():
-    """A context in which numpy's BLAS and LAPACK run on one thread, in this process.
-
-    The last bits of a LAPACK solve depend on the BLAS library's thread count (the full
-    valve's static current, a Newton solve through ``lstsq``, moves by 5e-12 A between one
-    and two OpenBLAS threads, measured), so a job run here and the same job on workers with
-    one thread each agree bit for bit only if both count one: every run of a job is done in
-    this context, wherever it runs (threadpoolctl, about 0.4 ms to enter).
-    """
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 RAY_MISSING = ('--backend ray needs Ray, an optional extra: pip install -e ".[ray]" '

@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from suspension.numerics.blas import one_blas_thread
 from suspension.numerics.reference_solver import fd_jacobian
 
 
@@ -31,6 +32,11 @@ def newton_solve(
     RuntimeError
         If it has not converged after ``max_iterations`` steps.
     """
+    with one_blas_thread():  # the same last bits on every machine (suspension.numerics.blas)
+        return _newton(residual, x0, scale, max_iterations, what)
+
+
+def _newton(residual, x0, scale, max_iterations: int, what: str) -> np.ndarray:
     x = np.asarray(x0, dtype=float).copy()
     r = residual(x)
     for _ in range(max_iterations):

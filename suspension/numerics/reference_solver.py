@@ -14,6 +14,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from suspension.numerics.blas import one_blas_thread
+
 RhsFn = Callable[[float, np.ndarray], np.ndarray]
 
 
@@ -96,17 +98,18 @@ def solve_stiff(
     for k, (ta, tb) in enumerate(itertools.pairwise(edges)):
         last = k == len(edges) - 2
         mask = (t_eval >= ta) & ((t_eval <= tb) if last else (t_eval < tb))
-        sol = solve_ivp(
-            fun,
-            (ta, tb),
-            y,
-            method=method,
-            jac=jac,
-            rtol=rtol,
-            atol=atol,
-            dense_output=True,
-            max_step=max_step,
-        )
+        with one_blas_thread():  # the same last bits on every machine (numerics.blas)
+            sol = solve_ivp(
+                fun,
+                (ta, tb),
+                y,
+                method=method,
+                jac=jac,
+                rtol=rtol,
+                atol=atol,
+                dense_output=True,
+                max_step=max_step,
+            )
         if sol.status != 0:
             raise RuntimeError(f"reference solve failed on [{ta}, {tb}] s: {sol.message}")
         if mask.any():

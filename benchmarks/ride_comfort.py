@@ -15,7 +15,8 @@ arguments: the quick suite on the full valve model, written to ``reports/<timest
   each controller's change against passive, the seed paper's bands (0-2 Hz: the valve
   follows the current; 2-6 Hz: the spool regulates by itself) as bar charts,
   body-acceleration PSDs, the bump's time traces and the transmissibility from the sweep;
-- ``report.png``: a screenshot of the HTML report taken by headless Chromium, if installed.
+- ``report.png``: a screenshot of the HTML report taken by headless Chromium, if installed
+  (``SUSPENSION_SCREENSHOT=0``: none).
 
 With several actuators (``--actuator ideal_force force_lag reduced_valve full_valve``) every
 controller meets the same roads on each, and the report opens with a fidelity table: each
@@ -931,7 +932,8 @@ def main(argv: list[str] | None = None) -> Path:
     with ticking("writing the report"):
         write_reports(out, suite, names, runs, figs, config)
         write_text_atomic(out / "runs.csv", runs_csv(runs))
-        shot = screenshot(out / "report.html", out / "report.png")
+        wanted = os.environ.get("SUSPENSION_SCREENSHOT", "1") != "0"  # 0: none (the tests)
+        shot = screenshot(out / "report.html", out / "report.png") if wanted else False
     write_json_atomic(
         out / "results.json",
         {"schema": metric_table.schema(), "runs": runs, "config": config, "versions": versions()},
@@ -939,9 +941,13 @@ def main(argv: list[str] | None = None) -> Path:
     for a in actuators:
         print_table([r for r in runs if r["actuator"] == a], names, suite,
                     a if len(actuators) > 1 else "")  # fmt: skip
-    print(f"\nwrote {out}/results.json, runs.csv, report.md, report.html"
-          + (", report.png (Chromium screenshot)" if shot else " (no Chromium: no screenshot)")
-          + f" in {time.perf_counter() - t0:.0f} s")  # fmt: skip
+    if shot:
+        how = ", report.png (Chromium screenshot)"
+    else:
+        how = " (no screenshot: SUSPENSION_SCREENSHOT=0)" if not wanted else (
+            " (no Chromium: no screenshot)")  # fmt: skip
+    print(f"\nwrote {out}/results.json, runs.csv, report.md, report.html{how} in "
+          f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
     return out
 
 

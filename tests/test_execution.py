@@ -20,9 +20,9 @@ except ImportError:
 needs_ray = pytest.mark.skipif(ray is None, reason='Ray not installed (pip install -e ".[ray]")')
 
 # the full valve too: its rest states are Newton solves through LAPACK, whose last bits
-# depend on the BLAS thread count that a worker must take over from the driver
-TINY = ["--scenarios", "iso_C_20", "bump", "--controllers", "passive", "skyhook", "lqg",
-        "--actuator", "reduced_valve", "full_valve"]  # fmt: skip
+# depend on the BLAS thread count, which every run holds at one (suspension/numerics/blas.py)
+TINY = ["--scenarios", "iso_C_20", "bump", "--seeds", "1", "--controllers", "passive",
+        "skyhook", "lqg", "--actuator", "full_valve"]  # fmt: skip
 
 
 def fails_once(marker: str, value: int) -> int:

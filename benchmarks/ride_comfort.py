@@ -60,7 +60,13 @@ from benchmarks.suite_files import (
 )
 from suspension import metric_table
 from suspension.actuators import ACTUATORS, make_actuator
-from suspension.execution import BACKENDS, RAY_MISSING, Task, one_blas_thread, run_tasks
+from suspension.execution import (
+    Task,
+    add_backend_args,
+    check_backend_args,
+    one_blas_thread,
+    run_tasks,
+)
 from suspension.numerics.first_use import line_open, say, ticking
 from suspension.outputs import prepare_output, write_bytes_atomic, write_text_atomic
 from suspension.valve.supply import SUPPLY_KINDS
@@ -796,29 +802,9 @@ def main(argv: list[str] | None = None) -> Path:
         action="store_true",
         help="write into an existing output folder that holds a results.json",
     )
-    ap.add_argument("--backend", choices=BACKENDS, default="local",
-                    help="where the runs go (suspension/execution.py): local (default: this "
-                         "process, or --workers N processes) or ray (a local Ray cluster, or "
-                         "the one at --ray-address; pip install -e \".[ray]\")")  # fmt: skip
-    ap.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="local: a pool of N worker processes; ray: the local cluster's CPUs",
-    )
-    ap.add_argument(
-        "--ray-address",
-        default=None,
-        help="join the Ray cluster at this address (ray start --head prints it)",
-    )
+    add_backend_args(ap, "the runs")
     args = ap.parse_args(argv)
-    if args.workers is not None and args.workers < 1:
-        ap.error(f"--workers must be at least 1, got {args.workers}")
-    if args.backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            ap.error(RAY_MISSING)
+    check_backend_args(ap, args)
     if args.valve_model is not None:
         ap.error("--valve-model is gone: use --actuator full_valve or --actuator reduced_valve")
     # "a,b" names two; "name:key=value,key=value" is one with its parameters

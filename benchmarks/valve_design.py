@@ -1,13 +1,15 @@
 """The seed's design study: one valve parameter at a time, on the rig and in the car.
 
 Run: ``python -m benchmarks.valve_design --json OUT.json --plots DIR [--params ...]
-[--span 0.2] [--values 5] [--workers 2]``. Every parameter of
+[--span 0.2] [--values 5] [--workers 2] [--backend local|ray]``. Every parameter of
 :data:`suspension.valve_design.PARAMETERS` (18) is swept one at a time over
 ``--values`` relative values from ``1 - span`` to ``1 + span``; each value is
 measured as :mod:`suspension.valve_design` says (the rig's step, static
 characteristic and linearisation; the car's 2-6 Hz ripple, all cars of the sweep
-in one batched kernel call). The rig runs are independent tasks, spread over
-``--workers`` processes.
+in one batched kernel call). The rig runs are independent tasks
+(:func:`value_task`) on the execution seam (:mod:`suspension.execution`): ``--workers``
+processes here (2 by default), or ``--backend ray`` on a local or an existing Ray cluster;
+a task that fails twice is kept as a value with the error as its status.
 
 Writes ``OUT.json`` (``{"sweeps": {name: {"values": [{"relative_value", "value",
 "settling_time_s", ..., "status"}, ...]}}, "elasticities": ..., "nominal": ...}``)
@@ -25,11 +27,17 @@ import json
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from suspension.execution import (
+    Task,
+    add_backend_args,
+    check_backend_args,
+    one_blas_thread,
+    run_tasks,
+)
 from suspension.outputs import check_output_args, write_text_atomic
 from suspension.valve_design import (
     PARAMETERS,
@@ -57,42 +65,45 @@ MEASURES = (
 ABSOLUTE_CHANGE = {"overshoot_pct", "phase_at_2Hz_deg"}
 
 
-def _task(args: tuple[str, float]) -> tuple[str, float, dict, float]:
-    """One value: its rig measures, and its car's rest (solved here, in the worker)."""
-    name, rel = args
+def value_task(name: str, rel: float) -> tuple[dict, float]:
+    """One value of one parameter, the unit of work of :func:`run_sweeps`
+    (:mod:`suspension.execution`): its rig measures, and its car's rest (solved in the
+    worker), and the parameter's value."""
     params, value = vary(name, rel)
-    m = rig_measures(params)
-    try:
-        m["car_rest"] = car_rest(params.valve, m.pop("rig_state_5MPa", None))
-    except (RuntimeError, ValueError) as e:
-        m["car_rest"] = None
-        m["status"] = f"{m['status']}; car: no rest ({e})"
-    return name, rel, m, value
+    with one_blas_thread():  # the same bits wherever it runs
+        m = rig_measures(params)
+        try:
+            m["car_rest"] = car_rest(params.valve, m.pop("rig_state_5MPa", None))
+        except (RuntimeError, ValueError) as e:
+            m["car_rest"] = None
+            m["status"] = f"{m['status']}; car: no rest ({e})"
+    return m, value
 
 
-class _Serial:
-    """The pool's interface on the calling process (``--workers 1``)."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> None:
-        return None
-
-    def map(self, fn, items):
-        return map(fn, items)
-
-
-def run_sweeps(names: list[str], rels: np.ndarray, workers: int = 2, log=print) -> dict:
-    """Every value of every parameter: rig tasks in ``workers`` processes, then the car batch."""
+def run_sweeps(names: list[str], rels: np.ndarray, workers: int | None = 2, log=print,
+               backend: str = "local", ray_address: str | None = None) -> dict:  # fmt: skip
+    """Every value of every parameter: rig tasks on ``backend`` (:func:`value_task`; locally on
+    ``workers`` processes), then the car batch. A value whose task failed twice is kept, with
+    the error as its status and no measures."""
     tasks = [("nominal", 1.0)] + [(n, float(r)) for n in names for r in rels if r != 1.0]
     t0 = time.perf_counter()
     results: dict[tuple[str, float], tuple[dict, float]] = {}
-    work = [(names[0] if n == "nominal" else n, r) for n, r in tasks]
-    with ProcessPoolExecutor(max_workers=workers) if workers > 1 else _Serial() as pool:
-        for k, (_, rel, m, value) in enumerate(pool.map(_task, work)):
-            results[(tasks[k][0], rel)] = (m, value)
-            log(f"  [{k + 1}/{len(tasks)}] {tasks[k][0]} x {rel:g}: {m['status']}")
+    work = [Task("benchmarks.valve_design:value_task",
+                 {"name": names[0] if n == "nominal" else n, "rel": r}, f"{n} x {r:g}")
+            for n, r in tasks]  # fmt: skip
+
+    def finished(k: int, o) -> None:
+        n, rel = tasks[k]
+        if o.ok:
+            m, value = o.value
+        else:
+            why = o.error.strip().splitlines()[-1]
+            m = {"status": f"task failed twice: {why}", "car_rest": None}
+            value = vary(names[0] if n == "nominal" else n, rel)[1]
+        results[(n, rel)] = (m, value)
+        log(f"  [{len(results)}/{len(tasks)}] {n} x {rel:g}: {m['status']}")
+
+    run_tasks(work, backend, workers, ray_address, finished)
     rig_s = time.perf_counter() - t0
     nominal, _ = results[("nominal", 1.0)]
     # the car: one car per distinct valve (the hose volume is the rig's, not the car's)
@@ -305,8 +316,10 @@ def main(argv: list[str] | None = None) -> dict:
                          + ", ".join(PARAMETERS))  # fmt: skip
     ap.add_argument("--span", type=float, default=0.2, help="relative span (default 0.2)")
     ap.add_argument("--values", type=int, default=5, help="values per parameter, odd (5)")
-    ap.add_argument("--workers", type=int, default=2, help="processes for the rig runs (2)")
+    add_backend_args(ap, "the rig runs")
     args = check_output_args(ap, ap.parse_args(argv))
+    check_backend_args(ap, args)
+    workers = 2 if args.workers is None and args.backend == "local" else args.workers
     names = [n for part in args.params or list(PARAMETERS) for n in part.split(",") if n]
     bad = [n for n in names if n not in PARAMETERS]
     if bad or not names:
@@ -315,13 +328,11 @@ def main(argv: list[str] | None = None) -> dict:
         rels = relative_values(args.span, args.values)
     except ValueError as e:
         ap.error(f"--span/--values: {e}")
-    if args.workers < 1:
-        ap.error(f"--workers must be >= 1, got {args.workers}")
     t0 = time.perf_counter()
-    result = run_sweeps(names, rels, args.workers)
+    result = run_sweeps(names, rels, workers, backend=args.backend, ray_address=args.ray_address)
     result["elasticities"] = elast = elasticities(result["sweeps"])
     result["config"] = {"parameters": names, "relative_values": rels.tolist(),
-                        "span": args.span, "workers": args.workers,
+                        "span": args.span, "backend": args.backend, "workers": workers,
                         "car_road": "ISO 8608 class C, 20 m/s, seed 1, 10 s, first 1 s left out",
                         "step": "0 -> the current of 5 MPa on the static characteristic",
                         "static": "0 -> 0.7 A -> 0, 60 s ramps"}  # fmt: skip
@@ -344,7 +355,8 @@ def main(argv: list[str] | None = None) -> dict:
                for r in s["values"] if r["status"] != "ok"]  # fmt: skip
     print(
         f"{len(names)} parameters, {n_values} values in {result['wall_time_s']:.0f} s "
-        f"(rig {result['timing_s']['rig_tasks']:.0f} s on {args.workers} workers, car batch "
+        f"(rig {result['timing_s']['rig_tasks']:.0f} s on {args.backend}"
+        f"{f', {workers} workers' if workers else ''}, car batch "
         f"{result['timing_s']['car_batch']:.0f} s); not ok: {flagged or 'none'}"
     )
     print(elasticity_table(elast))

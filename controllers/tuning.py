@@ -17,8 +17,10 @@ them, passive first) and moved to the best; while the best is at an edge of
 that grid the grid moves on, so no result is left on an edge. A parameter
 stops at a bound only if the bound is a physical limit the code names
 (:data:`LIMITS`). When a round moves nothing the step ``f`` is refined (square
-root) until it is below ``1.1``. ``python -m controllers.tuning`` redoes every
-controller and prints the values that stand as defaults;
+root) until it is below ``1.1``.
+``python -m controllers.tuning [NAMES] [--backend local|ray] [--workers N]`` redoes every
+controller (each controller's search one task of :mod:`suspension.execution`, so that
+a pool or a Ray cluster runs them side by side) and prints the values that stand as defaults;
 ``tests/test_tuning.py`` checks that each default is a converged optimum.
 """
 
@@ -272,19 +274,47 @@ def tune(name: str, **kw) -> Tuned:
     return converge(make, start, key, LIMITS.get(name), **kw)
 
 
-def main(argv: list[str] | None = None) -> None:
+def tune_task(name: str) -> dict:
+    """:func:`tune` of one controller as a task of the execution seam
+    (:mod:`suspension.execution`): its :class:`Tuned` as a plain record. Each controller's
+    search is sequential (a coordinate search: each grid's candidates are one batched run),
+    the controllers are independent of each other."""
+    from dataclasses import asdict
+
+    from suspension.execution import one_blas_thread
+
+    with one_blas_thread():  # the same bits wherever it runs
+        return asdict(tune(name))
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
     import argparse
+
+    from suspension.execution import Task, add_backend_args, check_backend_args, run_tasks
 
     ap = argparse.ArgumentParser(prog="python -m controllers.tuning", description=__doc__)
     ap.add_argument("names", nargs="*", default=list(specs()), help="controllers to tune")
-    names = ap.parse_args(argv).names
+    add_backend_args(ap, "the controllers' searches (one task each)")
+    args = ap.parse_args(argv)
+    check_backend_args(ap, args)
+    names = args.names
     bad = [n for n in names if n not in specs()]
     if bad:
         ap.error(f"no tuning for {bad}: the tuned controllers are {sorted(specs())}")
-    for name in names:
-        t = tune(name)
-        print(f"{name}: {t.params}  criterion {t.objective:.4f}  ({t.evaluations} candidates; "
-              f"ended: {t.ended})", flush=True)  # fmt: skip
+
+    def show(i: int, o) -> None:
+        if not o.ok:
+            print(f"{names[i]}: the search failed twice: {o.error.strip().splitlines()[-1]}",
+                  flush=True)  # fmt: skip
+            return
+        t = o.value
+        print(f"{names[i]}: {t['params']}  criterion {t['objective']:.4f}  "
+              f"({t['evaluations']} candidates; ended: {t['ended']})", flush=True)  # fmt: skip
+
+    tasks = [Task("controllers.tuning:tune_task", {"name": n}, n) for n in names]
+    outcomes = run_tasks(tasks, args.backend, args.workers, args.ray_address, show)
+    return [o.value if o.ok else {"name": n, "error": o.error}
+            for n, o in zip(names, outcomes, strict=True)]  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -26,10 +26,12 @@ is asked for; without it installed, that says how to install it.
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import os
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -181,9 +183,12 @@ def _pool_init(env: dict[str, str]) -> None:
     os.environ.update(env)
 
 
-def _run_ray(tasks: list[Task], workers: int | None, address: str | None,
-             on_done: Callable[[int, Outcome], None] | None) -> list[Outcome]:  # fmt: skip
-    """The tasks as Ray tasks (module docstring)."""
+@contextmanager
+def ray_session(workers: int | None = None, address: str | None = None) -> Iterator[Any]:
+    """Ray, connected: to the cluster at ``address``, or a local cluster of ``workers`` CPUs
+    (all of them by default) started here and shut down on leaving; the ``ray`` module.
+    Already connected (``ray.init`` called by the caller), it is used as it is. Workers get
+    :data:`WORKER_ENV`. RuntimeError saying how to install Ray when it is not."""
     try:
         import ray
     except ImportError:
@@ -198,30 +203,74 @@ def _run_ray(tasks: list[Task], workers: int | None, address: str | None,
             kw["num_cpus"] = workers
         ray.init(**kw)
         started = True
-    remote = ray.remote(num_cpus=1, max_retries=RETRIES, retry_exceptions=True)(call)
-    refs = {remote.remote(t.fn, t.kwargs): i for i, t in enumerate(tasks)}
-    out: list[Outcome | None] = [None] * len(tasks)
-    left = list(refs)
     try:
-        while left:
-            done, left = ray.wait(left, num_returns=1)
-            for ref in done:
-                i = refs[ref]
-                try:
-                    out[i] = Outcome(tasks[i], ray.get(ref))
-                except Exception as e:  # the retry failed too: the task's outcome is the error
-                    out[i] = Outcome(tasks[i], error=f"{type(e).__name__}: {e}",
-                                     attempts=RETRIES + 1)  # fmt: skip
-                if on_done:
-                    on_done(i, out[i])
-    except KeyboardInterrupt:
-        for ref in left:
-            ray.cancel(ref, force=True)
-        raise
+        yield ray
     finally:
         if started:
             ray.shutdown()
+
+
+def _run_ray(tasks: list[Task], workers: int | None, address: str | None,
+             on_done: Callable[[int, Outcome], None] | None) -> list[Outcome]:  # fmt: skip
+    """The tasks as Ray tasks (module docstring)."""
+    with ray_session(workers, address) as ray:
+        remote = ray.remote(num_cpus=1, max_retries=RETRIES, retry_exceptions=True)(call)
+        refs = {remote.remote(t.fn, t.kwargs): i for i, t in enumerate(tasks)}
+        out: list[Outcome | None] = [None] * len(tasks)
+        left = list(refs)
+        try:
+            while left:
+                done, left = ray.wait(left, num_returns=1)
+                for ref in done:
+                    i = refs[ref]
+                    try:
+                        out[i] = Outcome(tasks[i], ray.get(ref))
+                    except Exception as e:  # the retry failed too: the outcome is the error
+                        out[i] = Outcome(tasks[i], error=f"{type(e).__name__}: {e}",
+                                         attempts=RETRIES + 1)  # fmt: skip
+                    if on_done:
+                        on_done(i, out[i])
+        except KeyboardInterrupt:
+            for ref in left:
+                ray.cancel(ref, force=True)
+            raise
     return [o for o in out if o is not None]
+
+
+# --- the command line every long job shares -------------------------------------------------
+
+
+def add_backend_args(ap: argparse.ArgumentParser, what: str = "the tasks") -> None:
+    """``--backend local|ray``, ``--workers N`` and ``--ray-address ADDR`` on ``ap``."""
+    ap.add_argument("--backend", choices=BACKENDS, default="local",
+                    help=f"where {what} run (suspension/execution.py): local (default: this "
+                         "process, or --workers N processes) or ray (a local Ray cluster, or "
+                         "the one at --ray-address; pip install -e \".[ray]\")")  # fmt: skip
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local: a pool of N worker processes; ray: the local cluster's CPUs",
+    )
+    ap.add_argument(
+        "--ray-address",
+        default=None,
+        help="join the Ray cluster at this address (ray start --head prints it)",
+    )
+
+
+def check_backend_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """``ap.error`` on a ``--workers`` below 1, or ``--backend ray`` without Ray installed
+    (saying how to install it); ``--ray-address`` only with ``--backend ray``."""
+    if args.workers is not None and args.workers < 1:
+        ap.error(f"--workers must be at least 1, got {args.workers}")
+    if args.ray_address is not None and args.backend != "ray":
+        ap.error("--ray-address joins a Ray cluster: give --backend ray with it")
+    if args.backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            ap.error(RAY_MISSING)
 
 
 def die_once(marker: str, value: Any) -> Any:

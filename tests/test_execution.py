@@ -10,14 +10,7 @@ import os
 import pytest
 
 from benchmarks import ride_comfort
-from suspension import execution
 from suspension.execution import Outcome, Task, run_tasks
-
-try:  # Ray is an optional extra: the Ray tests skip without it
-    import ray
-except ImportError:
-    ray = None
-needs_ray = pytest.mark.skipif(ray is None, reason='Ray not installed (pip install -e ".[ray]")')
 
 # the full valve too: its rest states are Newton solves through LAPACK, whose last bits
 # depend on the BLAS thread count, which every run holds at one (suspension/numerics/blas.py)
@@ -79,30 +72,25 @@ def test_a_pool_of_workers_gives_the_local_runs_bit_for_bit(tmp_path):
     assert _metrics(tmp_path / "local") == _metrics(tmp_path / "pool")
 
 
-@needs_ray
 @pytest.mark.slow
 def test_a_local_ray_cluster_gives_the_local_runs_bit_for_bit_and_retries_a_dead_worker(
-    tmp_path,
+    tmp_path, ray_cluster
 ):
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             runtime_env={"env_vars": execution.worker_env()})  # fmt: skip
-    try:
-        ride_comfort.main([*TINY, "--out", str(tmp_path / "local")])
-        ride_comfort.main([*TINY, "--backend", "ray", "--out", str(tmp_path / "ray")])
-        assert _metrics(tmp_path / "local") == _metrics(tmp_path / "ray")
-        # a worker killed in the middle of a run: its task is retried, the results complete
-        marker, kept = tmp_path / "killed", tmp_path / "kept"
-        kept.touch()
-        tasks = [Task("suspension.execution:die_once", {"marker": str(kept), "value": k})
-                 for k in range(4)]  # fmt: skip
-        tasks.insert(2, Task("suspension.execution:die_once", {"marker": str(marker),
-                                                                "value": "survived"}))  # fmt: skip
-        out = run_tasks(tasks, backend="ray")
-        assert marker.exists()  # it did die once
-        assert [o.value for o in out] == [0, 1, "survived", 2, 3]
-        assert all(o.ok for o in out)
-    finally:
-        ray.shutdown()
+    ride_comfort.main([*TINY, "--out", str(tmp_path / "local")])
+    ride_comfort.main([*TINY, "--backend", "ray", "--out", str(tmp_path / "ray")])
+    assert _metrics(tmp_path / "local") == _metrics(tmp_path / "ray")
+    # a worker killed in the middle of a run: its task is retried, the results complete
+    marker, kept = tmp_path / "killed", tmp_path / "kept"
+    kept.touch()
+    tasks = [Task("suspension.execution:die_once", {"marker": str(kept), "value": k})
+             for k in range(4)]  # fmt: skip
+    tasks.insert(2, Task("suspension.execution:die_once", {"marker": str(marker),
+                                                            "value": "survived"}))  # fmt: skip
+    out = run_tasks(tasks, backend="ray")
+    assert marker.exists()  # it did die once
+    assert [o.value for o in out] == [0, 1, "survived", 2, 3]
+    assert all(o.ok for o in out)
+    assert ray_cluster.is_initialized()  # a cluster the caller started is left running
 
 
 def test_without_ray_the_ray_backend_says_how_to_install_it(monkeypatch, capsys):
@@ -119,3 +107,44 @@ def test_without_ray_the_ray_backend_says_how_to_install_it(monkeypatch, capsys)
     assert 'pip install -e ".[ray]"' in capsys.readouterr().err
     with pytest.raises(RuntimeError, match=r"\.\[ray\]"):
         run_tasks([Task("math:hypot")], backend="ray")
+
+
+def test_no_module_imports_ray_when_loaded():
+    """Ray is imported only inside the functions that run on it (the seam's Ray backend,
+    the Tune search): importing any module of the project never needs it."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    top_level = []
+    for pkg in ("suspension", "envs", "controllers", "benchmarks"):
+        for p in (root / pkg).rglob("*.py"):
+            tree = ast.parse(p.read_text())
+            imp = ast.Import | ast.ImportFrom
+            nodes = [n for n in tree.body if isinstance(n, imp)]
+            nodes += [n for t in tree.body if isinstance(t, ast.Try | ast.If)
+                      for n in ast.walk(t) if isinstance(n, imp)]  # fmt: skip
+            for n in nodes:
+                names = [a.name for a in n.names] if isinstance(n, ast.Import) else [n.module]
+                if any(m and (m == "ray" or m.startswith("ray.")) for m in names):
+                    top_level.append(f"{p.relative_to(root)}:{n.lineno}")
+    assert not top_level, top_level
+
+
+def test_without_ray_tune_the_search_says_how_to_install_it(monkeypatch, capsys, tmp_path):
+    from controllers.rl import search
+
+    real_import = builtins.__import__
+
+    def no_ray(name, *args, **kwargs):
+        if name == "ray" or name.startswith("ray."):
+            raise ImportError("No module named 'ray'")
+        return real_import(name, *args, **kwargs)
+
+    space = tmp_path / "space.toml"
+    space.write_text("[space]\nlearning_rate = { loguniform = [1e-4, 1e-3] }\n")
+    monkeypatch.setattr(builtins, "__import__", no_ray)
+    with pytest.raises(SystemExit):
+        search.main(["--algo", "ppo", "--space", str(space), "--timesteps", "10", "--out",
+                     str(tmp_path / "out")])  # fmt: skip
+    assert 'pip install -e ".[ray]"' in capsys.readouterr().err

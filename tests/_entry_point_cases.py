@@ -3,7 +3,7 @@
 Every controller's ``predict`` (built-in and shipped agents) fed observations of the
 wrong shape or type; the scalar, vector and stable-baselines3 envs stepped wrongly; the
 env's settings beyond physics (a 2 s control period, a day-long episode); every CLI
-(ride_comfort, soak, compare, train, ship, curve, tuning, readme_figures, valve_design,
+(ride_comfort, soak, compare, train, search, ship, curve, tuning, readme_figures, valve_design,
 design_validation, throughput) with bad flags, bad files and outputs that cannot be
 written; car files, agent folders and results files, damaged or foreign. Each case is
 ``(label, call, names)`` as in ``tests/test_bad_input.py``: the call must raise
@@ -413,6 +413,24 @@ def cli_cases() -> list:
          ["--name"]),
         ("curve missing run", _lazy_cli(curve, lambda: _f("no_run")), ["no_run"]),
         ("tuning unknown name", cli("controllers.tuning", "magic"), ["magic"]),
+        ("tuning --workers 0", cli("controllers.tuning", "skyhook", "--workers", "0"),
+         ["--workers"]),
+        ("tuning --ray-address without ray", cli("controllers.tuning", "skyhook",
+                                                 "--ray-address", "h:1"), ["--ray-address"]),
+        ("train --seeds 5-1", _lazy_cli(train, "--algo", "ppo", "--seeds", "5-1", "--out", out),
+         ["--seeds"]),
+        ("train --seeds x", _lazy_cli(train, "--algo", "ppo", "--seeds", "x", "--out", out),
+         ["--seeds"]),
+        ("train --workers without --seeds", _lazy_cli(train, "--algo", "ppo", "--workers", "2",
+                                                      "--out", out), ["--seeds"]),
+        ("search --trials 0", _lazy_cli("controllers.rl.search", "--algo", "ppo", "--space",
+                                        lambda: _f("space.toml"), "--trials", "0",
+                                        "--timesteps", "10", "--out", out), ["--trials"]),
+        ("search --space garbage", _lazy_cli("controllers.rl.search", "--algo", "ppo",
+                                             "--space", lambda: _f("garbage.json"),
+                                             "--timesteps", "10", "--out", out), ["--space"]),
+        ("valve_design --workers 0", cli("benchmarks.valve_design", "--workers", "0"),
+         ["--workers"]),
         ("readme_figures --results garbage", _lazy_cli("benchmarks.readme_figures", "--check",
                                                        "--results", lambda: _f("garbage.json")),
          ["garbage.json"]),

@@ -171,3 +171,127 @@ def test_resume_continues_from_the_saved_weights(agent, tmp_path):
     model.set_parameters(str(copy / "model.zip"), exact_match=True, device="cpu")
     now = model.policy.state_dict()
     assert all(np.array_equal(now[k].numpy(), v.numpy()) for k, v in saved.items())
+
+
+# --- several training seeds on the execution seam (suspension/execution.py) ----------------
+
+
+def _same_agent(a, b) -> bool:
+    """The two folders' agents are the same bit for bit: every policy tensor, the
+    optimiser's state, the observation statistics."""
+    import io
+    import zipfile
+
+    import torch
+
+    za, zb = zipfile.ZipFile(a / "model.zip"), zipfile.ZipFile(b / "model.zip")
+    pa, pb = (torch.load(io.BytesIO(z.read("policy.pth")), weights_only=True) for z in (za, zb))
+    na, nb = np.load(a / "obs_normalisation.npz"), np.load(b / "obs_normalisation.npz")
+    return (pa.keys() == pb.keys() and all(torch.equal(pa[k], pb[k]) for k in pa)
+            and za.read("policy.optimizer.pth") == zb.read("policy.optimizer.pth")
+            and all(np.array_equal(na[k], nb[k]) for k in na.files))  # fmt: skip
+
+
+def test_seeds_name_ranges_and_lists_and_bad_ones_are_refused():
+    assert rl_train.parse_seeds("1-5") == [1, 2, 3, 4, 5]
+    assert rl_train.parse_seeds("3,1-2,3") == [3, 1, 2]
+    for bad, word in (("5-1", "a <= b"), ("x", "not a seed"), (",", "names no seed"),
+                      ("-1", "not a seed")):  # fmt: skip
+        with pytest.raises(ValueError, match=word):
+            rl_train.parse_seeds(bad)
+
+
+@pytest.fixture(scope="module")
+def pool_seeds(agent):
+    folder, cfg, _ = agent
+    out = folder / "seeds_pool"
+    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "1024", "--seeds", "3-4",
+                   "--workers", "2", "--out", str(out)])  # fmt: skip
+    return out
+
+
+@pytest.mark.slow
+def test_training_seeds_on_a_pool_give_each_seeds_own_agent(agent, pool_seeds, capsys):
+    _, cfg, single = agent
+    record = json.loads((pool_seeds / "seeds.json").read_text())
+    assert record["seeds"] == [3, 4] and not record["failed"]
+    assert [m["folder"] for m in record["members"]] == ["seed_3", "seed_4"]
+    assert _same_agent(pool_seeds / "seed_3", single)  # the --seed 3 run, in this process
+    assert not _same_agent(pool_seeds / "seed_4", single)
+    with pytest.raises(SystemExit):  # a trained seed is not overwritten
+        rl_train.main(["--algo", "ppo", "--config", str(cfg), "--seeds", "4-5", "--out",
+                       str(pool_seeds)])  # fmt: skip
+    assert "seed_4 holds a trained model" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # --backend spreads seeds: without --seeds it is a mistake
+        rl_train.main(["--algo", "ppo", "--config", str(cfg), "--backend", "ray", "--out",
+                       str(pool_seeds / "x")])  # fmt: skip
+    assert "give --seeds" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_training_seeds_on_ray_give_the_same_agents_as_the_local_runs(agent, pool_seeds,
+                                                                      ray_cluster):  # fmt: skip
+    folder, cfg, _ = agent
+    out = folder / "seeds_ray"
+    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "1024", "--seeds", "3-4",
+                   "--backend", "ray", "--out", str(out)])  # fmt: skip
+    assert json.loads((out / "seeds.json").read_text())["backend"] == "ray"
+    for k in (3, 4):
+        assert _same_agent(out / f"seed_{k}", pool_seeds / f"seed_{k}")
+
+
+# --- a hyperparameter search on Ray Tune (controllers/rl/search.py) -------------------------
+
+
+def test_a_search_space_is_checked_where_it_enters(tmp_path):
+    from controllers.rl import search
+
+    cases = {
+        "learning_rate = { loguniform = [1e-3, 1e-4] }": "low < high",
+        "learning_rate = { loguniform = [0.0, 1e-4] }": "low > 0",
+        "learning_rat = { uniform = [0.1, 0.2] }": "not a hyperparameter of ppo",
+        "n_epochs = { gaussian = [3, 1] }": "must be { loguniform",
+        "n_epochs = { randint = [3] }": "takes 2 numbers",
+        "x = 1": "not a hyperparameter",
+    }
+    for text, word in cases.items():
+        (tmp_path / "s.toml").write_text(f"[space]\n{text}\n")
+        with pytest.raises(ValueError, match=word):
+            search.load_space(tmp_path / "s.toml", "ppo")
+    (tmp_path / "s.toml").write_text("[other]\n")
+    with pytest.raises(ValueError, match=r"needs a \[space\] table"):
+        search.load_space(tmp_path / "s.toml", "ppo")
+    shipped = search.load_space(rl_train.CONFIG_DIR / "ppo_search.toml", "ppo")
+    assert shipped["learning_rate"] == ("loguniform", [1e-4, 1e-3])
+
+
+@pytest.mark.slow
+def test_a_search_on_ray_tune_ranks_whole_training_runs_of_the_drawn_hyperparameters(
+    agent, tmp_path, ray_cluster
+):
+    from controllers.rl import search
+
+    _, cfg, _ = agent
+    space = tmp_path / "space.toml"
+    space.write_text("[space]\nlearning_rate = { loguniform = [1e-4, 1e-2] }\n"
+                     "n_epochs = { randint = [1, 4] }\n")  # fmt: skip
+    out = tmp_path / "search"
+    record = search.main(["--algo", "ppo", "--config", str(cfg), "--space", str(space),
+                          "--trials", "2", "--timesteps", "1024", "--seed", "3",
+                          "--out", str(out)])  # fmt: skip
+    trials = record["trials"]
+    assert len(trials) == 2 and all(t["error"] is None for t in trials)
+    assert json.loads((out / "search.json").read_text())["trials"] == trials
+    returns = [t["best_eval_return"] for t in trials]
+    assert returns == sorted(returns, reverse=True)  # the best first
+    lrs = [t["hyperparameters"]["learning_rate"] for t in trials]
+    assert lrs[0] != lrs[1] and all(1e-4 <= x <= 1e-2 for x in lrs)
+    assert all(t["hyperparameters"]["n_epochs"] in (1, 2, 3) for t in trials)
+    # a trial is the training run of the configuration with its drawn hyperparameters
+    best = trials[0]
+    card = json.loads((out / best["folder"] / "card.json").read_text())
+    assert card["config"]["hyperparameters"]["learning_rate"] == lrs[0]
+    base = rl_train.load_config(cfg)
+    base["hyperparameters"] |= best["hyperparameters"]
+    rl_train.train("ppo", base, 1024, 3, tmp_path / "again", torch_threads=1)
+    assert _same_agent(out / best["folder"], tmp_path / "again")

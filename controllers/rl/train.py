@@ -1,16 +1,19 @@
 """Train an RL agent on the batched env: ``python -m controllers.rl.train``.
 
-Run: ``python -m controllers.rl.train --algo ppo|sac|td3 [--config FILE]
-[--timesteps N] [--seed S] --out DIR [--resume]``. The configuration is a versioned TOML
-file (``controllers/rl/configs/<algo>.toml`` by default: the env's keywords to train on,
-the held-out evaluation roads, the algorithm's hyperparameters). Training runs on
-:class:`envs.sb3.SB3VecEnv` (one batched kernel for every car) wrapped in ``VecMonitor``
-(episode returns for the curve) and ``VecNormalize`` (the config's ``[normalize]``:
-observations normalised, rewards not by default, since the env's reward is already of
-order one per step and a running return variance remembers the early episodes' termination
-penalties for the whole run, which shrank every later reward to noise; its statistics are
-saved). ``action_noise_sigma`` among the hyperparameters gives TD3 and SAC Gaussian
-exploration noise on the action (SB3's ``NormalActionNoise``). Every
+Run: ``python -m controllers.rl.train --algo ppo|sac|td3 [--config FILE] [--timesteps N]
+[--seed S | --seeds 1-5 [--backend local|ray] [--workers N]] --out DIR [--resume]``. With
+``--seeds``, each seed is a whole run into ``DIR/seed_<k>``, the seeds side by side on a
+process pool or Ray (:mod:`suspension.execution`; one torch thread each), listed in
+``DIR/seeds.json``; each seed's agent is the one its own ``--seed`` run gives. The
+configuration is a versioned TOML file (``controllers/rl/configs/<algo>.toml`` by default:
+the env's keywords to train on, the held-out evaluation roads, the algorithm's
+hyperparameters). Training runs on :class:`envs.sb3.SB3VecEnv` (one batched kernel for every
+car) wrapped in ``VecMonitor`` (episode returns for the curve) and ``VecNormalize`` (the
+config's ``[normalize]``: observations normalised, rewards not by default, since the env's
+reward is already of order one per step and a running return variance remembers the early
+episodes' termination penalties for the whole run, which shrank every later reward to noise;
+its statistics are saved). ``action_noise_sigma`` among the hyperparameters gives TD3 and
+SAC Gaussian exploration noise on the action (SB3's ``NormalActionNoise``). Every
 ``eval.every_steps`` the policy is run deterministically on held-out roads (seeds from
 ``eval.seed``, the full valve by default) and the best is kept as ``best_model.zip``;
 checkpoints go to ``DIR/checkpoints``. ``--resume`` continues the run in ``DIR`` from its
@@ -196,7 +199,86 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
     return card
 
 
+def parse_seeds(text: str) -> list[int]:
+    """``"1-5"``, ``"1,3,7"`` or ``"1-3,8"``: the training seeds, in order, each once;
+    ValueError naming the bad part."""
+    seeds: list[int] = []
+    for part in text.replace(" ", ",").split(","):
+        if not part:
+            continue
+        lo, dash, hi = part.partition("-")
+        try:
+            first, last = int(lo), int(hi) if dash else int(lo)
+        except ValueError:
+            raise ValueError(f"--seeds: {part!r} is not a seed or a range a-b") from None
+        if first < 0 or last < first:
+            raise ValueError(f"--seeds: {part!r} must be seeds >= 0, a range a-b with a <= b")
+        seeds += [k for k in range(first, last + 1) if k not in seeds]
+    if not seeds:
+        raise ValueError(f"--seeds: {text!r} names no seed")
+    return seeds
+
+
+def seed_folder(out: Path, seed: int) -> Path:
+    """Where seed ``seed`` of a run over several seeds (``--seeds``) lands in ``out``."""
+    return out / f"seed_{seed}"
+
+
+def seed_task(algo: str, cfg: dict, timesteps: int, seed: int, out: str, resume: bool = False,
+              torch_threads: int | None = 1) -> dict:  # fmt: skip
+    """One training seed as a task of the execution seam (:mod:`suspension.execution`): a
+    whole :func:`train` run into ``out``, its card returned. One torch thread by default:
+    a task holds one CPU."""
+    return train(algo, cfg, timesteps, seed, Path(out), resume, torch_threads,
+                 log=lambda *a: None)  # fmt: skip
+
+
+def train_seeds(algo: str, cfg: dict, timesteps: int, seeds: list[int], out: Path,
+                resume: bool = False, torch_threads: int | None = None,
+                backend: str = "local", workers: int | None = None,
+                ray_address: str | None = None, log=print) -> dict:  # fmt: skip
+    """Every seed of ``seeds`` trained (:func:`seed_task`) into ``out/seed_<k>`` on
+    ``backend``, side by side on a pool or a Ray cluster; writes ``out/seeds.json`` (the
+    configuration, each seed's folder, steps, wall time and best evaluation return, and the
+    seeds whose run failed twice, with the error) and returns it."""
+    from suspension.execution import Task, run_tasks
+
+    out.mkdir(parents=True, exist_ok=True)
+    threads = torch_threads or (1 if backend == "ray" or (workers or 1) > 1 else None)
+    tasks = [Task("controllers.rl.train:seed_task",
+                  {"algo": algo, "cfg": cfg, "timesteps": timesteps, "seed": k,
+                   "out": str(seed_folder(out, k)), "resume": resume,
+                   "torch_threads": threads}, f"seed {k}") for k in seeds]  # fmt: skip
+
+    def done(i: int, o) -> None:
+        if o.ok:
+            c = o.value
+            log(f"seed {seeds[i]}: {c['timesteps']} steps in {c['wall_time_s']:.0f} s, best "
+                f"evaluation return {c['best_eval_return']}")  # fmt: skip
+        else:
+            log(f"seed {seeds[i]}: FAILED twice: {o.error.strip().splitlines()[-1]}")
+
+    t0 = time.perf_counter()
+    outcomes = run_tasks(tasks, backend, workers, ray_address, done)
+    record = {
+        "algo": algo, "config": cfg, "timesteps": timesteps, "seeds": seeds,
+        "backend": backend, "workers": workers, "wall_time_s": time.perf_counter() - t0,
+        "members": [{"seed": k, "folder": seed_folder(out, k).name,
+                     "timesteps": o.value["timesteps"], "wall_time_s": o.value["wall_time_s"],
+                     "best_eval_return": o.value["best_eval_return"]}
+                    for k, o in zip(seeds, outcomes, strict=True) if o.ok],
+        "failed": [{"seed": k, "error": o.error}
+                   for k, o in zip(seeds, outcomes, strict=True) if not o.ok],
+    }  # fmt: skip
+    (out / "seeds.json").write_text(json.dumps(record, indent=1))
+    log(f"{len(record['members'])} of {len(seeds)} seeds trained in {record['wall_time_s']:.0f} s"
+        f" on {backend}; wrote {out / 'seeds.json'}")  # fmt: skip
+    return record
+
+
 def main(argv: list[str] | None = None) -> dict:
+    from suspension.execution import add_backend_args, check_backend_args
+
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--algo", required=True, choices=ALGOS)
     ap.add_argument(
@@ -208,10 +290,18 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--timesteps", type=float, default=None,
                     help="env steps to train (default: the config's)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--seeds",
+        default=None,
+        help="several seeds (1-5, 1,3,7): each a whole run into --out/seed_<k>, "
+        "side by side on --backend/--workers; --out/seeds.json lists them",
+    )
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--resume", action="store_true", help="continue the run in --out")
     ap.add_argument("--torch-threads", type=int, default=None)
+    add_backend_args(ap, "the training seeds (--seeds)")
     args = ap.parse_args(argv)
+    check_backend_args(ap, args)
     path = args.config or CONFIG_DIR / f"{args.algo}.toml"
     try:
         cfg = load_config(path)
@@ -226,12 +316,26 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"--seed must be >= 0, got {args.seed}")
     if args.torch_threads is not None and args.torch_threads < 1:
         ap.error(f"--torch-threads must be >= 1, got {args.torch_threads}")
-    if (args.out / "model.zip").exists() and not args.resume:
-        ap.error(f"--out {args.out} holds a trained model: give --resume, or another folder")
-    if args.resume and not (args.out / "model.zip").exists():
-        ap.error(f"--resume: --out {args.out} holds no model.zip to continue from")
+    if args.seeds is None and (args.backend != "local" or args.workers is not None):
+        ap.error("--backend and --workers spread training seeds: give --seeds with them")
+    folders = [args.out]
+    if args.seeds is not None:
+        try:
+            seeds = parse_seeds(args.seeds)
+        except ValueError as e:
+            ap.error(str(e))
+        folders = [seed_folder(args.out, k) for k in seeds]
+    for f in folders:
+        if (f / "model.zip").exists() and not args.resume:
+            ap.error(f"--out {f} holds a trained model: give --resume, or another folder")
+        if args.resume and not (f / "model.zip").exists():
+            ap.error(f"--resume: --out {f} holds no model.zip to continue from")
     check_output_args(ap, args)
     try:
+        if args.seeds is not None:
+            return train_seeds(args.algo, cfg, int(steps), seeds, args.out, args.resume,
+                               args.torch_threads, args.backend, args.workers,
+                               args.ray_address)  # fmt: skip
         return train(args.algo, cfg, int(steps), args.seed, args.out, args.resume,
                      args.torch_threads)  # fmt: skip
     except ValueError as e:

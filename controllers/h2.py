@@ -220,14 +220,23 @@ class ShapedDesign:
 
     def _response(self, acl: np.ndarray, c: np.ndarray, f_Hz: np.ndarray) -> np.ndarray:
         """``c (zI - A_cl)^-1 g`` at ``z = exp(2 pi i f dt)``: a small loop's every frequency
-        in one stacked solve (several times faster), a long preview's one at a time (its
-        stacked matrices outgrow the caches)."""
+        in one stacked solve (several times faster), a long preview's through the complex
+        Schur form of the balanced loop, ``D^-1 A_cl D = U T U^H`` (unitary ``U``):
+        one O(n^3) factorisation, then a back substitution, O(n^2) per frequency, not an
+        O(n^3) solve (a preview at 1 ms has hundreds of states: 800 dense solves took 10 s)."""
         n = acl.shape[0]
         zs = np.exp(2j * np.pi * f_Hz * self.dt)
         g = self.noise[:, 0]
         if n > 40:
-            eye = np.eye(n)
-            return np.array([c @ np.linalg.solve(z * eye - acl, g) for z in zs])
+            # balanced first (the states span Pa to m^3): unbalanced, the Schur vectors lost
+            # 8 digits of the response; balanced, it is the dense solve's to 1e-13
+            b, (scale, _) = linalg.matrix_balance(acl, permute=False, separate=True)
+            t, u = linalg.schur(b, output="complex")
+            gt = u.conj().T @ (g / scale)
+            x = np.empty((n, zs.size), dtype=complex)  # (zI - T) x = U^H g, every z at once
+            for k in range(n - 1, -1, -1):  # back substitution, a row for all frequencies
+                x[k] = (gt[k] + t[k, k + 1 :] @ x[k + 1 :]) / (zs - t[k, k])
+            return ((c * scale) @ u) @ x
         m = zs[:, None, None] * np.eye(n) - acl
         rhs = np.broadcast_to(g.astype(complex), (zs.size, n))[..., None]
         return np.linalg.solve(m, rhs)[..., 0] @ c

@@ -127,10 +127,16 @@ def _kernel_files(cache: Path, suffix: str) -> list[Path]:
             if "rk4_force_lag" in p.name]  # fmt: skip
 
 
+@pytest.fixture(scope="module")
+def compiled(tmp_path_factory) -> tuple[Path, str]:
+    """A cache the script compiled its kernels into, from nothing, and what it printed."""
+    cache = tmp_path_factory.mktemp("compiled") / "cache"
+    return cache, _run(cache).stdout
+
+
 @pytest.mark.slow
-def test_a_damaged_compiled_kernel_is_recompiled_with_the_same_results(tmp_path):
-    cache = tmp_path / "cache"
-    clean = _run(cache).stdout
+def test_a_damaged_compiled_kernel_is_recompiled_with_the_same_results(compiled):
+    cache, clean = compiled
     # each damage once, on the kernel's data files or on its index (which, damaged, hides them)
     plan = [(".nbc", "garbage"), (".nbc", "truncated"), (".nbc", "flipped byte"),
             (".nbi", "empty"), (".nbi", "altered")]  # fmt: skip
@@ -146,11 +152,11 @@ def test_a_damaged_compiled_kernel_is_recompiled_with_the_same_results(tmp_path)
 
 
 @pytest.mark.slow
-def test_a_cache_that_cannot_be_made_runs_and_writes_nothing_into_the_package(tmp_path):
+def test_a_cache_that_cannot_be_made_runs_and_writes_nothing_into_the_package(tmp_path, compiled):
     before = set(ROOT.rglob("*.nbi"))
     blocker = tmp_path / "a_file"
     blocker.write_text("a file where the cache folder would be")
     r = _run(blocker / "cache")
-    assert r.stdout == _run(tmp_path / "ok").stdout
+    assert r.stdout == compiled[1]  # what a run with a cache printed
     assert "cannot be written" in r.stderr
     assert set(ROOT.rglob("*.nbi")) == before

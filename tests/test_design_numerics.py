@@ -109,3 +109,20 @@ def test_gamma_is_the_closed_loops_norm_and_the_same_at_every_control_period():
     assert np.all(np.linalg.eigvals(cl.A).real < 0)
     norm = control.linfnorm(cl)[0]
     assert norm == pytest.approx(h.gamma, rel=1e-2)
+
+
+def test_a_long_previews_frequency_response_is_the_dense_solves():
+    """The preview's loop (62 states at 10 ms) answers through its balanced Schur form; at
+    every frequency it equals the dense solve of ``(zI - A_cl) x = g``, to 1e-11 of the peak,
+    and python-control's frequency response of the same discrete loop (unbalanced: to 1e-6)."""
+    des = Preview(EnvConfig(actuator="full_valve", preview_s=0.5, preview_points=50)).design
+    acl, c, g = des.closed_loop, des._out[0], des.noise[:, 0]
+    assert acl.shape[0] > 40  # the Schur branch
+    f = np.linspace(0.05, 20.0, 57)
+    h = des._response(acl, c, f)
+    zs = np.exp(2j * np.pi * f * des.dt)
+    dense = np.array([c @ np.linalg.solve(z * np.eye(acl.shape[0]) - acl, g) for z in zs])
+    assert np.max(np.abs(h - dense)) <= 1e-11 * np.max(np.abs(dense))
+    loop = control.ss(acl, g[:, None], c[None, :], 0, des.dt)
+    ref = np.ravel(loop(zs))
+    assert np.max(np.abs(h - ref)) <= 1e-6 * np.max(np.abs(ref))

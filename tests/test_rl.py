@@ -295,3 +295,23 @@ def test_a_search_on_ray_tune_ranks_whole_training_runs_of_the_drawn_hyperparame
     base["hyperparameters"] |= best["hyperparameters"]
     rl_train.train("ppo", base, 1024, 3, tmp_path / "again", torch_threads=1)
     assert _same_agent(out / best["folder"], tmp_path / "again")
+
+
+def test_an_agents_actions_do_not_depend_on_torchs_thread_count(agent):
+    """Torch's product gives a batch's last rows other last bits on two threads than on one
+    (a batch of 5, measured); the policy computes on one thread whatever the process's."""
+    import torch
+
+    _, _, out = agent
+    policy = SB3Policy.load(out)
+    before = torch.get_num_threads()
+    try:
+        for n in (1, 5, 7, 13):
+            obs = np.random.default_rng(n).normal(size=(n, N_SENSOR_OBS)).astype(np.float32)
+            torch.set_num_threads(2)
+            a2 = policy.predict(obs)[0]
+            assert torch.get_num_threads() == 2  # the process's setting is given back
+            torch.set_num_threads(1)
+            assert np.array_equal(policy.predict(obs)[0], a2), n
+    finally:
+        torch.set_num_threads(before)

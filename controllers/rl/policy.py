@@ -8,10 +8,19 @@ it was trained on). :class:`SB3Policy` has the controller interface
 (:class:`controllers.base.Controller`'s ``predict`` and ``reset``), so the benchmark
 runs it beside the classical controllers (``ride_comfort --agent DIR``). The folder is read
 as data, never unpickled (:mod:`controllers.rl.agent_files`).
+
+Its actions are computed with one torch thread, whatever the process's setting
+(:func:`one_torch_thread`): torch's matrix product gives a batch's last rows different last
+bits on one thread and on two (a batch of 5 observations: the fifth action differed,
+measured), so an agent's run would otherwise depend on where it ran (a Ray worker runs one
+thread, the local process two). On a small policy one thread is also the faster (29 against
+82 us for a batch of 5, measured).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +28,22 @@ import numpy as np
 from envs.observation import checked_episode_start, checked_observations
 
 from .algos import ALGOS, algo_class  # noqa: F401 (ALGOS: the package's API)
+
+
+@contextmanager
+def one_torch_thread() -> Iterator[None]:
+    """A context in which torch computes on one intra-op thread; the count it had after."""
+    import torch
+
+    before = torch.get_num_threads()
+    if before == 1:
+        yield
+        return
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 def requirements_of(card: dict) -> tuple[str, ...]:
@@ -171,5 +196,6 @@ class SB3Policy:
 
             obs = obs.copy()
             obs[..., [OBS_SLOT["actuator_state"], OBS_SLOT["last_action"]]] /= r
-        action, _ = self.model.predict(self.normalise(obs), deterministic=deterministic)
+        with one_torch_thread():  # the same bits wherever it runs (module docstring)
+            action, _ = self.model.predict(self.normalise(obs), deterministic=deterministic)
         return np.clip(np.clip(action, -1.0, 1.0) * r, -1.0, 1.0).astype(np.float32), state

@@ -35,8 +35,8 @@ from pathlib import Path
 from suspension.execution import RAY_MISSING, ray_session
 from suspension.outputs import check_output_args
 
-from .algos import ALGOS, algo_class
-from .train import CONFIG_DIR, load_config, seed_task
+from .algos import algo_class
+from .train import add_config_args, config_from_args, seed_task
 
 #: The distributions a space may use, and how many numbers each takes (None: a list).
 DISTRIBUTIONS = {"loguniform": 2, "uniform": 2, "randint": 2, "choice": None}
@@ -143,13 +143,7 @@ def search(algo: str, cfg: dict, space: dict[str, tuple[str, list]], trials: int
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m controllers.rl.search", description=__doc__,
                                  formatter_class=argparse.RawTextHelpFormatter)  # fmt: skip
-    ap.add_argument("--algo", required=True, choices=ALGOS)
-    ap.add_argument(
-        "--config",
-        type=Path,
-        default=None,
-        help="TOML configuration (default controllers/rl/configs/<algo>.toml)",
-    )
+    add_config_args(ap)
     ap.add_argument("--space", type=Path, required=True, help="TOML file with a [space] table")
     ap.add_argument("--trials", type=int, default=8, help="trials to draw (8)")
     ap.add_argument("--timesteps", type=float, required=True, help="env steps per trial")
@@ -168,13 +162,11 @@ def main(argv: list[str] | None = None) -> dict:
     if (args.out / "search.json").exists():
         ap.error(f"--out {args.out} holds a search.json: give another folder")
     check_output_args(ap, args)
+    cfg = config_from_args(ap, args)
     try:
-        cfg = load_config(args.config or CONFIG_DIR / f"{args.algo}.toml")
         space = load_space(args.space, args.algo)
     except ValueError as e:
         ap.error(str(e))
-    if cfg["algo"] != args.algo:
-        ap.error(f"--config is for {cfg['algo']}, not --algo {args.algo}")
     try:
         from ray import tune  # noqa: F401
     except ImportError:

@@ -199,6 +199,30 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
     return card
 
 
+def add_config_args(ap: argparse.ArgumentParser) -> None:
+    """``--algo`` and ``--config`` (the training and the search commands')."""
+    ap.add_argument("--algo", required=True, choices=ALGOS)
+    ap.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="TOML configuration (default controllers/rl/configs/<algo>.toml)",
+    )
+
+
+def config_from_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> dict:
+    """The configuration ``--config`` (or ``--algo``'s shipped one) names, for ``--algo``;
+    ``ap.error`` naming what is wrong."""
+    path = args.config or CONFIG_DIR / f"{args.algo}.toml"
+    try:
+        cfg = load_config(path)
+    except ValueError as e:
+        ap.error(str(e))
+    if cfg["algo"] != args.algo:
+        ap.error(f"--config {path} is for {cfg['algo']}, not --algo {args.algo}")
+    return cfg
+
+
 def parse_seeds(text: str) -> list[int]:
     """``"1-5"``, ``"1,3,7"`` or ``"1-3,8"``: the training seeds, in order, each once;
     ValueError naming the bad part."""
@@ -280,13 +304,7 @@ def main(argv: list[str] | None = None) -> dict:
     from suspension.execution import add_backend_args, check_backend_args
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--algo", required=True, choices=ALGOS)
-    ap.add_argument(
-        "--config",
-        type=Path,
-        default=None,
-        help="TOML configuration (default controllers/rl/configs/<algo>.toml)",
-    )
+    add_config_args(ap)
     ap.add_argument("--timesteps", type=float, default=None,
                     help="env steps to train (default: the config's)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0)
@@ -302,13 +320,7 @@ def main(argv: list[str] | None = None) -> dict:
     add_backend_args(ap, "the training seeds (--seeds)")
     args = ap.parse_args(argv)
     check_backend_args(ap, args)
-    path = args.config or CONFIG_DIR / f"{args.algo}.toml"
-    try:
-        cfg = load_config(path)
-    except ValueError as e:
-        ap.error(str(e))
-    if cfg["algo"] != args.algo:
-        ap.error(f"--config {path} is for {cfg['algo']}, not --algo {args.algo}")
+    cfg = config_from_args(ap, args)
     steps = args.timesteps if args.timesteps is not None else cfg.get("timesteps", 1_000_000)
     if not (np.isfinite(steps) and steps >= 1):
         ap.error(f"--timesteps must be >= 1, got {steps}")

@@ -80,6 +80,11 @@ REQUIREMENTS = {
     "supplies_power": (lambda c: c.supplies_power, "to supply power"),
     "sealed_at_rest": (lambda c: c.sealed_at_rest, "the sealed strut's plant at rest"),
 }
+#: What an actuator's command can set (``Capabilities.commands``): an agent needs the one it
+#: was trained on (``commands_<what>``), its action meaning nothing else.
+COMMAND_KINDS = ("pressure", "force", "damping")
+REQUIREMENTS |= {f"commands_{k}": (lambda c, k=k: c.commands == k, f"a command that sets {k}")
+                 for k in COMMAND_KINDS}  # fmt: skip
 
 
 def unmet(name: str, requires, actuator: Actuator | str, runs_on: str | None = None) -> str:

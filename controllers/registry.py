@@ -18,6 +18,11 @@ Ways to name one (:func:`resolve`):
   (``my_pkg.my_module:MyController``);
 - ``agent:PATH``, an agent saved by ``python -m controllers.rl.train``
   (:class:`controllers.rl.SB3Policy`).
+
+An agent is refused on an actuator whose command sets another kind of thing than the one
+it was trained on (a valve agent's +-1 is +-0.25 A of coil current; on a force actuator it
+would be +-3.9 kN); ``transfer:NAME`` (``transfer:ppo``, ``transfer:agent:PATH``) runs it
+there anyway, its actions a fraction of that actuator's range.
 """
 
 from __future__ import annotations
@@ -100,6 +105,16 @@ def resolve(spec: str) -> tuple[str, Factory]:
     known = controller_factories()
     if spec in known:
         return spec, known[spec]
+    if spec.startswith("transfer:"):  # an agent run on a command of another kind
+        from .rl import SB3Policy
+
+        inner = spec[len("transfer:") :]
+        if isinstance(known.get(inner), _LazyAgent):
+            return spec, SB3Policy.factory(known[inner].folder, transfer=True)
+        if inner.startswith("agent:"):
+            return spec, SB3Policy.factory(inner[len("agent:") :], transfer=True)
+        raise ValueError(f"{spec!r}: transfer: prefixes an agent (a shipped agent's name or "
+                         f"agent:PATH), not {inner!r}")  # fmt: skip
     if spec.startswith("agent:"):
         from .rl import SB3Policy
 

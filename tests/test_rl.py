@@ -315,3 +315,38 @@ def test_an_agents_actions_do_not_depend_on_torchs_thread_count(agent):
             assert np.array_equal(policy.predict(obs)[0], a2), n
     finally:
         torch.set_num_threads(before)
+
+
+def test_an_agent_is_refused_on_a_command_of_another_kind_unless_transferred(agent, capsys):
+    """Trained on a valve (its +-1 a range of coil current), an agent is refused on a force
+    actuator, the message naming both; ``transfer:`` runs it there; a damper, which cannot
+    push, refuses it even so; a shipped agent's name and a benchmark's refusal agree."""
+    from controllers.registry import resolve
+
+    folder, _, out = agent
+    _, plain = resolve(f"agent:{out}")
+    refusal = r"needs a command that sets pressure; the actuator 'ideal_force' .* 'reduced_valve'"
+    with pytest.raises(ValueError, match=refusal):
+        plain(EnvConfig(actuator="ideal_force"))
+    plain(EnvConfig(actuator="full_valve"))  # another valve: the same command, no refusal
+    _, moved = resolve(f"transfer:agent:{out}")
+    obs = np.random.default_rng(2).normal(size=(3, N_SENSOR_OBS)).astype(np.float32)
+    a, _ = moved(EnvConfig(actuator="ideal_force")).predict(obs)
+    assert a.shape == (3, 1) and np.all(np.abs(a) <= 1)
+    with pytest.raises(ValueError, match="needs to supply power"):
+        moved(EnvConfig(actuator="semi_active"))
+    with pytest.raises(ValueError, match="transfer: prefixes an agent"):
+        resolve("transfer:lqr")
+    with pytest.raises(SystemExit):  # named, on no actuator it can drive: the run is refused
+        ride_comfort.main(["--controllers", "ppo", "--actuator", "ideal_force", "--scenarios",
+                           "bump", "--out", str(folder / "never")])  # fmt: skip
+    assert "ppo needs a command that sets pressure" in capsys.readouterr().err
+    res = folder / "refused"
+    ride_comfort.main(["--controllers", "passive", "ppo", "transfer:ppo", "--scenarios", "bump",
+                       "--actuator", "ideal_force,full_valve", "--out", str(res)])  # fmt: skip
+    data = json.loads((res / "results.json").read_text())
+    assert "a command that sets pressure" in data["config"]["not_run"]["ideal_force"]["ppo"]
+    ran = {(r["controller"], r["actuator"]) for r in data["runs"]}
+    assert ran == {("passive", "ideal_force"), ("transfer:ppo", "ideal_force"),
+                   ("passive", "full_valve"), ("ppo", "full_valve"),
+                   ("transfer:ppo", "full_valve")}  # fmt: skip

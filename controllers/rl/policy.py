@@ -46,13 +46,17 @@ def one_torch_thread() -> Iterator[None]:
         torch.set_num_threads(before)
 
 
-def requirements_of(card: dict) -> tuple[str, ...]:
-    """What an agent needs of an actuator: one that supplies power if the one it was trained
-    on did (a push up or down is not a damping setting)."""
+def requirements_of(card: dict, transfer: bool = False) -> tuple[str, ...]:
+    """What an agent needs of an actuator: a command that sets what the one it was trained on
+    set (its action is a fraction of that command's range: +-1 on a valve is +-0.25 A of
+    coil current, on a force actuator it would be +-3.9 kN), unless ``transfer`` (run it
+    anyway, on a command of another kind); and one that supplies power if the one it was
+    trained on did, transferred or not (a push up or down is not a damping setting)."""
     from suspension.actuators import make_actuator
 
-    trained = make_actuator(card.get("env", {}).get("actuator", "full_valve"))
-    return ("supplies_power",) if trained.capabilities.supplies_power else ()
+    caps = make_actuator(card.get("env", {}).get("actuator", "full_valve")).capabilities
+    return (("supplies_power",) if caps.supplies_power else ()) + (
+        () if transfer else (f"commands_{caps.commands}",))  # fmt: skip
 
 
 class SB3Policy:
@@ -113,26 +117,33 @@ class SB3Policy:
         return int(self.obs_mean.size)
 
     @classmethod
-    def factory(cls, path: str | Path):
+    def factory(cls, path: str | Path, transfer: bool = False):
         """A controller factory (:mod:`controllers.registry`): the agent, checked against the
-        env's configuration (its preview, if the env has one, must be the agent's; an agent
-        without preview reads the sensor slots of an env with one)."""
+        env's configuration: the actuator's command must set what the one it was trained on
+        set (:func:`requirements_of`; ``transfer`` runs it on another kind, a name's
+        ``transfer:`` prefix), its preview, if the env has one, must be the agent's (an
+        agent without preview reads the sensor slots of an env with one)."""
         policy = cls.load(path)
+        requires = requirements_of(policy.card, transfer)
+        power = tuple(r for r in requires if not r.startswith("commands_"))
 
         def build(config):
+            from controllers.base import unmet
             from envs.observation import N_SENSOR_OBS
             from suspension.actuators import make_actuator
 
             if config.full_state:
                 raise ValueError("agents are trained without full_state")
-            trained = make_actuator(policy.card.get("env", {}).get("actuator", "full_valve"))
-            here = make_actuator(config.actuator)
-            if trained.capabilities.supplies_power != here.capabilities.supplies_power:
-                raise ValueError(  # a push up or down is not a damping setting
-                    f"agent {path} was trained on {trained.name} (its command sets "
-                    f"{trained.capabilities.commands}); the actuator {here.name!r} sets "
-                    f"{here.capabilities.commands}: its actions would mean something else"
-                )
+            why = unmet(policy.name, requires, config.actuator)
+            if why:
+                trained = make_actuator(policy.card.get("env", {}).get("actuator", "full_valve"))
+                mode = policy.card.get("action_mode", "delta")
+                raise ValueError(
+                    f"{why}: agent {path} was trained on {trained.name!r} (its command sets "
+                    f"{trained.capabilities.commands}, {mode} actions in [-1, 1] of its range)"
+                    + ("; prefix its name with 'transfer:' to run it there anyway"
+                       if not unmet(policy.name, power, config.actuator) else "")
+                )  # fmt: skip
             want = policy.preview
             have = (config.preview_s, config.preview_points) if config.preview_s > 0 else None
             if want is not None and have is not None and have != want:
@@ -152,7 +163,7 @@ class SB3Policy:
             policy.adapt_to(config)
             return policy
 
-        build.requires = requirements_of(policy.card)
+        build.requires = requires
         return build
 
     def adapt_to(self, config) -> None:

@@ -14,13 +14,21 @@ from gymnasium.envs.registration import register, registry
 from .config import EnvConfig
 
 ENV_ID = "ActiveSuspension-v0"
+TRAIN_ENV_ID = "ActiveSuspensionTrain-v0"
+#: The shipped PPO configuration's ``[env]`` (``controllers/rl/configs/ppo.toml``; a test
+#: holds the two equal).
+TRAINING_SETUP = {"actuator": "reduced_valve", "road_classes": ("B", "C"),
+                  "speed_range_m_s": (10.0, 30.0), "vehicle_randomisation": 0.05,
+                  "sensor_noise": 0.02}  # fmt: skip
 
-if ENV_ID not in registry:
-    register(
-        id=ENV_ID,
-        entry_point="envs.active_suspension:ActiveSuspensionEnv",
-        vector_entry_point="envs.vector:ActiveSuspensionVectorEnv",
-        disable_env_checker=False,
-    )
+for _id, _kwargs in ((ENV_ID, {}), (TRAIN_ENV_ID, TRAINING_SETUP)):
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="envs.active_suspension:ActiveSuspensionEnv",
+            vector_entry_point="envs.vector:ActiveSuspensionVectorEnv",
+            disable_env_checker=False,
+            kwargs=dict(_kwargs),
+        )
 
-__all__ = ["ENV_ID", "EnvConfig"]
+__all__ = ["ENV_ID", "TRAINING_SETUP", "TRAIN_ENV_ID", "EnvConfig"]

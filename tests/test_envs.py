@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs  # noqa: F401  (registers ActiveSuspension-v0)
+import envs
 from envs.active_suspension import ActiveSuspensionEnv
 from envs.config import EnvConfig
 from envs.core import REWARD_TERMS, wk_sos
@@ -401,3 +401,24 @@ def test_a_sensor_delay_holds_every_reading_back_but_the_last_action():
     np.testing.assert_array_equal(seen_late[1][:, sensors], seen_plain[0][:, sensors])  # rest
     with pytest.raises(ValueError, match="sensor_delay_s"):
         ActiveSuspensionVectorEnv(1, sensor_delay_s=0.015)
+
+
+def test_the_training_setup_has_an_id_of_its_own_for_tools_that_take_only_an_id():
+    """``ActiveSuspensionTrain-v0`` is the shipped PPO config's [env], scalar and vector;
+    ``ActiveSuspension-v0`` the benchmark's full valve; keywords still override."""
+    import tomllib
+
+    from controllers.rl.train import CONFIG_DIR
+
+    shipped = tomllib.loads((CONFIG_DIR / "ppo.toml").read_text())["env"]
+    assert {k: list(v) if isinstance(v, tuple) else v
+            for k, v in envs.TRAINING_SETUP.items()} == shipped  # fmt: skip
+    train = gym.make(envs.TRAIN_ENV_ID).unwrapped.config
+    assert train.actuator == "reduced_valve" and tuple(train.road_classes) == ("B", "C")
+    assert train.vehicle_randomisation == 0.05 and train.sensor_noise == 0.02
+    vec = gym.make_vec(envs.TRAIN_ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
+    assert vec.unwrapped.config.actuator == "reduced_valve"
+    assert gym.make(envs.ENV_ID).unwrapped.config.actuator == "full_valve"
+    assert gym.make(envs.TRAIN_ENV_ID, actuator="full_valve").unwrapped.config.actuator == (
+        "full_valve"
+    )

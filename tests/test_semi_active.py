@@ -63,7 +63,8 @@ def test_what_cannot_drive_a_damper_refuses_it_naming_both(name):
 def test_an_agent_trained_on_a_valve_refuses_the_damper():
     from controllers.registry import controller_factories
 
-    with pytest.raises(ValueError, match=r"trained on reduced_valve.*'semi_active' sets damping"):
+    why = r"ppo needs to supply power.*'semi_active' \(its command sets damping.*'reduced_valve'"
+    with pytest.raises(ValueError, match=why):
         controller_factories()["ppo"](EnvConfig(actuator="semi_active"))
 
 

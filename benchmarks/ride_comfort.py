@@ -127,9 +127,9 @@ class Progress:
 def scenario_task(scenario: Scenario, names: list[str], actuator: str,
                   car: PlantParams) -> tuple[list[dict], object]:  # fmt: skip
     """One scenario on one actuator (:func:`run_suite`): its runs and traces. The unit of work
-    of a distributed run (:mod:`suspension.execution`), a pure function of its arguments."""
-    with one_blas_thread():  # as the local run does (suspension.execution.one_blas_thread)
-        runs, traces = run_suite([scenario], names, actuator, car)
+    of a distributed run (:mod:`suspension.execution`, which runs it with one BLAS thread, as
+    the local run is), a pure function of its arguments."""
+    runs, traces = run_suite([scenario], names, actuator, car)
     return runs, traces[scenario.name]
 
 
@@ -176,7 +176,7 @@ def run_distributed(suite, names, refused, actuators, car, progress, backend, wo
                     runs, traces = o.value
                     parts.append((ix, traces))
                 else:
-                    why = o.error.strip().splitlines()[-1]
+                    why = o.reason
                     say(f"{a}: {sc.name}: a task failed twice: {why}")
                     runs = [{"controller": ran[i], "scenario": sc.name, "seed": int(seed),
                              "actuator": a, "plant_actuator": a, "failed": True,

@@ -31,13 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from suspension.execution import (
-    Task,
-    add_backend_args,
-    check_backend_args,
-    one_blas_thread,
-    run_tasks,
-)
+from suspension.execution import Task, add_backend_args, check_backend_args, run_tasks
 from suspension.outputs import check_output_args, write_text_atomic
 from suspension.valve_design import (
     PARAMETERS,
@@ -67,16 +61,15 @@ ABSOLUTE_CHANGE = {"overshoot_pct", "phase_at_2Hz_deg"}
 
 def value_task(name: str, rel: float) -> tuple[dict, float]:
     """One value of one parameter, the unit of work of :func:`run_sweeps`
-    (:mod:`suspension.execution`): its rig measures, and its car's rest (solved in the
-    worker), and the parameter's value."""
+    (:mod:`suspension.execution`, which runs it with one BLAS thread): its rig measures, its
+    car's rest (solved in the worker), and the parameter's value."""
     params, value = vary(name, rel)
-    with one_blas_thread():  # the same bits wherever it runs
-        m = rig_measures(params)
-        try:
-            m["car_rest"] = car_rest(params.valve, m.pop("rig_state_5MPa", None))
-        except (RuntimeError, ValueError) as e:
-            m["car_rest"] = None
-            m["status"] = f"{m['status']}; car: no rest ({e})"
+    m = rig_measures(params)
+    try:
+        m["car_rest"] = car_rest(params.valve, m.pop("rig_state_5MPa", None))
+    except (RuntimeError, ValueError) as e:
+        m["car_rest"] = None
+        m["status"] = f"{m['status']}; car: no rest ({e})"
     return m, value
 
 
@@ -97,7 +90,7 @@ def run_sweeps(names: list[str], rels: np.ndarray, workers: int | None = 2, log=
         if o.ok:
             m, value = o.value
         else:
-            why = o.error.strip().splitlines()[-1]
+            why = o.reason
             m = {"status": f"task failed twice: {why}", "car_rest": None}
             value = vary(names[0] if n == "nominal" else n, rel)[1]
         results[(n, rel)] = (m, value)

@@ -278,13 +278,10 @@ def tune_task(name: str) -> dict:
     """:func:`tune` of one controller as a task of the execution seam
     (:mod:`suspension.execution`): its :class:`Tuned` as a plain record. Each controller's
     search is sequential (a coordinate search: each grid's candidates are one batched run),
-    the controllers are independent of each other."""
+    the controllers are independent of each other; the seam runs it with one BLAS thread."""
     from dataclasses import asdict
 
-    from suspension.execution import one_blas_thread
-
-    with one_blas_thread():  # the same bits wherever it runs
-        return asdict(tune(name))
+    return asdict(tune(name))
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
@@ -304,7 +301,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
 
     def show(i: int, o) -> None:
         if not o.ok:
-            print(f"{names[i]}: the search failed twice: {o.error.strip().splitlines()[-1]}",
+            print(f"{names[i]}: the search failed twice: {o.reason}",
                   flush=True)  # fmt: skip
             return
         t = o.value

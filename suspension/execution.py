@@ -35,7 +35,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
-from suspension.numerics.blas import one_blas_thread  # noqa: F401 (the seam's API)
+from suspension.numerics.blas import one_blas_thread
 
 BACKENDS = ("local", "ray")
 #: How often a failed task is run again before its outcome is the error.
@@ -87,6 +87,11 @@ class Outcome:
     def ok(self) -> bool:
         return self.error is None
 
+    @property
+    def reason(self) -> str:
+        """The error's last line (the exception and its message), "" if the task ran."""
+        return "" if self.error is None else self.error.strip().splitlines()[-1]
+
 
 def resolve_fn(name: str) -> Callable:
     """The function named ``"module:function"``."""
@@ -95,8 +100,10 @@ def resolve_fn(name: str) -> Callable:
 
 
 def call(fn: str, kwargs: dict) -> Any:
-    """Run one task's function (what every backend's worker runs)."""
-    return resolve_fn(fn)(**kwargs)
+    """Run one task's function (what every backend's worker runs), with one BLAS thread
+    (:func:`one_blas_thread`: the same bits wherever it runs)."""
+    with one_blas_thread():
+        return resolve_fn(fn)(**kwargs)
 
 
 def _checked(backend: str, workers: int | None) -> None:

@@ -280,7 +280,7 @@ def train_seeds(algo: str, cfg: dict, timesteps: int, seeds: list[int], out: Pat
             log(f"seed {seeds[i]}: {c['timesteps']} steps in {c['wall_time_s']:.0f} s, best "
                 f"evaluation return {c['best_eval_return']}")  # fmt: skip
         else:
-            log(f"seed {seeds[i]}: FAILED twice: {o.error.strip().splitlines()[-1]}")
+            log(f"seed {seeds[i]}: FAILED twice: {o.reason}")
 
     t0 = time.perf_counter()
     outcomes = run_tasks(tasks, backend, workers, ray_address, done)

@@ -449,6 +449,8 @@ def cli_cases() -> list:
          ["--plots"]),
         ("throughput --json under a file", _lazy_cli("benchmarks.throughput", "--json",
                                                      lambda: _f("a_file/t.json")), ["--json"]),
+        ("env_ids --json under a file", _lazy_cli("benchmarks.env_ids", "--json",
+                                                  lambda: _f("a_file/t.json")), ["--json"]),
     ]  # fmt: skip
 
 

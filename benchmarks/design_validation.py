@@ -1,9 +1,10 @@
 """The controllers' design models against the full nonlinear plant, with sines that open the lands.
 
-Run: ``python -m benchmarks.design_validation [--out DIR]``. Drives the full-valve car
-with road sines (5 mm, the identification's amplitude, and 15 mm) and with current sines
-about the static current (the identification's: 60 mA at the coil from 1.4 Hz up, less
-below; and half of it; a level road), 0.5-10 Hz, passive's height hold closed around the
+Run: ``python -m benchmarks.design_validation [--out DIR] [--actuator VALVE]``. Drives the
+full-valve car (``--actuator full_valve:dither_A=0.1``: with its driver's dither) with road
+sines (5 mm, the identification's amplitude, and 15 mm) and with current sines about the
+static current (the identification's: 60 mA at the coil from 1.4 Hz up, less below; and
+half of it; a level road), 0.5-10 Hz, passive's height hold closed around the
 car and around the models alike
 (:func:`controllers.design_validation.sine_gains`), and sets each describing function
 beside the two regulating design models (:func:`controllers.design_model.design_model_for`):
@@ -47,17 +48,23 @@ def runs() -> dict[str, tuple[str, object]]:
             "current, half of it": ("command", 0.5 * ident)}  # fmt: skip
 
 
-def run(car: PlantParams | None = None) -> dict:
-    """Gain ratios (nonlinear over model) and phase differences (deg), per model, run, output."""
+def run(car: PlantParams | None = None, actuator: str = "full_valve") -> dict:
+    """Gain ratios (nonlinear over model) and phase differences (deg), per model, run, output.
+
+    ``actuator``: the nonlinear car's valve (``full_valve`` with a driver's dither, say:
+    ``full_valve:dither_A=0.1``); the design models are the plain valve's either way.
+    """
     car = car if car is not None else PlantParams()
     f = np.array(FREQUENCIES_HZ)
     valve = make_actuator("full_valve")
+    if make_actuator(actuator).capabilities.design_model != "valve":
+        raise ValueError(f"actuator must be a valve (a 'valve' design model), got {actuator!r}")
     models = {m: design_model_for(valve, car, 0.01, m) for m in MODELS}
-    hold = height_hold_gains("full_valve", car)
+    hold = height_hold_gains(actuator, car)
     out: dict = {m: {} for m in MODELS}
     for label, (inp, amp) in runs().items():
         try:
-            g = sine_gains(f, inp, amp, car=car)
+            g = sine_gains(f, inp, amp, actuator=actuator, car=car)
         except RuntimeError as e:  # the car reached its stops: no gain to compare
             print(f"{label}: {e}")
             continue
@@ -86,7 +93,7 @@ def summary(result: dict) -> dict:
     return out
 
 
-def plot(result: dict, path: Path) -> Path:
+def plot(result: dict, path: Path, title: str = "Full-valve") -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -113,7 +120,7 @@ def plot(result: dict, path: Path) -> Path:
         ax_g.legend(fontsize=7)
         for ax in (ax_g, ax_p):
             ax.grid(alpha=0.3, which="both")
-    fig.suptitle("Full-valve car (describing functions) against the regulating design models")
+    fig.suptitle(f"{title} car (describing functions) against the regulating design models")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -123,14 +130,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.design_validation",
                                  description=__doc__)  # fmt: skip
     ap.add_argument("--out", type=Path, default=Path("reports/design_validation"))
+    ap.add_argument("--actuator", default="full_valve",
+                    help="the nonlinear car's valve, e.g. full_valve:dither_A=0.1,dither_Hz=40 "
+                         "(the driver's dither; default full_valve)")  # fmt: skip
     args = check_output_args(ap, ap.parse_args(argv))
-    result = run()
+    result = run(actuator=args.actuator)
     summ = summary(result)
     write_text_atomic(
         args.out / "design_validation.json",
         json.dumps({"frequencies_Hz": FREQUENCIES_HZ, "runs": result, "summary": summ}, indent=1),
     )
-    plot(result, args.out / "design_validation.png")
+    plot(result, args.out / "design_validation.png",
+         "Full-valve" if args.actuator == "full_valve" else args.actuator)  # fmt: skip
     for m, rs in summ.items():
         for label, r in rs.items():
             a = r["body_accel"]

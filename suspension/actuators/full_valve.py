@@ -4,7 +4,9 @@ The plant of :mod:`suspension.vehicle.plant` (valve of :mod:`suspension.valve.mo
 strut, quarter car, the supply's unloading valve; 20 states,
 :class:`~suspension.vehicle.plant.X`) integrated by the compiled ROS2 kernel with the
 analytic Jacobian (:mod:`suspension.vehicle.integrator`).
-Command: the solenoid current, 0 A to the rated current.
+Command: the solenoid current, 0 A to the rated current. The current driver may add a
+dither (:mod:`suspension.valve.driver`; parameters ``dither_A`` and ``dither_Hz``, off by
+default): ``full_valve:dither_A=0.2,dither_Hz=40``.
 """
 
 from __future__ import annotations
@@ -15,13 +17,15 @@ from typing import ClassVar
 import numpy as np
 from numba import njit, prange
 
+from suspension import _validate as v
 from suspension.numerics.first_use import first_use
 from suspension.numerics.kernel_status import empty_status
+from suspension.valve.driver import MAX_DITHER_HZ, MIN_DITHER_HZ, Dither
 from suspension.valve.model import VX
 from suspension.vehicle.corner import PlantParams
 from suspension.vehicle.fixed_step import DEFAULT_PHYSICS_STEP_S
 from suspension.vehicle.integrator import NV, full_valve_kernels, pack_full_params
-from suspension.vehicle.layout import Y, pack_plant_params
+from suspension.vehicle.layout import PP, Y, pack_plant_params
 from suspension.vehicle.plant import N_INPUTS, U, X, plant_outputs, state_names
 from suspension.vehicle.plant_model import Plant
 
@@ -110,18 +114,43 @@ def valve_state_scale() -> np.ndarray:
 
 
 class FullValve(PressureValve):
-    """The full valve model (module docstring)."""
+    """The full valve model (module docstring).
+
+    Parameters
+    ----------
+    dither_A : float
+        Amplitude of the current driver's dither, A (0: off), at most the coil's rated
+        current (checked per car).
+    dither_Hz : float
+        Its frequency, Hz (:class:`~suspension.valve.driver.Dither`'s range).
+    """
 
     name = "full_valve"
     state_names: ClassVar[tuple[str, ...]] = tuple(state_names())
     default_step_s = DEFAULT_PHYSICS_STEP_S
     road_sampling = "midpoint"
 
+    def __init__(self, dither_A: float = 0.0, dither_Hz: float = 40.0) -> None:
+        self.dither = Dither(
+            amplitude_A=v.non_negative("full_valve: dither_A", dither_A),
+            frequency_Hz=v.in_range(
+                "full_valve: dither_Hz", dither_Hz, MIN_DITHER_HZ, MAX_DITHER_HZ
+            ),
+        )
+
     def command(self, params: PlantParams) -> Command:
         return valve_command(params)
 
     def pack(self, params: PlantParams) -> tuple[np.ndarray, ...]:
-        return (pack_full_params(*pack_plant_params(params)),)
+        vp, pp = pack_plant_params(params)
+        if self.dither.on:
+            rated = params.valve.solenoid.rated_current_A
+            if self.dither.amplitude_A > rated:
+                raise ValueError(f"full_valve: dither_A must lie in [0, {rated:g}] (the coil's "
+                                 f"rated current), got {self.dither.amplitude_A!r}")  # fmt: skip
+            pp[PP.DITHER_A] = self.dither.amplitude_A
+            pp[PP.DITHER_HZ] = self.dither.frequency_Hz
+        return (pack_full_params(vp, pp),)
 
     def rest(self, params: PlantParams) -> tuple[np.ndarray, float]:
         y, i = full_valve_rest(params)
@@ -144,6 +173,12 @@ class FullValve(PressureValve):
 
     def realiser(self, params: PlantParams) -> Realiser:
         return ValveForceMap(params, self.command(params))
+
+    def __repr__(self) -> str:
+        if not self.dither.on:
+            return "FullValve()"
+        d = self.dither
+        return f"FullValve(dither_A={d.amplitude_A!r}, dither_Hz={d.frequency_Hz!r})"
 
 
 def _warm_up() -> None:

@@ -19,6 +19,10 @@ directly). A model gives
 
 - ``rhs(y, u, p, dy)`` and ``jac(y, u, p, J)`` (``u = [command, road (m),
   road rate (m/s)]``, ``p`` the car's packed parameters);
+- ``drive(command, t, p) -> float``: the command the model sees at time ``t`` for
+  the command held over the call (the valve driver's dither: a function of time
+  the model's right-hand side does not see), taken at each step's midpoint as the
+  road is;
 - ``project(y, u, p)``: applied after every step (a bound the exact solution
   keeps, say);
 - ``check(y, p) -> (code, slot)``: is the state inside physics
@@ -62,7 +66,6 @@ GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 MAX_SPLIT = 4096
 #: How the step matrix was factored (0: singular).
 FACTOR_FAILED, FACTOR_SPARSE, FACTOR_DENSE = 0, 1, 2
-N_INPUTS = 3  #: command, road elevation, road rate
 N_INPUTS = 3  #: command, road elevation, road rate
 
 
@@ -239,12 +242,12 @@ def _rollout_one(y, command, road_m, road_rate_m_s, p, h, t0, status) -> None:
     tmp = np.empty(n)
     y_start = np.empty(n)
     u = np.empty(N_INPUTS)
-    u[0] = command
     code, sig = check(y, p)  # noqa: F821
     if code != STATUS_OK:  # handed a state already outside the physical range
         set_status(status, code, sig, t0)
         return
     for k in range(road_m.size):
+        u[0] = drive(command, t0 + (k + 0.5) * h, p)  # noqa: F821
         u[1] = road_m[k]
         u[2] = road_rate_m_s[k]
         # A fresh Jacobian every step: reusing it (a W-method) is unstable for the
@@ -273,13 +276,14 @@ _TEMPLATES = [
 
 
 @functools.cache
-def ros2_kernels(tag: str, rhs: Callable, jac: Callable, project: Callable, check: Callable,
-                 step_check: Callable, error_scale: tuple, plan: tuple):  # fmt: skip
+def ros2_kernels(tag: str, rhs: Callable, jac: Callable, drive: Callable, project: Callable,
+                 check: Callable, step_check: Callable, error_scale: tuple,
+                 plan: tuple):  # fmt: skip
     """``(batch, serial)``: the ROS2 rollout of one model, threaded and on the calling thread.
 
     Both ``f(y, command, road_m, road_rate_m_s, p, h, t0, status)`` with ``y``
     (B, n) advanced in place by ``road_m.shape[1]`` steps of ``h`` seconds (the
-    road at each step's midpoint), ``command`` (B,) held, ``p`` (B, n_p),
+    road at each step's midpoint), ``command`` (B,) held (through ``drive``), ``p`` (B, n_p),
     ``t0`` (B,) each car's time and ``status`` (B, 3). Cars with a nonzero
     status are skipped. ``tag`` names the model (a Python identifier);
     ``error_scale`` and the four index arrays of ``plan`` are given as tuples
@@ -287,7 +291,8 @@ def ros2_kernels(tag: str, rhs: Callable, jac: Callable, project: Callable, chec
     numba's cache) on the first call.
     """
     bindings = {
-        "rhs": rhs, "jac": jac, "project": project, "check": check, "step_check": step_check,
+        "rhs": rhs, "jac": jac, "drive": drive, "project": project, "check": check,
+        "step_check": step_check,
         "ERROR_SCALE": np.array(error_scale, dtype=float),
     }  # fmt: skip
     for name, idx in zip(("L_PTR", "L_ROWS", "U_PTR", "U_COLS"), plan, strict=True):

@@ -5,7 +5,8 @@ the valve; this module gives it the valve plant (:mod:`~suspension.vehicle.plant
 19 states): its right-hand side and analytic Jacobian
 (:func:`~suspension.vehicle.plant_jacobian.plant_jacobian`) on one packed
 parameter array per car (the valve's, then the plant's:
-:func:`pack_full_params`), the LuGre bristle bound as the projection, the
+:func:`pack_full_params`), the current driver's output (the command and its dither:
+:func:`full_drive`), the LuGre bristle bound as the projection, the
 physical range of pressures, bodies and speeds as the state check, the
 cavitation rules as the step check, the largest accepted local error per slot
 (:data:`STEP_ERROR_SCALE`) and the step matrix's elimination plan on the
@@ -41,9 +42,10 @@ from suspension.numerics.kernel_status import (  # noqa: F401 (re-exported: the 
 )
 from suspension.numerics.ros2 import GAMMA, lu_factor, lu_solve, ros2_kernels  # noqa: F401 (re-exported)
 from suspension.numerics.sparse_lu import EliminationPlan, plan_elimination
+from suspension.valve.driver import driver_current
 from suspension.valve.model import N_VALVE_PARAMS, VP, VX
 from suspension.vehicle.corner_physics import car_range_status
-from suspension.vehicle.layout import next_unloader_state
+from suspension.vehicle.layout import PP, next_unloader_state
 from suspension.vehicle.plant import X, plant_rhs
 from suspension.vehicle.plant_jacobian import jacobian_pattern, plant_jacobian
 from suspension.vehicle.plant_model import Plant
@@ -163,6 +165,14 @@ def full_jacobian(y: np.ndarray, u: np.ndarray, p: np.ndarray, jac: np.ndarray) 
 
 
 @njit(cache=True)
+def full_drive(command_A: float, t_s: float, p: np.ndarray) -> float:
+    """The driver's current at time ``t_s`` for the command ``command_A``: the command plus
+    the actuator's dither (:func:`~suspension.valve.driver.driver_current`), A."""
+    return driver_current(command_A, t_s, p[NV + PP.DITHER_A], p[NV + PP.DITHER_HZ],
+                          p[NV + PP.DRIVE_MAX_A])  # fmt: skip
+
+
+@njit(cache=True)
 def full_project(y: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
     """The projection after a step: :func:`bound_bristles`, then the supply's unloading valve
     switched on the step's end pressure (:func:`~suspension.vehicle.layout.next_unloader_state`)."""
@@ -211,8 +221,8 @@ def full_valve_kernels(plan: tuple | None = None) -> tuple:
     scale and the step matrix's plan (:func:`step_matrix_plan` unless given).
     """
     plan = step_matrix_plan() if plan is None else plan
-    return ros2_kernels("ros2_full_valve", full_rhs, full_jacobian, full_project, full_check,
-                        full_step_check, tuple(STEP_ERROR_SCALE),
+    return ros2_kernels("ros2_full_valve", full_rhs, full_jacobian, full_drive, full_project,
+                        full_check, full_step_check, tuple(STEP_ERROR_SCALE),
                         tuple(tuple(int(i) for i in a) for a in plan))  # fmt: skip
 
 

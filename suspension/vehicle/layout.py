@@ -109,6 +109,11 @@ class PP(ZeroBasedEnum):
     CUT_IN = auto()  #: the unloading valve's cut-in pressure, Pa
     CUT_OUT = auto()  #: its cut-out pressure, Pa
     P_UNLOADED = auto()  #: the unloaded pump's circulating pressure, Pa
+    #: the current driver's dither (:mod:`suspension.valve.driver`): its amplitude, A (0: off;
+    #: the car's parameters pack it off, a valve actuator sets its own)
+    DITHER_A = auto()
+    DITHER_HZ = auto()  #: its frequency, Hz
+    DRIVE_MAX_A = auto()  #: the driver's largest output current (the coil's rated), A
 
 
 def pack_plant_params(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
@@ -150,6 +155,9 @@ def pack_plant_params(params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
     p[PP.CUT_IN] = sup.cut_in_pressure_Pa
     p[PP.CUT_OUT] = sup.cut_out_pressure_Pa
     p[PP.P_UNLOADED] = sup.unloaded_pressure_Pa
+    p[PP.DITHER_A] = 0.0
+    p[PP.DITHER_HZ] = 0.0
+    p[PP.DRIVE_MAX_A] = params.valve.solenoid.rated_current_A
     return pack_valve_params(params.valve), p
 
 

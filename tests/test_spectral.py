@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.signal as sps
 
-from suspension.spectral import h1_estimate, invariant_frequencies_Hz
+from suspension.spectral import h1_estimate, h1_two_input, invariant_frequencies_Hz
 from suspension.vehicle.quarter_car import QuarterCarParams
 
 
@@ -22,6 +22,50 @@ def test_h1_recovers_a_known_filter_through_noise():
     assert np.all(est.coherence[sel] > 0.9)
     assert np.max(np.abs(np.abs(est.response[sel]) / np.abs(h[sel]) - 1)) < 0.05
     assert est.n_tapers >= 2
+
+
+def test_two_input_h1_separates_correlated_inputs():
+    """``y = H_a x1 + H_b x2 + noise`` with x2 partly x1 filtered (as a controller's current
+    follows the road): the two-input estimate recovers both filters within 5 %; a
+    single-input H1 of x1 alone is biased by x2's share, far beyond that."""
+    rng = np.random.default_rng(1)
+    fs, n = 100.0, 20000
+    x1 = rng.normal(size=n)
+    bc, ac = sps.butter(1, 2.0, fs=fs)
+    x2 = 0.7 * sps.lfilter(bc, ac, x1) + rng.normal(size=n)
+    ba, aa = sps.butter(2, 5.0, fs=fs)
+    bb, ab = sps.cheby1(2, 1.0, 8.0, fs=fs)
+    y = sps.lfilter(ba, aa, x1) + 2.0 * sps.lfilter(bb, ab, x2) + 0.02 * rng.normal(size=n)
+    est = h1_two_input(x1, x2, y, fs, half_bandwidth_Hz=0.1)
+    f = est.frequency_Hz
+    sel = (f > 0.5) & (f < 10.0)
+    true = [sps.freqz(ba, aa, worN=f, fs=fs)[1], 2.0 * sps.freqz(bb, ab, worN=f, fs=fs)[1]]
+    for j in range(2):
+        err = np.abs(est.response[sel, j] / true[j][sel] - 1.0)
+        assert np.max(err) < 0.05, (j, np.max(err))
+    assert np.all(est.trusted(0.95)[sel])
+    low = (f > 0.5) & (f < 2.0)  # the inputs are correlated there, and separated
+    assert np.all(est.input_coherence[low] > 0.1)
+    # the same record as four runs of one experiment: their spectra pooled, the same filters
+    runs = h1_two_input(*(a.reshape(4, -1) for a in (x1, x2, y)), fs, half_bandwidth_Hz=0.4)
+    fr = runs.frequency_Hz
+    for j in range(2):
+        ref = sps.freqz(*((ba, aa), (bb, ab))[j], worN=fr, fs=fs)[1] * (1.0, 2.0)[j]
+        band = (fr > 0.5) & (fr < 10.0)
+        assert np.max(np.abs(runs.response[band, j] / ref[band] - 1.0)) < 0.05
+    assert runs.n_tapers == 4 * (int(2 * 0.4 * 50) - 1)
+    single = h1_estimate(x1, y, fs, half_bandwidth_Hz=0.1)
+    assert np.max(np.abs(single.response[sel] / true[0][sel] - 1.0)) > 0.3
+
+
+def test_two_input_h1_marks_what_it_cannot_separate():
+    rng = np.random.default_rng(2)
+    x1 = rng.normal(size=2000)
+    est = h1_two_input(x1, 3.0 * x1, x1 + rng.normal(size=2000), 100.0)
+    assert not np.any(est.resolved) and not np.any(est.trusted(0.0))
+    assert np.all(est.response == 0.0) and np.all(est.coherence == 0.0)
+    with pytest.raises(ValueError, match="same shape"):
+        h1_two_input(np.ones(10), np.ones(10), np.ones(11), 100.0)
 
 
 def test_a_small_sweep_agrees_with_the_linearised_plant():

@@ -189,6 +189,21 @@ def _detrend(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     return x - np.polyval(np.polyfit(t, x, 1), t)
 
 
+def closed_loop(model: DesignModel, height_hold: tuple[float, float, float] | None = None):
+    """``(A, b, g, C)``: the design model with passive's height hold closed around it
+    (:func:`linear_gains`; one state more, the travel's integral), or as it is; ``b`` and
+    ``g`` the command's and the road velocity's columns, (n,)."""
+    a, b, g, c = model.A, model.B[:, 0], model.G[:, 0], model.C
+    if height_hold is None:
+        return a, b, g, c
+    k, ki, slope = height_hold
+    travel = model.C[1]
+    a = np.block([[model.A - slope * k * np.outer(b, travel), -slope * ki * b[:, None]],
+                  [travel[None, :], np.zeros((1, 1))]])  # fmt: skip
+    c = np.hstack([model.C, np.zeros((model.C.shape[0], 1))])
+    return a, np.append(b, 0.0), np.append(g, 0.0), c
+
+
 def linear_gains(
     model: DesignModel, frequency_Hz, input_name: str,
     height_hold: tuple[float, float, float] | None = None,
@@ -201,16 +216,8 @@ def linear_gains(
     (``u = u_in + dc/dF (-k s - k_i q)``, ``q' = s``).
     """
     f = np.atleast_1d(np.asarray(frequency_Hz, dtype=float))
-    n = model.A.shape[0]
-    a, b, g, c = model.A, model.B[:, 0], model.G[:, 0], model.C
-    if height_hold is not None:
-        k, ki, slope = height_hold
-        travel = model.C[1]
-        a = np.block([[model.A - slope * k * np.outer(b, travel), -slope * ki * b[:, None]],
-                      [travel[None, :], np.zeros((1, 1))]])  # fmt: skip
-        b, g = np.append(b, 0.0), np.append(g, 0.0)
-        c = np.hstack([model.C, np.zeros((model.C.shape[0], 1))])
-        n += 1
+    a, b, g, c = closed_loop(model, height_hold)
+    n = a.shape[0]
     gains = {name: np.empty(f.size, dtype=complex) for name in OUTPUTS}
     for j, fj in enumerate(f):
         jw = 2j * np.pi * fj

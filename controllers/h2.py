@@ -176,10 +176,19 @@ class ShapedDesign:
         else:
             noise = gd
         self.Ad, self.Bd, self.noise = ad, bd, noise
+        #: the stage cost ``z' Q z + u' R u`` the LQ gain minimises, and the states'
+        #: magnitudes (:attr:`scales`, then the road velocities ahead): model predictive
+        #: control (:mod:`controllers.mpc`) minimises the same over its horizon
+        self.Q, self.R, self.magnitudes = q, r, t
         self.n_aug = na
         k, _ = lq_gain(self.who, ad, bd, q, r, t, w.command_ref, discrete=True)
         #: the gain over [plant state, filter states, travel integral, road velocities ahead]
         self.K = np.asarray(k)
+
+    @property
+    def travel_row(self) -> np.ndarray:
+        """The suspension travel (m) as a row over the full design state."""
+        return self._out[1]
 
     @property
     def closed_loop(self) -> np.ndarray:

@@ -112,15 +112,24 @@ class LQG(Controller):
         d = self.design
         self._f = self._f @ d.filter_A.T + s.body_accel_m_s2[:, None] * d.filter_B[:, 0]
         self._q += s.travel_m * self.dt
-        du = -(x @ self.K_x) - self._f @ self.K_f - self.K_q * self._q
-        if w is not None:
-            du -= w @ self.K_w
+        du = self._feedback(x, w, s.travel_m, episode_start)
         if self.height is not None:
             f_hold = self.height.force(s.travel_m, episode_start, self.dt)
             du += self.realiser.realise(f_hold, s.travel_rate_m_s) - self.realiser.rest_command
         command = np.clip(i0 + du, self.command.low, self.command.high)
         self._u = command - i0
         return command
+
+    def _feedback(self, x: np.ndarray, w: np.ndarray | None, travel_m: np.ndarray,
+                  starts: np.ndarray) -> np.ndarray:  # fmt: skip
+        """The command (less rest) of the design's state: plant estimate ``x``, the filters'
+        and the integral's own states, the road velocities ahead ``w`` (or None); the LQ law
+        (:mod:`controllers.mpc` constrains it, with the measured travel; ``starts``: the
+        cars whose episode starts now)."""
+        du = -(x @ self.K_x) - self._f @ self.K_f - self.K_q * self._q
+        if w is not None:
+            du -= w @ self.K_w
+        return du
 
     def reset(self) -> None:
         self.estimator.reset()

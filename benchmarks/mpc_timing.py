@@ -1,0 +1,95 @@
+"""How long constrained MPC takes a step: ``python -m benchmarks.mpc_timing [--json OUT]``.
+
+One car (the full valve) on ISO 8608 class D at 15 m/s and C at 20 m/s, ``episode_s`` of
+road each, driven by ``mpc_preview`` and ``mpc`` (:mod:`controllers.mpc`) and, beside them,
+by the LQ laws they constrain (``preview``, ``lqg``) on the same roads: the wall time of
+each controller call (estimator, filters, the law), the share of periods whose
+unconstrained plan broke a constraint (a quadratic program solved), and the solver's own
+time per program (OSQP's, measured around its call: median, 95th percentile, largest). On
+a shared machine the medians are the figures to quote.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from benchmarks._cli import parse_args, parser, write_json
+
+ROADS = (("D", 15.0), ("C", 20.0))
+#: (constrained, the LQ law it constrains): MPC is not among the named controllers yet (its
+#: strikes on class D: docs/measured.md), so it is named by module and class
+PAIRS = (("controllers.mpc:MPCPreview", "preview"), ("controllers.mpc:MPC", "lqg"))
+
+
+def _drive(name: str, road_class: str, speed_m_s: float, episode_s: float, seed: int) -> dict:
+    from controllers.registry import build
+    from envs.active_suspension import ActiveSuspensionEnv
+    from envs.termination import END_CAUSES
+
+    preview = {"preview_s": 0.5, "preview_points": 50} if "review" in name else {}
+    env = ActiveSuspensionEnv(road_classes=(road_class,), speed_range_m_s=(speed_m_s, speed_m_s),
+                              episode_s=episode_s, **preview)  # fmt: skip
+    _, ctrl = build(name, env.config)
+    obs, _ = env.reset(seed=seed)
+    start = np.array([True])
+    calls = []
+    ended = None
+    while True:
+        t0 = time.perf_counter()
+        action, _ = ctrl.predict(obs[None, :], episode_start=start)
+        calls.append(time.perf_counter() - t0)
+        start[:] = False
+        obs, _, term, trunc, info = env.step(action[0])
+        if term or trunc:
+            ended = END_CAUSES[int(info["end_cause"])] if term else ""
+            break
+    law = getattr(ctrl, "law", None)
+    out = {"steps": len(calls), "call_median_ms": 1e3 * float(np.median(calls)),
+           "call_p95_ms": 1e3 * float(np.percentile(calls, 95)),
+           "ended_early": ended or ""}  # fmt: skip
+    if law is not None:
+        st = np.array(law.solve_times_s) if law.solve_times_s else np.zeros(0)
+        out |= {"programs": int(st.size), "program_share": st.size / max(law.steps, 1),
+                "fallbacks": law.fallbacks,
+                "solve_median_ms": 1e3 * float(np.median(st)) if st.size else 0.0,
+                "solve_p95_ms": 1e3 * float(np.percentile(st, 95)) if st.size else 0.0,
+                "solve_max_ms": 1e3 * float(st.max()) if st.size else 0.0,
+                "iterations_median": float(np.median(law.iterations)) if st.size else 0.0,
+                }  # fmt: skip
+    return out
+
+
+def timing(episode_s: float = 30.0, seed: int = 3) -> list[dict]:
+    """Every controller of :data:`PAIRS` on every road of :data:`ROADS` (module docstring)."""
+    rows = []
+    for cls, speed in ROADS:
+        for pair in PAIRS:
+            for name in pair:
+                rows.append({"controller": name, "road": f"{cls} {speed:g} m/s",
+                             **_drive(name, cls, speed, episode_s, seed)})  # fmt: skip
+    return rows
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    args = parse_args(parser(__doc__, "unused"), argv)
+    rows = timing()
+    print("| road | controller | call median ms | call p95 ms | programs (share) | "
+          "solve median ms | solve p95 ms | solve max ms | ended early |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        prog = (f"{r['programs']} ({100 * r['program_share']:.0f} %)" if "programs" in r
+                else "-")  # fmt: skip
+        solve = [f"{r[k]:.2f}" if k in r else "-"
+                 for k in ("solve_median_ms", "solve_p95_ms", "solve_max_ms")]  # fmt: skip
+        print(f"| {r['road']} | {r['controller']} | {r['call_median_ms']:.2f} | "
+              f"{r['call_p95_ms']:.2f} | {prog} | {' | '.join(solve)} | "
+              f"{r['ended_early'] or 'no'} |")  # fmt: skip
+    write_json(args.json, {"rows": rows})
+    return rows
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -11,7 +11,11 @@ each) are set beside
   (:func:`controllers.design_validation.identify`: six constants fitted to sines);
 - ``random, own point``: the six constants fitted to that point's own H1 gains
   (:func:`controllers.random_identification.fit_random`);
-- ``random, all points``: one set fitted to all four points at once.
+- ``random, all points``: one set fitted to all four points at once;
+- ``random, scheduled on road RMS``: each constant's logarithm interpolated in the log of
+  the road's measured RMS between the four points' own fits
+  (:func:`controllers.random_identification.scheduled_constants`), at those points and at
+  three held out of it (:data:`HELD_OUT`: C at 25 m/s, D at 20 m/s, A at 35 m/s).
 
 Writes ``design_identification.json`` (per model and point: the largest gain error over
 0.5-10 Hz where the coherence is at least 0.8, per path, and the constants) and
@@ -29,6 +33,9 @@ import numpy as np
 #: The schedule points: (label, ISO class, speed m/s).
 POINTS = (("C 20 m/s", "C", 20.0), ("B 30 m/s", "B", 30.0), ("D 15 m/s", "D", 15.0),
           ("A 40 m/s", "A", 40.0))  # fmt: skip
+#: Held out of the schedule (the agents issue's held-out roads): measured, and compared with
+#: the schedule's model at their own measured road RMS.
+HELD_OUT = (("C 25 m/s", "C", 25.0), ("D 20 m/s", "D", 20.0), ("A 35 m/s", "A", 35.0))
 PATHS = (("road", "body_accel"), ("road", "travel"), ("command", "body_accel"),
          ("command", "travel"))  # fmt: skip
 
@@ -37,16 +44,26 @@ def run(actuator: str = "full_valve") -> dict:
     """Every model's errors at every point (module docstring)."""
     from controllers.design_model import design_model
     from controllers.design_validation import identify
-    from controllers.random_identification import fit_random, model_errors, random_gains
+    from controllers.random_identification import (
+        fit_random,
+        model_errors,
+        random_gains,
+        scheduled_constants,
+    )
     from suspension.vehicle.corner import PlantParams
 
     car = PlantParams()
-    measured = {label: random_gains(cls, speed, actuator=actuator) for label, cls, speed in POINTS}
+    points = POINTS + HELD_OUT
+    measured = {label: random_gains(cls, speed, actuator=actuator) for label, cls, speed in points}
+    own = {label: fit_random([measured[label]], car, actuator) for label, _, _ in POINTS}
+    schedule = [(measured[label].road_rms_m, own[label]) for label in own]
+    everywhere = fit_random([measured[label] for label in own], car, actuator)
     constants = {"sine-identified": {label: identify(car) for label in measured},
-                 "random, own point": {label: fit_random([g], car, actuator)
-                                       for label, g in measured.items()},
-                 "random, all points": dict.fromkeys(
-                     measured, fit_random(list(measured.values()), car, actuator))}  # fmt: skip
+                 "random, own point": own,
+                 "random, all points": dict.fromkeys(measured, everywhere),
+                 "random, scheduled on road RMS": {
+                     label: scheduled_constants(schedule, g.road_rms_m)
+                     for label, g in measured.items()}}  # fmt: skip
     out: dict = {"frequencies_Hz": measured[POINTS[0][0]].frequency_Hz.tolist(), "points": {},
                  "models": {}}  # fmt: skip
     for label, g in measured.items():
@@ -56,6 +73,8 @@ def run(actuator: str = "full_valve") -> dict:
     for name, per_point in constants.items():
         out["models"][name] = {}
         for label, g in measured.items():
+            if label not in per_point:  # a point's own fit: the schedule's points only
+                continue
             err = model_errors(design_model(car, **per_point[label]), g, car, actuator)
             paths = {}
             for inp, outp in PATHS:
@@ -75,18 +94,24 @@ def plot(result: dict, path: Path) -> Path:
 
     f = np.array(result["frequencies_Hz"])
     models = list(result["models"])
-    fig, axes = plt.subplots(len(models), len(POINTS), figsize=(15, 3.2 * len(models)),
-                             sharex=True, sharey=True, layout="constrained")  # fmt: skip
+    points = POINTS + HELD_OUT
+    fig, axes = plt.subplots(len(models), len(points), figsize=(3.4 * len(points),
+                             2.9 * len(models)), sharex=True, sharey=True,
+                             layout="constrained")  # fmt: skip
     for r, name in enumerate(models):
-        for c, (label, _, _) in enumerate(POINTS):
+        for c, (label, _, _) in enumerate(points):
             ax = axes[r][c]
+            if label not in result["models"][name]:
+                ax.set_axis_off()
+                continue
             ax.axhspan(0.9, 1.1, color="0.88")
             for k, (key, p) in enumerate(result["models"][name][label]["paths"].items()):
                 ratio = 1.0 + np.array(p["ratio_minus_1"])
                 ok = np.array(p["trusted"])
                 ax.semilogx(f, ratio, color=f"C{k}", alpha=0.35)
                 ax.semilogx(f[ok], ratio[ok], "o-", color=f"C{k}", label=key, ms=4)
-            ax.set_title(f"{name}: {label}", fontsize=9)
+            held = " (held out)" if label in dict((p[0], p) for p in HELD_OUT) else ""
+            ax.set_title(f"{name}:\n{label}{held}", fontsize=8)
             ax.grid(alpha=0.3, which="both")
             if c == 0:
                 ax.set_ylabel("|car| / |model|")

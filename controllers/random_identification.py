@@ -235,3 +235,18 @@ def fit_random(measured: list[RandomGains], car: PlantParams | None = None,
     sol = least_squares(residual, np.zeros(len(IDENTIFIED)))
     return {k: float(f"{start[k] * math.exp(xv):.4g}")
             for k, xv in zip(IDENTIFIED, sol.x, strict=True)}  # fmt: skip
+
+
+def scheduled_constants(schedule: list[tuple[float, dict[str, float]]],
+                        road_rms_m: float) -> dict[str, float]:  # fmt: skip
+    """The six constants at a road of ``road_rms_m`` RMS elevation, m, from a schedule of
+    ``(road RMS m, constants)`` points (each fitted at its own point, :func:`fit_random`):
+    every constant's logarithm interpolated linearly in the logarithm of the road's RMS,
+    held at the nearest end outside the schedule's range."""
+    if not schedule:
+        raise ValueError("schedule must hold at least one (road RMS, constants) point")
+    pts = sorted(schedule, key=lambda p: p[0])
+    x = np.log([v.positive("schedule road RMS", r) for r, _ in pts])
+    at = math.log(v.positive("road_rms_m", road_rms_m))
+    return {k: float(math.exp(np.interp(at, x, [math.log(c[k]) for _, c in pts])))
+            for k in IDENTIFIED}  # fmt: skip

@@ -85,3 +85,22 @@ def test_the_pipeline_recovers_a_linear_models_gains():
             assert np.max(np.abs(np.degrees(np.angle(ratio)))) < 3.0, (inp, name, ratio)
     for name in OUTPUTS:
         assert np.all(coherence[name] > 0.98)
+
+
+def test_the_schedule_interpolates_each_constant_log_linearly_in_the_road_rms():
+    from controllers.design_validation import IDENTIFIED
+    from controllers.random_identification import scheduled_constants
+
+    low = dict.fromkeys(IDENTIFIED, 1.0)
+    high = {k: 4.0 * (i + 1) for i, k in enumerate(IDENTIFIED)}
+    schedule = [(0.016, high), (0.004, low)]  # in any order
+    assert scheduled_constants(schedule, 0.004) == pytest.approx(low)
+    assert scheduled_constants(schedule, 0.016) == pytest.approx(high)
+    mid = scheduled_constants(schedule, 0.008)  # halfway in log RMS: the geometric mean
+    assert mid == pytest.approx({k: np.sqrt(high[k]) for k in IDENTIFIED})
+    assert scheduled_constants(schedule, 0.001) == pytest.approx(low)  # held at the ends
+    assert scheduled_constants(schedule, 0.1) == pytest.approx(high)
+    with pytest.raises(ValueError, match="road_rms_m"):
+        scheduled_constants(schedule, -1.0)
+    with pytest.raises(ValueError, match="at least one"):
+        scheduled_constants([], 0.01)

@@ -44,6 +44,11 @@ from .lqg import LQG, Preview
 HORIZON_STEPS = 50
 #: The default margin of the travel's constraint inside each stop, m.
 TRAVEL_MARGIN_M = 0.015
+#: The travel is constrained over the first 25 periods of the horizon (0.25 s): beyond
+#: them the design model's prediction error exceeds the travel's own RMS (docs/measured.md);
+#: on class D at 15 m/s, constrained over all 50, mpc_preview struck 2 of 8 runs and rode
+#: 1.99; over 25, none and 1.56; over 10, 1 and 1.69
+CONSTRAINT_STEPS = 25
 #: How fast the travel's prediction error is learned, per period (a time constant of 0.1 s).
 #: On class D at 15 m/s the design model's prediction is biased by +13 mm at 0.1 s ahead and
 #: +38 mm at 0.5 s (the valve's ride height sags under heavy excitation; the linear model
@@ -75,11 +80,15 @@ class ConstrainedLaw:
         The command's range less the design's rest command.
     who : str
         The controller, named in errors.
+    bias_rate : float
+        How fast the travel's prediction error is learned, per period, in [0, 1].
+    constraint_steps : int, optional
+        The travel is constrained over the first this many periods (default: all).
     """
 
     def __init__(self, design, horizon: int, travel_bounds_m: tuple[float, float],
                  command_bounds: tuple[float, float], who: str = "mpc",
-                 bias_rate: float = 0.0) -> None:  # fmt: skip
+                 bias_rate: float = 0.0, constraint_steps: int | None = None) -> None:  # fmt: skip
         if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise ValueError(f"{who}: horizon must be an integer >= 1, got {horizon!r}")
         lo, hi = travel_bounds_m
@@ -87,6 +96,13 @@ class ConstrainedLaw:
             raise ValueError(f"{who}: the travel's constraint must contain 0, got [{lo:g}, "
                              f"{hi:g}] m (a margin as large as a stop's travel?)")  # fmt: skip
         self.who, self.N = who, int(horizon)
+        k_c = self.N if constraint_steps is None else constraint_steps
+        if (isinstance(k_c, bool) or not isinstance(k_c, (int, np.integer))
+                or not 1 <= k_c <= self.N):  # fmt: skip
+            raise ValueError(f"{who}: constraint_steps must be an integer in [1, horizon "
+                             f"{self.N}], got {constraint_steps!r}")  # fmt: skip
+        #: the periods over which the travel is constrained (the first K of the horizon)
+        self.K = int(k_c)
         t = np.asarray(design.magnitudes, dtype=float)
         u_ref = float(design.weights.command_ref)
         self.t, self.u_ref = t, u_ref
@@ -141,19 +157,21 @@ class ConstrainedLaw:
     def _setup(self):
         import osqp
 
-        N = self.N
-        eye = sparse.identity(N, format="csc")
-        zero = sparse.csc_matrix((N, N))
-        p = sparse.block_diag([self.r_v * eye, SLACK_QUADRATIC * eye], format="csc")
-        tv = sparse.csc_matrix(1e3 * self.travel_v)  # travel rows in mm, as the slack
-        a = sparse.vstack([sparse.hstack([tv, eye]), sparse.hstack([tv, -eye]),
-                           sparse.hstack([sparse.csc_matrix(self.command_v), zero]),
-                           sparse.hstack([zero, eye])], format="csc")  # fmt: skip
-        inf = np.full(N, np.inf)
+        N, K = self.N, self.K
+        eye_n = sparse.identity(N, format="csc")
+        eye_k = sparse.identity(K, format="csc")
+        p = sparse.block_diag([self.r_v * eye_n, SLACK_QUADRATIC * eye_k], format="csc")
+        tv = sparse.csc_matrix(1e3 * self.travel_v[:K])  # travel rows in mm, as the slack
+        a = sparse.vstack([sparse.hstack([tv, eye_k]), sparse.hstack([tv, -eye_k]),
+                           sparse.hstack([sparse.csc_matrix(self.command_v),
+                                          sparse.csc_matrix((N, K))]),
+                           sparse.hstack([sparse.csc_matrix((K, N)), eye_k])],
+                          format="csc")  # fmt: skip
+        inf_k, inf_n = np.full(K, np.inf), np.full(N, np.inf)
         solver = osqp.OSQP()
-        solver.setup(P=sparse.triu(p, format="csc"), q=np.zeros(2 * N), A=a,
-                     l=np.concatenate([-inf, -inf, -inf, np.zeros(N)]),
-                     u=np.concatenate([inf, inf, inf, inf]), rho=0.1, eps_abs=1e-3,
+        solver.setup(P=sparse.triu(p, format="csc"), q=np.zeros(N + K), A=a,
+                     l=np.concatenate([-inf_k, -inf_k, -inf_n, np.zeros(K)]),
+                     u=np.concatenate([inf_k, inf_k, inf_n, inf_k]), rho=0.1, eps_abs=1e-3,
                      eps_rel=1e-3, max_iter=10000, polishing=True, verbose=False,
                      warm_starting=True)  # fmt: skip
         # tolerances of 1e-3 (of a command reference), then the active set's polish, which
@@ -191,7 +209,8 @@ class ConstrainedLaw:
         command = zs @ self.command_z.T
         lo, hi = self.travel_bounds_m
         ulo, uhi = self.u_bounds
-        bad = np.any((travel < lo) | (travel > hi), axis=1)
+        near = travel[:, : self.K]
+        bad = np.any((near < lo) | (near > hi), axis=1)
         bad |= np.any((command < ulo) | (command > uhi), axis=1)
         self.steps += z.shape[0]
         first = command[:, 0].copy()
@@ -208,13 +227,14 @@ class ConstrainedLaw:
         over the horizon (0 if the solver fails: counted)."""
         if self._solver is None:
             self._setup()
-        N = self.N
+        N, K = self.N, self.K
         lo, hi = self.travel_bounds_m
         ulo, uhi = self.u_bounds
-        inf = np.full(N, np.inf)
-        q = np.concatenate([np.zeros(N), np.full(N, SLACK_LINEAR)])
-        lower = np.concatenate([1e3 * (lo - travel), -inf, ulo - command, np.zeros(N)])
-        upper = np.concatenate([inf, 1e3 * (hi - travel), uhi - command, inf])
+        inf = np.full(K, np.inf)
+        near = travel[:K]
+        q = np.concatenate([np.zeros(N), np.full(K, SLACK_LINEAR)])
+        lower = np.concatenate([1e3 * (lo - near), -inf, ulo - command, np.zeros(K)])
+        upper = np.concatenate([inf, 1e3 * (hi - near), uhi - command, inf])
         s = self._solver
         s.update(q=q, l=lower, u=upper)
         t0 = time.perf_counter()
@@ -235,7 +255,8 @@ class ConstrainedLaw:
 class _Constrained:
     """What ``mpc`` and ``mpc_preview`` add to their LQ parents: the constrained law."""
 
-    def _constrain(self, horizon: int, travel_margin_m: float, bias_rate: float) -> None:
+    def _constrain(self, horizon: int, travel_margin_m: float, bias_rate: float,
+                   constraint_steps: int) -> None:  # fmt: skip
         if isinstance(travel_margin_m, (bool, str)) or not (0.0 <= travel_margin_m < 0.1):
             raise ValueError(f"{self.name}: travel_margin_m must lie in [0, 0.1) m, got "
                              f"{travel_margin_m!r}")  # fmt: skip
@@ -245,6 +266,8 @@ class _Constrained:
             self.design, horizon,
             (-(strut.bump_travel_m - travel_margin_m), strut.rebound_travel_m - travel_margin_m),
             (self.command.low - i0, self.command.high - i0), who=self.name, bias_rate=bias_rate,
+            constraint_steps=min(constraint_steps, horizon) if isinstance(horizon, int)
+            else constraint_steps,
         )  # fmt: skip
 
     def _feedback(self, x, w, travel_m, starts):
@@ -264,6 +287,9 @@ class MPC(_Constrained, LQG):
     bias_rate : float
         How fast the travel's prediction error is learned, per period, in [0, 1] (0: the
         model's prediction as it is).
+    constraint_steps : int
+        The travel is constrained over the first this many periods of the horizon
+        (default :data:`CONSTRAINT_STEPS`; at most ``horizon``).
     **kw
         As :class:`~controllers.lqg.LQG`.
     """
@@ -272,9 +298,9 @@ class MPC(_Constrained, LQG):
 
     def __init__(self, config=None, horizon: int = HORIZON_STEPS,
                  travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
-                 **kw) -> None:  # fmt: skip
+                 constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
         super().__init__(config, **kw)
-        self._constrain(horizon, travel_margin_m, bias_rate)
+        self._constrain(horizon, travel_margin_m, bias_rate, constraint_steps)
 
 
 class MPCPreview(_Constrained, Preview):
@@ -285,6 +311,6 @@ class MPCPreview(_Constrained, Preview):
 
     def __init__(self, config=None, horizon: int = HORIZON_STEPS,
                  travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
-                 **kw) -> None:  # fmt: skip
+                 constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
         super().__init__(config, **kw)
-        self._constrain(horizon, travel_margin_m, bias_rate)
+        self._constrain(horizon, travel_margin_m, bias_rate, constraint_steps)

@@ -61,7 +61,8 @@ def _program(law, travel, command):
     (not OSQP's ADMM)."""
     lo, hi = law.travel_bounds_m
     ulo, uhi = law.u_bounds
-    tv, cv = law.travel_v, law.command_v
+    tv, cv = law.travel_v[: law.K], law.command_v  # the travel over the constraint's periods
+    travel = travel[: law.K]
     cons = [{"type": "ineq", "fun": lambda v: travel + tv @ v - lo, "jac": lambda v: tv},
             {"type": "ineq", "fun": lambda v: hi - travel - tv @ v, "jac": lambda v: -tv},
             {"type": "ineq", "fun": lambda v: command + cv @ v - ulo, "jac": lambda v: cv},

@@ -253,7 +253,14 @@ class ConstrainedLaw:
 
 
 class _Constrained:
-    """What ``mpc`` and ``mpc_preview`` add to their LQ parents: the constrained law."""
+    """What ``mpc`` and ``mpc_preview`` add to their LQ parents: the constrained law, its
+    parameters (:class:`MPC`'s) before the parent's."""
+
+    def __init__(self, config=None, horizon: int = HORIZON_STEPS,
+                 travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
+                 constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
+        super().__init__(config, **kw)
+        self._constrain(horizon, travel_margin_m, bias_rate, constraint_steps)
 
     def _constrain(self, horizon: int, travel_margin_m: float, bias_rate: float,
                    constraint_steps: int) -> None:  # fmt: skip
@@ -296,21 +303,9 @@ class MPC(_Constrained, LQG):
 
     name = "mpc"
 
-    def __init__(self, config=None, horizon: int = HORIZON_STEPS,
-                 travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
-                 constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
-        super().__init__(config, **kw)
-        self._constrain(horizon, travel_margin_m, bias_rate, constraint_steps)
-
 
 class MPCPreview(_Constrained, Preview):
     """Constrained MPC with the road ahead (module docstring); parameters as :class:`MPC`
     and :class:`~controllers.lqg.Preview`."""
 
     name = "mpc_preview"
-
-    def __init__(self, config=None, horizon: int = HORIZON_STEPS,
-                 travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
-                 constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
-        super().__init__(config, **kw)
-        self._constrain(horizon, travel_margin_m, bias_rate, constraint_steps)

@@ -7,6 +7,10 @@ each controller call (estimator, filters, the law), the share of periods whose
 unconstrained plan broke a constraint (a quadratic program solved), and the solver's own
 time per program (OSQP's, measured around its call: median, 95th percentile, largest). On
 a shared machine the medians are the figures to quote.
+
+``--prediction`` instead measures the design model's travel prediction against the travel
+measured later (:func:`prediction_errors`): why the constraints act on predictions that do
+not come true.
 """
 
 from __future__ import annotations
@@ -73,8 +77,90 @@ def timing(episode_s: float = 30.0, seed: int = 3) -> list[dict]:
     return rows
 
 
+#: The prediction horizons of :func:`prediction_errors`, control periods.
+PREDICTION_STEPS = (10, 25, 50)
+
+
+def prediction_errors(seeds: tuple[int, ...] = (3, 4), episode_s: float = 10.0) -> list[dict]:
+    """How well the design model predicts the travel: ``lqg`` and ``preview`` drive one car
+    on each road of :data:`ROADS`, and from each period's design state of the law (its own
+    estimate, filters, integral and road ahead) the travel of its LQ plan is predicted as
+    :class:`~controllers.mpc.ConstrainedLaw` predicts it (offset included, no learned
+    error), then set against the travel measured :data:`PREDICTION_STEPS` periods later,
+    after the first second. Returns per road and law the error's bias and RMS (m) at each
+    horizon and the measured travel's RMS (m)."""
+    from controllers.mpc import HORIZON_STEPS, ConstrainedLaw
+    from controllers.registry import build
+    from envs.active_suspension import ActiveSuspensionEnv
+
+    rows = []
+    for cls, speed in ROADS:
+        for lq_name in ("preview", "lqg"):
+            preview = {"preview_s": 0.5, "preview_points": 50} if lq_name == "preview" else {}
+            env = ActiveSuspensionEnv(road_classes=(cls,), speed_range_m_s=(speed, speed),
+                                      episode_s=episode_s, **preview)  # fmt: skip
+            _, lq = build(lq_name, env.config)
+            law = ConstrainedLaw(lq.design, HORIZON_STEPS, (-1.0, 1.0), (-1.0, 1.0), lq_name)
+            said: list[np.ndarray] = []
+            feedback = lq._feedback
+
+            def spy(x, w, travel_m, starts, lq=lq, law=law, said=said, feedback=feedback):
+                z = np.hstack([x, lq._f, lq._q[:, None]] + ([] if w is None else [w]))
+                zs = z / law.t
+                said.append(zs[0] @ law.travel_z.T + travel_m[0] - zs[0] @ law.travel_now)
+                return feedback(x, w, travel_m, starts)
+
+            lq._feedback = spy
+            errors: dict[int, list] = {h: [] for h in PREDICTION_STEPS}
+            measured_all = []
+            for seed in seeds:
+                said.clear()
+                obs, _ = env.reset(seed=seed)
+                start, measured = np.array([True]), []
+                while True:
+                    action, _ = lq.predict(obs[None, :], episode_start=start)
+                    start[:] = False
+                    obs, _, term, trunc, info = env.step(action[0])
+                    measured.append(info["travel_m"])
+                    if term or trunc:
+                        break
+                m, p = np.array(measured), np.array(said)
+                lead = round(1.0 / env.config.control_period_s)
+                for h in PREDICTION_STEPS:
+                    k = np.arange(lead, m.size - h + 1)
+                    errors[h].append(p[k, h - 1] - m[k + h - 1])
+                measured_all.append(m[lead:])
+            row = {"road": f"{cls} {speed:g} m/s", "driven_by": lq_name,
+                   "travel_rms_m": float(np.std(np.concatenate(measured_all)))}  # fmt: skip
+            for h in PREDICTION_STEPS:
+                e = np.concatenate(errors[h])
+                row[f"bias_{h}_m"] = float(e.mean())
+                row[f"rms_{h}_m"] = float(np.sqrt(np.mean(e**2)))
+            rows.append(row)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> list[dict]:
-    args = parse_args(parser(__doc__, "unused"), argv)
+    ap = parser(__doc__, "unused")
+    ap.add_argument("--prediction", action="store_true",
+                    help="instead: the design model's travel prediction error "
+                         "(prediction_errors)")  # fmt: skip
+    args = parse_args(ap, argv)
+    if args.prediction:
+        rows = prediction_errors()
+        print(
+            "| road | driven by | "
+            + " | ".join(f"{h / 100:g} s ahead: bias, RMS mm" for h in PREDICTION_STEPS)
+            + " | travel RMS mm |"
+        )
+        print("|---" * (len(PREDICTION_STEPS) + 3) + "|")
+        for r in rows:
+            cells = [f"{1e3 * r[f'bias_{h}_m']:+.0f}, {1e3 * r[f'rms_{h}_m']:.0f}"
+                     for h in PREDICTION_STEPS]  # fmt: skip
+            print(f"| {r['road']} | {r['driven_by']} | " + " | ".join(cells)
+                  + f" | {1e3 * r['travel_rms_m']:.0f} |")  # fmt: skip
+        write_json(args.json, {"rows": rows})
+        return rows
     rows = timing()
     print("| road | controller | call median ms | call p95 ms | programs (share) | "
           "solve median ms | solve p95 ms | solve max ms | ended early |")  # fmt: skip

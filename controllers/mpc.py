@@ -44,17 +44,14 @@ from .lqg import LQG, Preview
 HORIZON_STEPS = 50
 #: The default margin of the travel's constraint inside each stop, m.
 TRAVEL_MARGIN_M = 0.015
-#: The travel is constrained over the first 25 periods of the horizon (0.25 s): beyond
-#: them the design model's prediction error exceeds the travel's own RMS (docs/measured.md);
-#: on class D at 15 m/s, constrained over all 50, mpc_preview struck 2 of 8 runs and rode
-#: 1.99; over 25, none and 1.56; over 10, 1 and 1.69
+#: The travel is constrained over the first 25 periods of the horizon (0.25 s): further
+#: ahead the design model's travel prediction errs by several times the travel's RMS on
+#: class D (``python -m benchmarks.mpc_timing --prediction``; docs/measured.md)
 CONSTRAINT_STEPS = 25
-#: How fast the travel's prediction error is learned, per period (a time constant of 0.1 s).
-#: On class D at 15 m/s the design model's prediction is biased by +13 mm at 0.1 s ahead and
-#: +38 mm at 0.5 s (the valve's ride height sags under heavy excitation; the linear model
-#: expects the height hold to lift it): unlearned, mpc struck the bump stop on 3 of 8 runs
-#: and mpc_preview on 5, against 1 each for lqg and preview; learned at 0.1, on 1 and 0
-#: (docs/measured.md)
+#: How fast the travel's prediction error is learned, per period (a time constant of 0.1 s):
+#: on class D the design model's prediction is biased upwards, growing with the horizon
+#: (the valve's ride height sags under heavy excitation; the linear model expects the
+#: height hold to lift it; docs/measured.md)
 BIAS_RATE = 0.1
 #: The slack's penalty per mm of travel past the constraint, linear and quadratic, in the
 #: scaled design cost (a plan's correction costs r_v = 0.015 per command reference squared

@@ -177,9 +177,18 @@ def build_policy(path: Path, algo: str, n_obs: int, clip_obs: float, kwargs: dic
     return policy
 
 
+def shipped_key(folder: Path) -> str | None:
+    """The manifest's key of a folder inside ``controllers/agents`` (``sac``, a set's member
+    ``ppo/seed_1``), or None if it lies outside."""
+    import controllers.agents as agents
+
+    home, f = agents.AGENTS_DIR.resolve(), Path(folder).resolve()
+    return f.relative_to(home).as_posix() if home in f.parents else None
+
+
 def check_shipped(folder: Path) -> None:
     """A folder under ``controllers/agents`` must be in the manifest with every file's hash."""
-    entry = read_manifest().get(folder.name)
+    entry = read_manifest().get(shipped_key(folder) or "")
     if entry is None:
         raise AgentFileError(f"{folder}: not a shipped agent (no entry in {manifest_path()}); "
                              "ship it with python -m benchmarks.ship_agent")  # fmt: skip

@@ -84,21 +84,32 @@ class SB3Policy:
         nothing in it is unpickled or run; a shipped agent's files must match the manifest's
         hashes); :class:`~controllers.rl.agent_files.AgentFileError` naming the file refused."""
         from . import agent_files as af
+        from . import foreign_agents as fa
 
         folder = Path(path)
+        if folder.is_file() and folder.suffix == ".zip":  # a bare stable-baselines3 model
+            return cls._built(*fa.read_model_file(folder))
         if not folder.is_dir():
-            raise af.AgentFileError(f"agent path {folder} is not a folder written by "
-                                    "controllers.rl.train")  # fmt: skip
-        from controllers.agents import AGENTS_DIR
-
-        if folder.resolve().parent == AGENTS_DIR.resolve():
+            raise af.AgentFileError(
+                f"agent path {folder} is neither a folder (of controllers.rl.train or rl-zoo3) "
+                "nor a model .zip"
+            )
+        if fa.zoo_run(folder) is not None and not (folder / af.CARD).is_file():
+            return cls._built(*fa.read_zoo_run(folder))
+        if af.shipped_key(folder) is not None:
             af.check_shipped(folder)
         missing = [n for n in (af.CARD, af.NORMALISATION) if not (folder / n).is_file()]
         if missing:
             raise af.AgentFileError(f"agent folder {folder} lacks {missing}")
         card = af.read_card(folder / af.CARD)
         norm = af.read_normalisation(folder / af.NORMALISATION)
-        model_path = af.model_file(folder)
+        return cls._built(card, norm, af.model_file(folder))
+
+    @classmethod
+    def _built(cls, card: dict, norm: dict, model_path: Path) -> SB3Policy:
+        """The agent of a card, its observation statistics and its model zip (read as data)."""
+        from . import agent_files as af
+
         kwargs, state = af.read_model(model_path)
         policy = af.build_policy(model_path, card["algo"], norm["mean"].size, norm["clip_obs"],
                                  kwargs, state)  # fmt: skip

@@ -51,6 +51,7 @@ import numpy as np
 
 from benchmarks import ride_report as rr
 from benchmarks.ride_report import BANDS, mean_metrics  # noqa: F401 (the report's API)
+from benchmarks.set_report import SET_HEADER, SET_NOTE, set_rows
 from benchmarks.suite_files import (
     Scenario,
     SuiteError,
@@ -474,6 +475,14 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
             md += [f"### {head}", "", verdict, "", *_md_table(rr.summary_header(), rows), ""]
             html.append(f"<h3>{escape(head)}</h3><p>{_md_bold(verdict)}</p>"
                         + _html_table(rr.summary_header(), rows))  # fmt: skip
+        sets = {k: v for k, v in config.get("agent_sets", {}).items()
+                if any(r["controller"] in v for r in ra)}  # fmt: skip
+        if sets:
+            rows = set_rows(ra, sets, [sc.name for sc in suite])
+            head = f"{a}: agent sets over their training seeds"
+            md += [f"### {head}", "", SET_NOTE, "", *_md_table(SET_HEADER, rows), ""]
+            html.append(f"<h3>{escape(head)}</h3><p class='note'>{escape(SET_NOTE)}</p>"
+                        + _html_table(SET_HEADER, rows))  # fmt: skip
         fa = figs[a]
         if "tradeoff" in fa:
             name = f"{a}_tradeoff" if several else "tradeoff"
@@ -789,7 +798,9 @@ def main(argv: list[str] | None = None) -> Path:
                          "by a pump through an unloading valve; default: the car's own (the "
                          "car file's [supply] kind, else the default corner's)")  # fmt: skip
     ap.add_argument("--agent", nargs="+", type=Path, default=[],
-                    help="folders of agents saved by python -m controllers.rl.train")  # fmt: skip
+                    help="agents: folders saved by python -m controllers.rl.train (a --seeds run's "
+                         "folder is a set, each seed run), rl-zoo3 run folders, "
+                         "stable-baselines3 model files")  # fmt: skip
     ap.add_argument("--valve-model", default=None, help=argparse.SUPPRESS)
     ap.add_argument(
         "--out",
@@ -837,12 +848,21 @@ def main(argv: list[str] | None = None) -> Path:
     if args.supply is not None:  # a scenario's own car runs on the same supply
         suite = [dataclasses.replace(sc, car=with_supply(sc.car, args.supply))
                  if sc.car is not None else sc for sc in suite]  # fmt: skip
-    from controllers.registry import controller_factories, resolve
+    from controllers.registry import every_named_controller, expand, resolve
 
     if args.controllers is not None and not _split(args.controllers):
         ap.error("--controllers names none: give at least one, or leave it out for every one")
-    names = list(dict.fromkeys(_split(args.controllers) or list(controller_factories())))
-    names += [f"agent:{a}" for a in args.agent]
+    asked = _split(args.controllers) or every_named_controller()
+    names, sets = [], {}
+    for spec in [*asked, *(f"agent:{a}" for a in args.agent)]:
+        try:
+            group, members = expand(spec)  # a set of agents: each member a controller
+        except ValueError as e:
+            ap.error(str(e))
+        names += members
+        if group is not None:
+            sets[group] = members
+    names = list(dict.fromkeys(names))
     say(
         f"ride-comfort: the {args.suite} suite, {len(names)} controllers, on "
         f"{', '.join(actuators)}: loading the controllers"
@@ -857,7 +877,8 @@ def main(argv: list[str] | None = None) -> Path:
         names = ["passive", *names]  # the reference every change is measured against
     with ticking("checking which controllers each actuator can run"):
         refused = refusals(names, actuators)
-    named = set(_split(args.controllers)) | {f"agent:{a}" for a in args.agent}
+    named = (set(_split(args.controllers)) | {f"agent:{a}" for a in args.agent}
+             | {m for members in sets.values() for m in members})  # fmt: skip
     for n, per in refused.items():
         if n in named and len(per) == len(actuators):
             ap.error(next(iter(per.values())))
@@ -911,7 +932,7 @@ def main(argv: list[str] | None = None) -> Path:
               "car_params": car_to_dict(car), "controllers": names, "written": stamp,
               "not_run": {a: {n: refused[n][a] for n in refused if a in refused[n]}
                           for a in actuators},
-              "scenarios": scenarios}  # fmt: skip
+              "scenarios": scenarios, "agent_sets": sets}  # fmt: skip
     # results.json last: a folder holds one only when its reports are whole (each file is
     # written atomically), so a run killed on the way can be run again without --force
     say("writing the report (tables, then the screenshot if Chromium is installed)")

@@ -16,8 +16,12 @@ Ways to name one (:func:`resolve`):
   my_ctrl = "my_pkg.my_module:MyController"`` in its pyproject.toml);
 - ``module:attribute``, any importable class or factory
   (``my_pkg.my_module:MyController``);
-- ``agent:PATH``, an agent saved by ``python -m controllers.rl.train``
-  (:class:`controllers.rl.SB3Policy`).
+- ``agent:PATH``, an agent saved by ``python -m controllers.rl.train``, an rl-zoo3 run
+  folder or a stable-baselines3 model file (:class:`controllers.rl.SB3Policy`).
+
+A *set* of agents (one per training seed: a shipped set such as ``ppo``, or
+``agent:DIR`` of a ``train --seeds`` run) is no one controller: :func:`expand` gives its
+members (``ppo@1``, ...), which a benchmark runs and reports over their seeds.
 
 An agent is refused on an actuator whose command sets another kind of thing than the one
 it was trained on (a valve agent's +-1 is +-0.25 A of coil current; on a force actuator it
@@ -51,6 +55,16 @@ def controller_factories() -> dict[str, Factory]:
         if ep.name not in out:
             out[ep.name] = _LazyEntryPoint(ep)
     return out
+
+
+def every_named_controller() -> list[str]:
+    """Every named controller as a benchmark runs them by default: the names of
+    :func:`controller_factories`, a shipped set's members given once as the set's name
+    (:func:`expand` gives them back)."""
+    from .agents import shipped_sets
+
+    member_of = {m: s for s, per in shipped_sets().items() for m in per}
+    return list(dict.fromkeys(member_of.get(n, n) for n in controller_factories()))
 
 
 class _LazyEntryPoint:
@@ -91,6 +105,34 @@ def _agent_factory(folder, mtime_ns: int):
     return SB3Policy.factory(folder)
 
 
+def expand(spec: str) -> tuple[str | None, list[str]]:
+    """``(set, members)`` if ``spec`` names a set of agents, else ``(None, [spec])``.
+
+    A set is a shipped one (:func:`controllers.agents.shipped_sets`: ``ppo`` gives
+    ``ppo@1``, ..., ``ppo@5``) or ``agent:DIR`` of a ``controllers.rl.train --seeds`` run
+    (its ``seeds.json``: ``agent:DIR/seed_1``, ...); a ``transfer:`` prefix carries to each
+    member. A benchmark runs every member and reports the set over its training seeds
+    (:mod:`benchmarks.intervals`)."""
+    from pathlib import Path
+
+    from .agents import read_set, shipped_sets
+
+    prefix = "transfer:" if spec.startswith("transfer:") else ""
+    inner = spec[len(prefix) :]
+    sets = shipped_sets()
+    if inner in sets:
+        return spec, [prefix + m for m in sets[inner]]
+    if inner.startswith("agent:"):
+        d = Path(inner[len("agent:") :])
+        if (d / "seeds.json").is_file() and not (d / "card.json").is_file():
+            try:
+                members = read_set(d / "seeds.json")
+            except ValueError as e:
+                raise ValueError(f"controller {spec!r}: {e}") from e
+            return spec, [f"{prefix}agent:{d / m['folder']}" for m in members]
+    return None, [spec]
+
+
 def resolve(spec: str) -> tuple[str, Factory]:
     """``(name, factory)`` of a controller named by ``spec`` (module docstring's three ways).
 
@@ -105,6 +147,12 @@ def resolve(spec: str) -> tuple[str, Factory]:
     known = controller_factories()
     if spec in known:
         return spec, known[spec]
+    group, members = expand(spec)
+    if group is not None:
+        raise ValueError(
+            f"{spec!r} is a set of {len(members)} agents ({', '.join(members)}): name one "
+            "member, or give the set to the benchmark, which runs each"
+        )
     if spec.startswith("transfer:"):  # an agent run on a command of another kind
         from .rl import SB3Policy
 

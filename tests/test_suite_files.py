@@ -32,7 +32,11 @@ road_kwargs = { height_m = 0.03, length_m = 0.4, speed_m_s = 8.0, start_s = 0.5 
 
 
 def test_the_built_in_suites_are_files_with_the_benchmarks_scenarios():
-    assert set(builtin_suites()) == {"quick", "standard", "robust"}
+    assert set(builtin_suites()) == {"quick", "standard", "robust", "held_out"}
+    held = {
+        s.name: s.env["road_classes"] + s.env["speed_range_m_s"][:1] for s in load_suite("held_out")
+    }
+    assert held == {"iso_C_25": ("C", 25.0), "iso_D_20": ("D", 20.0), "iso_A_35": ("A", 35.0)}
     quick = load_suite("quick")
     assert [(s.name, s.seeds) for s in quick] == [
         ("iso_C_20", (1, 2, 3)), ("iso_B_30", (1, 2)), ("bump", (0,)), ("pothole", (0,)),

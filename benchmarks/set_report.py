@@ -1,0 +1,83 @@
+"""The report's rows of an agent set: its members over their training seeds.
+
+A set (:func:`controllers.registry.expand`: ``ppo`` is ``ppo@1`` ... ``ppo@5``) is
+reported per scenario as the interquartile mean over training seeds and roads of each
+member's figure over passive's on the same road, with its 95 % stratified bootstrap
+interval (:mod:`benchmarks.intervals`), beside each seed's own mean, and how many of its
+runs ended early (a run that ended early is scored up to its end, and counted).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from benchmarks.intervals import SetInterval, stratified_interval
+
+#: The set table's figures: (metric key, column label); each over passive's on the same road
+#: but the 6-20 Hz command, in mA.
+SET_METRICS = (
+    ("ride_index", "ride index over passive"),
+    ("travel_rms_m", "RMS travel over passive"),
+    ("handling_index", "handling index over passive"),
+    ("command_6_20Hz_rms", "6-20 Hz command, mA"),
+)
+#: Figures given as they are (scaled), not over passive's.
+ABSOLUTE = {"command_6_20Hz_rms": 1e3}
+SET_HEADER = ["set", "scenario", "seeds", *(label for _, label in SET_METRICS),
+              "each seed's ride index over passive", "ended early"]  # fmt: skip
+SET_NOTE = (
+    "An agent set's figures over its training seeds: the interquartile mean (IQM) over seeds "
+    "and roads of each member's figure over passive's on the same road, and its 95 % "
+    "stratified bootstrap interval (roads as strata, seeds resampled within each: the "
+    "method of rliable, by scipy.stats.bootstrap); then each seed's mean over the roads."
+)
+
+
+def scores(runs: list[dict], members: list[str], scenario: str, key: str) -> np.ndarray:
+    """``(members, road seeds)``: each member's ``key`` over passive's on the same road seed
+    (as it is, scaled, for :data:`ABSOLUTE` keys), on the road seeds that every member and
+    passive were scored on."""
+
+    def by_seed(controller: str) -> dict[int, float]:
+        return {r["seed"]: r["metrics"][key] for r in runs
+                if r["controller"] == controller and r["scenario"] == scenario
+                and r["metrics"] is not None and r["metrics"].get(key) is not None}  # fmt: skip
+
+    ref = by_seed("passive")
+    per = [by_seed(m) for m in members]
+    seeds = sorted(set(ref).intersection(*per))
+    if key in ABSOLUTE:
+        return np.array([[ABSOLUTE[key] * p[s] for s in seeds] for p in per]).reshape(
+            len(members), len(seeds)
+        )
+    return np.array([[p[s] / ref[s] for s in seeds] for p in per]).reshape(len(members),
+                                                                          len(seeds))  # fmt: skip
+
+
+def set_interval(runs: list[dict], members: list[str], scenario: str,
+                 key: str = "ride_index") -> SetInterval | None:  # fmt: skip
+    """The set's IQM and interval of ``key`` on ``scenario``, or None with nothing scored."""
+    s = scores(runs, members, scenario, key)
+    return stratified_interval(s) if s.size else None
+
+
+def set_rows(runs: list[dict], sets: dict[str, list[str]], scenarios: list[str]) -> list[list[str]]:
+    """Per set and scenario: the seeds, each :data:`SET_METRICS` figure's IQM [interval], each
+    seed's ride index over passive, and the runs that ended early."""
+    rows = []
+    for name, members in sets.items():
+        for sc in scenarios:
+            ran = [r for r in runs if r["controller"] in members and r["scenario"] == sc]
+            if not ran:
+                continue
+            cells = [name, sc, str(len(members))]
+            ride = None
+            for key, _ in SET_METRICS:
+                ci = set_interval(runs, members, sc, key)
+                cells.append(ci.cell(".1f" if key in ABSOLUTE else ".3f") if ci else "n/a")
+                ride = ci if key == "ride_index" else ride
+            cells.append(", ".join(f"{x:.3f}" for x in ride.per_seed) if ride else "n/a")
+            ended = sum(r["failed"] for r in ran)
+            cells.append(f"{ended}/{len(ran)}" if not ended else f"**{ended}/{len(ran)}**")
+            rows.append(cells)
+    return rows

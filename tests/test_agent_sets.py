@@ -1,0 +1,98 @@
+"""Agent sets: one agent per training seed, run member by member and reported over the seeds.
+
+A ``train --seeds`` run folder (``agent:DIR``) and a shipped set (``controllers/agents/SET``
+with ``set.json``) expand to their members; the report's set row is the IQM and stratified
+bootstrap interval of the members' runs (checked against :mod:`benchmarks.intervals` on the
+runs that results.json holds), and the members' files are checked against the manifest as
+a single agent's are."""
+
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+import controllers.agents as agents_pkg
+from benchmarks import ride_comfort
+from benchmarks.intervals import stratified_interval
+from benchmarks.set_report import scores
+from controllers import registry
+from controllers.rl import SB3Policy
+from controllers.rl import agent_files as af
+
+AGENTS = agents_pkg.AGENTS_DIR
+
+
+def _seed_run(root, members: dict[int, str]):
+    """A folder as ``controllers.rl.train --seeds`` writes it, its seeds copies of shipped
+    agents (two algorithms: the members must differ for the interval to mean anything)."""
+    root.mkdir()
+    for seed, agent in members.items():
+        shutil.copytree(AGENTS / agent, root / f"seed_{seed}")
+    (root / "seeds.json").write_text(json.dumps(
+        {"members": [{"seed": k, "folder": f"seed_{k}"} for k in members]}))  # fmt: skip
+    return root
+
+
+def test_a_seed_run_folder_is_a_set_of_its_members_and_no_one_controller(tmp_path):
+    run = _seed_run(tmp_path / "run", {1: "ppo", 2: "sac"})
+    group, members = registry.expand(f"agent:{run}")
+    assert group == f"agent:{run}"
+    assert members == [f"agent:{run / 'seed_1'}", f"agent:{run / 'seed_2'}"]
+    assert registry.expand(f"transfer:agent:{run}")[1][0] == f"transfer:agent:{run / 'seed_1'}"
+    assert registry.expand("passive") == (None, ["passive"])
+    with pytest.raises(ValueError, match=r"is a set of 2 agents .*name one member"):
+        registry.resolve(f"agent:{run}")
+    (run / "seeds.json").write_text('{"members": [{"seed": 1, "folder": "../evil"}]}')
+    with pytest.raises(ValueError, match=r"seeds\.json: 'members' must list"):
+        registry.expand(f"agent:{run}")
+
+
+@pytest.mark.slow
+def test_ride_comfort_reports_a_set_as_the_iqm_and_interval_of_its_members(tmp_path):
+    run = _seed_run(tmp_path / "run", {1: "ppo", 2: "sac"})
+    args = ["--controllers", "passive", "--agent", str(run), "--scenarios", "iso_C_20",
+            "--seeds", "1", "2", "--out", str(tmp_path / "r")]  # fmt: skip
+    out = ride_comfort.main(args)
+    res = json.loads((out / "results.json").read_text())
+    members = [f"agent:{run / 'seed_1'}", f"agent:{run / 'seed_2'}"]
+    assert res["config"]["agent_sets"] == {f"agent:{run}": members}
+    runs = res["runs"]
+    assert {r["controller"] for r in runs} == {"passive", *members}
+    # independent of the report's code: each member's ride index over passive's, road by road
+    ride = {(r["controller"], r["seed"]): r["metrics"]["ride_index"] for r in runs}
+    s = np.array([[ride[m, k] / ride["passive", k] for k in (1, 2)] for m in members])
+    assert np.allclose(scores(runs, members, "iso_C_20", "ride_index"), s)
+    ci = stratified_interval(s)
+    assert ci.iqm == pytest.approx(np.sort(s.ravel())[1:3].mean())  # 4 scores: middle two
+    report = (out / "report.md").read_text()
+    assert "agent sets over their training seeds" in report
+    row = next(line for line in report.splitlines() if line.startswith(f"| agent:{run} |"))
+    assert f"| {ci.cell()} |" in row
+    assert re.search(rf"\| {s[0].mean():.3f}, {s[1].mean():.3f} \|", row)
+
+
+def test_a_shipped_set_lists_its_members_checked_by_the_manifest(tmp_path, monkeypatch):
+    home = tmp_path / "agents"
+    home.mkdir()
+    duo = _seed_run(home / "duo", {1: "ppo", 3: "ppo"})
+    (duo / "set.json").write_text((duo / "seeds.json").read_text())
+    (duo / "seeds.json").unlink()
+    manifest = {"duo": af.manifest_entry(duo), "duo/seed_1": af.manifest_entry(duo / "seed_1"),
+                "duo/seed_3": af.manifest_entry(duo / "seed_3")}  # fmt: skip
+    (home / "manifest.json").write_text(json.dumps(manifest))
+    monkeypatch.setattr(agents_pkg, "AGENTS_DIR", home)
+    assert agents_pkg.shipped_sets() == {"duo": {"duo@1": duo / "seed_1", "duo@3": duo / "seed_3"}}
+    assert registry.expand("duo") == ("duo", ["duo@1", "duo@3"])
+    assert {"duo@1", "duo@3"} <= set(registry.controller_factories())
+    assert "duo" in registry.every_named_controller()
+    assert not {"duo@1", "duo@3"} & set(registry.every_named_controller())
+    SB3Policy.load(duo / "seed_3")  # hashes hold
+    shutil.copy(AGENTS / "sac" / "model.zip", duo / "seed_3" / "model.zip")
+    with pytest.raises(af.AgentFileError, match=r"duo/seed_3/model\.zip: its SHA-256"):
+        SB3Policy.load(duo / "seed_3")
+    # a member the manifest does not list is no controller
+    del manifest["duo/seed_1"]
+    (home / "manifest.json").write_text(json.dumps(manifest))
+    assert agents_pkg.shipped_sets() == {"duo": {"duo@3": duo / "seed_3"}}

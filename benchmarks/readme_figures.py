@@ -28,10 +28,11 @@ import json
 import re
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from benchmarks.ride_report import stats
+from benchmarks.set_report import set_interval
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 #: The documents whose blocks are generated here: the README's headline, the rest in
@@ -44,7 +45,6 @@ LABELS = {
     "passive": "passive (static current, height hold)",
     "lqg": "lqg (H2 on the score)",
     "preview": "preview (LQ preview, 0.5 s, 50 samples)",
-    "ppo": "ppo (shipped agent)",
     "ppo_preview": "ppo_preview (0.5 s, 5 samples)",
 }
 #: gamma's tolerance in --check (relative)
@@ -82,11 +82,42 @@ def _pct(x: float, ref: float, sd: float) -> Cell:
     return Cell(f"{txt} %", (float(txt),), (100 * sd / ref + _half_digit(txt),))
 
 
-def _names(runs: list[dict]) -> list[str]:
-    return list(dict.fromkeys(r["controller"] for r in runs))
+def _names(runs: list[dict], sets: dict[str, list[str]] | None = None) -> list[str]:
+    """The controllers in order of their first run, a set's members given once as the set."""
+    member_of = {m: k for k, ms in (sets or {}).items() for m in ms}
+    return list(dict.fromkeys(member_of.get(r["controller"], r["controller"]) for r in runs))
 
 
-def summary_block(runs: list[dict]) -> tuple[list[str], list[list[Cell]]]:
+def _iqm(runs, members, scenario, key, scale=1.0, fmt=".3f", relative=False) -> Cell:
+    """A set's IQM over seeds and roads with its 95 % interval; tolerance half its width."""
+    ci = set_interval(runs, members, scenario, key, relative)
+    m, lo, hi = (scale * x for x in (ci.iqm, ci.low, ci.high))
+    txt = f"{m:{fmt}}"
+    return Cell(f"{txt} [{lo:{fmt}}, {hi:{fmt}}]", (float(txt),),
+                ((hi - lo) / 2 + _half_digit(txt),))  # fmt: skip
+
+
+def _set_label(label: str, n: int) -> str:
+    """``ppo (5 seeds: IQM [95 % interval])``; a label's own parenthesis takes it in."""
+    what = f"{n} seeds: IQM [95 % interval]"
+    return label[:-1] + f"; {what})" if label.endswith(")") else f"{label} ({what})"
+
+
+def _set_summary_row(runs, name: str, members: list[str]) -> list[Cell]:
+    c, b = SCENARIOS
+    ratio = [_iqm(runs, members, sc, "ride_index", relative=True) for sc in (c, b)]
+    ratio = [replace(r, text=r.text.replace(" [", "x [", 1)) for r in ratio]  # 0.95x [...]
+    return [
+        Cell(_set_label(LABELS.get(name, name), len(members))),
+        _iqm(runs, members, c, "ride_index"), ratio[0], _iqm(runs, members, c, "handling_index"),
+        _iqm(runs, members, c, "accel_wk_rms_m_s2"),
+        _iqm(runs, members, c, "travel_rms_m", 1e3, ".1f"), _iqm(runs, members, b, "ride_index"),
+        ratio[1], _iqm(runs, members, b, "accel_wk_rms_m_s2"),
+    ]  # fmt: skip
+
+
+def summary_block(runs: list[dict], sets: dict[str, list[str]] | None = None
+                  ) -> tuple[list[str], list[list[Cell]]]:  # fmt: skip
     """The ``summary`` block's header and rows (module docstring)."""
     c, b = SCENARIOS
     header = ["controller", "ISO C, 20 m/s: ride index", "over passive", "handling index",
@@ -94,7 +125,11 @@ def summary_block(runs: list[dict]) -> tuple[list[str], list[list[Cell]]]:
               "Wk RMS m/s^2"]  # fmt: skip
     pc, pb = stats(runs, "passive", c), stats(runs, "passive", b)
     rows = []
-    for n in _names(runs):
+    sets = sets or {}
+    for n in _names(runs, sets):
+        if n in sets:
+            rows.append(_set_summary_row(runs, n, sets[n]))
+            continue
         sc, sb = stats(runs, n, c), stats(runs, n, b)
         rows.append([
             Cell(LABELS.get(n, n)), _pm(sc, "ride_index"),
@@ -115,13 +150,28 @@ BAND_COLS = (("band_0-2Hz", "0-2 Hz body accel.", "{:.3f} m/s^2"),
              ("accel_wk_rms_m_s2", "Wk RMS", "{:.2f} m/s^2"))  # fmt: skip
 
 
-def bands_block(runs: list[dict]) -> tuple[list[str], list[list[Cell]]]:
+def bands_block(runs: list[dict], sets: dict[str, list[str]] | None = None
+                ) -> tuple[list[str], list[list[Cell]]]:  # fmt: skip
     """The ``bands`` block's header and rows (module docstring)."""
     sc = SCENARIOS[0]
     header = ["controller", *[h for _, h, _ in BAND_COLS], "RMS command mA (6-20 Hz part)"]
     ref = stats(runs, "passive", sc)
     rows = []
-    for n in _names(runs):
+    sets = sets or {}
+    for n in _names(runs, sets):
+        if n in sets:  # the IQM of each member's change against passive on the same road
+            row = [Cell(f"{n} (IQM of {len(sets[n])} seeds)")]
+            for key, _, _ in BAND_COLS:
+                ci = set_interval(runs, sets[n], sc, key, relative=True)
+                txt = f"{100 * (ci.iqm - 1):+.1f}"
+                row.append(Cell(f"{txt} %", (float(txt),),
+                                (50 * (ci.high - ci.low) + _half_digit(txt),)))  # fmt: skip
+            i = _iqm(runs, sets[n], sc, "command_rms", 1e3, ".0f")
+            i6 = _iqm(runs, sets[n], sc, "command_6_20Hz_rms", 1e3, ".0f")
+            row.append(Cell(f"{i.values[0]:.0f} ({i6.values[0]:.0f})", i.values + i6.values,
+                            i.tolerances + i6.tolerances))  # fmt: skip
+            rows.append(row)
+            continue
         s = stats(runs, n, sc)
         row = [Cell(n)]
         for key, _, fmt in BAND_COLS:
@@ -196,7 +246,9 @@ def blocks(results: dict) -> dict[str, tuple[list[str], list[list[Cell]]]]:
     if results["config"].get("suite") != "quick":
         raise ValueError("the README's figures are the quick suite's: give a quick-suite "
                          "results.json")  # fmt: skip
-    return {"summary": summary_block(runs), "bands": bands_block(runs), "hinf": hinf_block()}
+    sets = results["config"].get("agent_sets", {})
+    return {"summary": summary_block(runs, sets), "bands": bands_block(runs, sets),
+            "hinf": hinf_block()}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -449,20 +449,25 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
                 f"<h3>{escape(head)}</h3><p>{_md_bold(verdict)}</p><p class='note'>"
                 f"{escape(rr.ROBUST_NOTE)}</p>" + _html_table(rr.ROBUST_HEADER, rows)
             )
+        sets_here = config.get("agent_sets", {})
         for sc in suite:
-            best, why = rr.best_controller(ra, names, sc.name)
+            best, why = rr.best_controller(ra, names, sc.name, sets_here)
             verdict = (f"Best under the constraint (RMS travel and handling index at most "
                        f"{rr.CONSTRAINT_FACTOR:g} x passive's, no run ended early): "
                        + (f"**{best}** ({why})." if best else f"none ({why})."))  # fmt: skip
-            seen = rr.preview_of_runs(ra, best, sc.name)
+            seen = rr.preview_of_runs(ra, best, sc.name, sets_here)
             if best and seen:  # it read the road ahead: name the best of those that did not
-                blind = [n for n in names if not rr.preview_of_runs(ra, n, sc.name)]
-                b2, why2 = rr.best_controller(ra, blind, sc.name)
+                blind = [n for n in rr.candidates(names, sets_here)
+                         if not rr.preview_of_runs(ra, n, sc.name, sets_here)]  # fmt: skip
+                b2, why2 = rr.best_controller(
+                    ra, blind, sc.name, {k: v for k, v in sets_here.items() if k in blind}
+                )
+                who = set(sets_here.get(best, [best]))
                 pts = max(
                     (
                         r.get("preview_points", 0)
                         for r in ra
-                        if r["controller"] == best and r["scenario"] == sc.name
+                        if r["controller"] in who and r["scenario"] == sc.name
                     ),
                     default=0,
                 )

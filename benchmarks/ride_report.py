@@ -146,8 +146,12 @@ def mean_metrics(runs: list[dict], controller: str, scenario: str) -> dict:
     return stats(runs, controller, scenario)["mean"]
 
 
-def preview_of_runs(runs: list[dict], controller: str, scenario: str) -> float:
-    """The road preview, s, the controller read in this scenario's runs (0: none)."""
+def preview_of_runs(runs: list[dict], controller: str, scenario: str,
+                    sets: dict[str, list[str]] | None = None) -> float:  # fmt: skip
+    """The road preview, s, the controller (a set: its members) read in this scenario's runs
+    (0: none)."""
+    if controller in (sets or {}):
+        return max((preview_of_runs(runs, m, scenario) for m in sets[controller]), default=0.0)
     return max(
         (
             r.get("preview_s", 0.0)
@@ -158,13 +162,37 @@ def preview_of_runs(runs: list[dict], controller: str, scenario: str) -> float:
     )
 
 
-def best_controller(runs: list[dict], names: list[str], scenario: str) -> tuple[str, str]:
-    """``(name, why)``: the lowest mean ride index under the travel and tyre-load constraint."""
+def candidates(names: list[str], sets: dict[str, list[str]] | None) -> list[str]:
+    """The controllers a verdict chooses among: a set of agents as one (its members are
+    not candidates on their own: the best seed of a set is a draw, not a result)."""
+    sets = sets or {}
+    members = {m for ms in sets.values() for m in ms}
+    return [n for n in names if n not in members] + [k for k in sets if k not in names]
+
+
+def best_controller(runs: list[dict], names: list[str], scenario: str,
+                    sets: dict[str, list[str]] | None = None) -> tuple[str, str]:  # fmt: skip
+    """``(name, why)``: the lowest mean ride index under the travel and tyre-load constraint;
+    a set of agents (``sets``) competes by its IQM over seeds and roads of each figure over
+    passive's (:mod:`benchmarks.set_report`), its members not on their own."""
+    from benchmarks.set_report import set_interval
+
     ref = stats(runs, "passive", scenario)
     if not ref["mean"]:
         return "", "passive has no scored run here"
     ok = []
-    for n in names:
+    sets = sets or {}
+    for n in candidates(names, sets):
+        if n in sets:
+            ran = [r for r in runs if r["controller"] in sets[n] and r["scenario"] == scenario]
+            ride = set_interval(runs, sets[n], scenario) if ran else None
+            if ride is None or any(r["failed"] for r in ran):
+                continue
+            travel = set_interval(runs, sets[n], scenario, "travel_rms_m").iqm
+            tyre = set_interval(runs, sets[n], scenario, "handling_index").iqm
+            if travel <= CONSTRAINT_FACTOR and tyre <= CONSTRAINT_FACTOR:
+                ok.append((ride.iqm * ref["mean"]["ride_index"], n))
+            continue
         s = stats(runs, n, scenario)
         if s["failed"] or not s["mean"]:
             continue
@@ -175,6 +203,8 @@ def best_controller(runs: list[dict], names: list[str], scenario: str) -> tuple[
     if not ok:
         return "", "no controller meets the constraint"
     ri, n = min(ok)
+    if n in sets:
+        return n, f"ride index {ri:.3f}, the IQM of its {len(sets[n])} seeds"
     return n, f"ride index {ri:.3f}"
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from benchmarks.intervals import SetInterval, stratified_interval
+from suspension import metric_table
 
 #: The set table's figures: (metric key, column label); each over passive's on the same road
 #: but the 6-20 Hz command, in mA.
@@ -21,7 +22,7 @@ SET_METRICS = (
     ("handling_index", "handling index over passive"),
     ("command_6_20Hz_rms", "6-20 Hz command, mA"),
 )
-#: Figures given as they are (scaled), not over passive's.
+#: Figures given as they are, not over passive's: the factor to the column's unit.
 ABSOLUTE = {"command_6_20Hz_rms": 1e3}
 SET_HEADER = ["set", "scenario", "seeds", *(label for _, label in SET_METRICS),
               "each seed's ride index over passive", "ended early"]  # fmt: skip
@@ -33,31 +34,33 @@ SET_NOTE = (
 )
 
 
-def scores(runs: list[dict], members: list[str], scenario: str, key: str) -> np.ndarray:
-    """``(members, road seeds)``: each member's ``key`` over passive's on the same road seed
-    (as it is, scaled, for :data:`ABSOLUTE` keys), on the road seeds that every member and
-    passive were scored on."""
+def scores(runs: list[dict], members: list[str], scenario: str, key: str,
+           relative: bool | None = None) -> np.ndarray:  # fmt: skip
+    """``(members, road seeds)``: each member's ``key`` (a flattened metric: ``band_0-2Hz``)
+    over passive's on the same road seed (``relative``; by default all but the
+    :data:`ABSOLUTE` keys), else as it is (SI units), on the road seeds that every member
+    (and, relative, passive) was scored on."""
 
     def by_seed(controller: str) -> dict[int, float]:
-        return {r["seed"]: r["metrics"][key] for r in runs
+        flat = {r["seed"]: metric_table.flat(r["metrics"]) for r in runs
                 if r["controller"] == controller and r["scenario"] == scenario
-                and r["metrics"] is not None and r["metrics"].get(key) is not None}  # fmt: skip
+                and r["metrics"] is not None}  # fmt: skip
+        return {k: m[key] for k, m in flat.items() if m.get(key) is not None}
 
+    relative = key not in ABSOLUTE if relative is None else relative
     ref = by_seed("passive")
     per = [by_seed(m) for m in members]
-    seeds = sorted(set(ref).intersection(*per))
-    if key in ABSOLUTE:
-        return np.array([[ABSOLUTE[key] * p[s] for s in seeds] for p in per]).reshape(
-            len(members), len(seeds)
-        )
-    return np.array([[p[s] / ref[s] for s in seeds] for p in per]).reshape(len(members),
-                                                                          len(seeds))  # fmt: skip
+    seeds = sorted(set(ref).intersection(*per)) if relative else sorted(set.intersection(
+        *(set(p) for p in per)))  # fmt: skip
+    out = [[(p[k] / ref[k] if relative else p[k]) for k in seeds] for p in per]
+    return np.array(out, dtype=float).reshape(len(members), len(seeds))
 
 
-def set_interval(runs: list[dict], members: list[str], scenario: str,
-                 key: str = "ride_index") -> SetInterval | None:  # fmt: skip
-    """The set's IQM and interval of ``key`` on ``scenario``, or None with nothing scored."""
-    s = scores(runs, members, scenario, key)
+def set_interval(runs: list[dict], members: list[str], scenario: str, key: str = "ride_index",
+                 relative: bool | None = None) -> SetInterval | None:  # fmt: skip
+    """The set's IQM and interval of ``key`` on ``scenario`` (:func:`scores`), or None with
+    nothing scored."""
+    s = scores(runs, members, scenario, key, relative)
     return stratified_interval(s) if s.size else None
 
 
@@ -74,6 +77,10 @@ def set_rows(runs: list[dict], sets: dict[str, list[str]], scenarios: list[str])
             ride = None
             for key, _ in SET_METRICS:
                 ci = set_interval(runs, members, sc, key)
+                if ci is not None and key in ABSOLUTE:  # in the column's unit
+                    k = ABSOLUTE[key]
+                    ci = SetInterval(k * ci.iqm, k * ci.low, k * ci.high,
+                                     tuple(k * x for x in ci.per_seed))  # fmt: skip
                 cells.append(ci.cell(".1f" if key in ABSOLUTE else ".3f") if ci else "n/a")
                 ride = ci if key == "ride_index" else ride
             cells.append(", ".join(f"{x:.3f}" for x in ride.per_seed) if ride else "n/a")

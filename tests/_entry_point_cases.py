@@ -95,12 +95,12 @@ def _results(root: Path) -> None:
 
 
 def _agents(root: Path) -> None:
-    """Copies of the shipped ppo agent, each damaged one way."""
+    """Copies of a member of the shipped ppo set, each damaged one way."""
     from controllers.agents import AGENTS_DIR
 
     def copy(name: str) -> Path:
         d = root / "agents" / name
-        shutil.copytree(AGENTS_DIR / "ppo", d)
+        shutil.copytree(AGENTS_DIR / "ppo" / "seed_1", d)
         return d
 
     d = copy("truncated")

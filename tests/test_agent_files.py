@@ -24,7 +24,7 @@ from controllers.rl import SB3Policy
 from controllers.rl import agent_files as af
 from envs.config import EnvConfig
 
-SHIPPED = agents_pkg.AGENTS_DIR / "ppo"
+SHIPPED = agents_pkg.AGENTS_DIR / "ppo" / "seed_1"  # a member of the shipped set
 
 
 @pytest.fixture
@@ -58,6 +58,19 @@ def test_the_agent_loads_as_data_and_acts_as_stable_baselines3_makes_it(tmp_path
     ours, _ = policy.model.predict(policy.normalise(obs), deterministic=True)
     theirs, _ = reference.predict(policy.normalise(obs), deterministic=True)
     assert np.allclose(ours, theirs, rtol=0, atol=1e-6)  # the same weights (threads may round)
+    # the controller's deterministic fast path (the Gaussian's mean, no distribution objects)
+    # is stable-baselines3's predict bit for bit, batched or one observation, on one thread
+    from controllers.rl.policy import one_torch_thread
+
+    for n in (1, 3, 64):
+        with one_torch_thread():
+            theirs = np.clip(reference.predict(policy.normalise(obs[:n]), deterministic=True)[0],
+                             -1, 1)  # fmt: skip
+        assert np.array_equal(policy.predict(obs[:n])[0], theirs), n
+    with one_torch_thread():
+        one = reference.predict(policy.normalise(obs[0]), deterministic=True)[0]
+    assert policy.predict(obs[0])[0].shape == one.shape == (1,)
+    assert np.array_equal(policy.predict(obs[0])[0], np.clip(one, -1, 1))
 
 
 @pytest.mark.parametrize("where", ["weights", "kwargs"])
@@ -86,20 +99,20 @@ def test_ride_comfort_with_a_planted_agent_runs_no_payload(tmp_path, sentinel):
 def test_a_folder_dropped_into_the_agents_folder_is_no_controller(tmp_path, sentinel, monkeypatch):
     home = tmp_path / "agents"
     home.mkdir()
-    for name in ("ppo", "evil"):
-        poisoned(SHIPPED, home / name, sentinel, "data" if name == "evil" else "none")
+    shutil.copytree(agents_pkg.AGENTS_DIR / "sac", home / "sac")
+    poisoned(SHIPPED, home / "evil", sentinel, "data")
     shutil.copy(agents_pkg.AGENTS_DIR / "manifest.json", home / "manifest.json")
     monkeypatch.setattr(agents_pkg, "AGENTS_DIR", home)
     listed = agents_pkg.shipped_agents()
-    assert "ppo" in listed and "evil" not in listed  # only what the manifest lists
+    assert "sac" in listed and "evil" not in listed  # only what the manifest lists
     assert "evil" not in registry.controller_factories()
     with pytest.raises(af.AgentFileError, match=r"agents/evil: not a shipped agent"):
         SB3Policy.load(home / "evil")
-    SB3Policy.load(home / "ppo")  # the manifest's hashes hold for the copy
+    SB3Policy.load(home / "sac")  # the manifest's hashes hold for the copy
     # a shipped agent whose model was swapped: its hash no longer matches
-    shutil.copy(home / "evil" / "model.zip", home / "ppo" / "model.zip")
-    with pytest.raises(af.AgentFileError, match=r"ppo/model\.zip: its SHA-256"):
-        SB3Policy.load(home / "ppo")
+    shutil.copy(home / "evil" / "model.zip", home / "sac" / "model.zip")
+    with pytest.raises(af.AgentFileError, match=r"sac/model\.zip: its SHA-256"):
+        SB3Policy.load(home / "sac")
 
 
 def _copy(tmp_path):
@@ -138,7 +151,10 @@ def test_a_damaged_or_foreign_file_is_refused_naming_it(tmp_path, damage, file):
 
 def test_the_shipped_manifest_holds_every_shipped_file():
     manifest = af.read_manifest()
-    assert set(manifest) == set(agents_pkg.shipped_agents()) >= {"ppo", "ppo_preview", "sac"}
+    sets = agents_pkg.shipped_sets()
+    folders = {af.shipped_key(f) for f in agents_pkg.shipped_agents().values()}
+    assert set(manifest) == folders | set(sets)  # every agent folder, and each set's own
+    assert {"ppo", "ppo_preview"} <= set(sets) and "sac" in folders
     for name, files in manifest.items():
         folder = agents_pkg.AGENTS_DIR / name
         assert set(files) == {p.name for p in folder.iterdir() if p.is_file()}

@@ -26,7 +26,7 @@ AGENTS = agents_pkg.AGENTS_DIR
 
 def _seed_run(root, members: dict[int, str]):
     """A folder as ``controllers.rl.train --seeds`` writes it, its seeds copies of shipped
-    agents (two algorithms: the members must differ for the interval to mean anything)."""
+    agents (the members must differ for the interval to mean anything)."""
     root.mkdir()
     for seed, agent in members.items():
         shutil.copytree(AGENTS / agent, root / f"seed_{seed}")
@@ -36,7 +36,7 @@ def _seed_run(root, members: dict[int, str]):
 
 
 def test_a_seed_run_folder_is_a_set_of_its_members_and_no_one_controller(tmp_path):
-    run = _seed_run(tmp_path / "run", {1: "ppo", 2: "sac"})
+    run = _seed_run(tmp_path / "run", {1: "ppo/seed_1", 2: "sac"})
     group, members = registry.expand(f"agent:{run}")
     assert group == f"agent:{run}"
     assert members == [f"agent:{run / 'seed_1'}", f"agent:{run / 'seed_2'}"]
@@ -51,7 +51,7 @@ def test_a_seed_run_folder_is_a_set_of_its_members_and_no_one_controller(tmp_pat
 
 @pytest.mark.slow
 def test_ride_comfort_reports_a_set_as_the_iqm_and_interval_of_its_members(tmp_path):
-    run = _seed_run(tmp_path / "run", {1: "ppo", 2: "sac"})
+    run = _seed_run(tmp_path / "run", {1: "ppo/seed_4", 2: "ppo/seed_5"})
     args = ["--controllers", "passive", "--agent", str(run), "--scenarios", "iso_C_20",
             "--seeds", "1", "2", "--out", str(tmp_path / "r")]  # fmt: skip
     out = ride_comfort.main(args)
@@ -71,12 +71,18 @@ def test_ride_comfort_reports_a_set_as_the_iqm_and_interval_of_its_members(tmp_p
     row = next(line for line in report.splitlines() if line.startswith(f"| agent:{run} |"))
     assert f"| {ci.cell()} |" in row
     assert re.search(rf"\| {s[0].mean():.3f}, {s[1].mean():.3f} \|", row)
+    # the verdict weighs the set as one, by its IQM: its best seed is no candidate of its own
+    verdict = next(line for line in report.splitlines() if line.startswith("Best under"))
+    assert "seed_1" not in verdict and "seed_2" not in verdict
+    passive_ride = np.mean([ride["passive", k] for k in (1, 2)])
+    assert ci.iqm < 1.0  # two seeds that beat passive: the set is the verdict
+    assert f"**agent:{run}** (ride index {ci.iqm * passive_ride:.3f}, the IQM" in verdict
 
 
 def test_a_shipped_set_lists_its_members_checked_by_the_manifest(tmp_path, monkeypatch):
     home = tmp_path / "agents"
     home.mkdir()
-    duo = _seed_run(home / "duo", {1: "ppo", 3: "ppo"})
+    duo = _seed_run(home / "duo", {1: "ppo/seed_1", 3: "ppo/seed_2"})
     (duo / "set.json").write_text((duo / "seeds.json").read_text())
     (duo / "seeds.json").unlink()
     manifest = {"duo": af.manifest_entry(duo), "duo/seed_1": af.manifest_entry(duo / "seed_1"),

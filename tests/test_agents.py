@@ -1,17 +1,22 @@
-"""The shipped agents (``controllers/agents``): controllers by name, and their cards tell
-the truth: the figures a card states are what the benchmark measures, and they meet the
-targets the agents are shipped for (issue 13) against passive and LQR on the same roads."""
+"""The shipped agents (``controllers/agents``): ``ppo`` and ``ppo_preview`` are sets of
+training seeds (each member a controller, ``ppo@3``), ``sac`` one agent. Their cards tell
+the truth: the figures a card states are what the benchmark measures, its learning curve
+holds the best evaluation it states, and the sets' figures over their seeds (IQM and its
+stratified bootstrap interval, :mod:`benchmarks.intervals`) are what the README claims."""
 
 import json
 
+import numpy as np
 import pytest
 
 from benchmarks.ride_comfort import run_suite, suites
-from controllers.agents import shipped_agents
-from controllers.registry import build, controller_factories
+from benchmarks.set_report import set_interval
+from controllers.agents import shipped_agents, shipped_sets
+from controllers.registry import build, controller_factories, every_named_controller
 from envs.config import EnvConfig
 
 AGENTS = shipped_agents()
+SETS = shipped_sets()
 SCENARIOS = ("iso_C_20", "iso_B_30")
 
 
@@ -20,10 +25,27 @@ def _mean(runs, scenario, controller, key):
     return sum(r["metrics"][key] for r in rs) / len(rs)
 
 
-def test_a_ppo_agent_one_of_sac_or_td3_and_a_preview_agent_are_shipped():
-    names = set(AGENTS)
-    assert "ppo" in names and ({"sac", "td3"} & names) and any("preview" in n for n in names)
-    assert names <= set(controller_factories())  # each a controller by its name
+def test_ppo_and_ppo_preview_are_sets_of_five_seeds_and_sac_one_agent():
+    assert {"ppo", "ppo_preview"} <= set(SETS)
+    for name in ("ppo", "ppo_preview"):
+        assert sorted(SETS[name]) == [f"{name}@{k}" for k in range(1, 6)]
+    assert "sac" in AGENTS and "sac" not in SETS
+    assert set(AGENTS) <= set(controller_factories())  # each member a controller by its name
+    assert {"ppo", "ppo_preview", "sac"} <= set(every_named_controller())
+
+
+@pytest.mark.parametrize("name", sorted(AGENTS))
+def test_each_agent_ships_its_learning_curve_holding_its_best_evaluation(name):
+    folder = AGENTS[name]
+    card = json.loads((folder / "card.json").read_text())
+    if not (folder / "curve.json").exists():
+        assert name == "sac"  # shipped before the sets carried their curves
+        return
+    curve = json.loads((folder / "curve.json").read_text())
+    steps = np.array(curve["timesteps"])
+    assert steps.size >= 10 and np.all(np.diff(steps) > 0)
+    assert steps[-1] <= card["timesteps"]
+    assert max(curve["eval_return_mean"]) == pytest.approx(card["best_eval_return"], abs=1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -33,10 +55,9 @@ def measured():
     quick = [sc for sc in suites()["quick"] if sc.name in SCENARIOS]
     plain = [n for n in AGENTS if "preview" not in n]
     runs, _ = run_suite(quick, ["passive", "lqr", *plain], "full_valve")
-    for n in AGENTS:
-        if "preview" in n:
-            runs += [r for r in run_suite(quick, ["passive", n], "full_valve")[0]
-                     if r["controller"] == n]  # fmt: skip
+    ahead = [n for n in AGENTS if "preview" in n]
+    runs += [r for r in run_suite(quick, ["passive", *ahead], "full_valve")[0]
+             if r["controller"] in ahead]  # fmt: skip
     return runs
 
 
@@ -50,42 +71,35 @@ def test_the_cards_figures_are_what_the_benchmark_measures(name, measured):
             assert _mean(measured, sc, name, key) == pytest.approx(stated[key], rel=2e-3), (sc, key)
 
 
-#: The agents shipped as beating the classical controllers (sac is shipped as the
-#: off-policy baseline it is: 1.04x and 1.10x passive after 1 M steps, README).
-BEAT_CLASSICAL = ("ppo", "ppo_preview")
-
-
-@pytest.mark.parametrize("name", sorted(AGENTS))
 @pytest.mark.slow
-def test_every_shipped_agent_keeps_the_car_within_the_travel_and_tyre_constraints(name, measured):
-    """No run ends early; RMS travel at most 1.2x and handling index at most 1.1x passive's,
-    on class C at 20 m/s and B at 30 m/s."""
+def test_no_agent_run_ends_early_and_each_set_keeps_travel_and_tyre_load(measured):
+    """No run of any shipped agent ends early; each set's IQM of RMS travel over passive's at
+    most 1.2 and of handling index at most 1.1, on class C at 20 m/s and B at 30 m/s (a
+    member may exceed them: the set is the result)."""
     for sc in SCENARIOS:
-        mine = [r for r in measured if r["scenario"] == sc and r["controller"] == name]
-        assert mine and not any(r["failed"] for r in mine), sc
-        passive = {k: _mean(measured, sc, "passive", k) for k in ("handling_index", "travel_rms_m")}
-        assert _mean(measured, sc, name, "travel_rms_m") <= 1.2 * passive["travel_rms_m"], sc
-        assert _mean(measured, sc, name, "handling_index") <= 1.1 * passive["handling_index"], sc
+        for name in AGENTS:
+            mine = [r for r in measured if r["scenario"] == sc and r["controller"] == name]
+            assert mine and not any(r["failed"] for r in mine), (sc, name)
+        for name, members in SETS.items():
+            travel = set_interval(measured, list(members), sc, "travel_rms_m")
+            tyre = set_interval(measured, list(members), sc, "handling_index")
+            assert travel.iqm <= 1.2 and tyre.iqm <= 1.1, (sc, name)
 
 
-@pytest.mark.parametrize("name", BEAT_CLASSICAL)
 @pytest.mark.slow
-def test_the_ppo_agents_beat_passive_and_lqr_within_the_constraints(name, measured):
-    """Ride index below passive's and LQR's (LQR's information: the sensors; a preview
-    agent's target is 0.6 of passive's), RMS travel at most 1.2x and handling index at most
-    1.1x passive's, no run ended early, on class C at 20 m/s and B at 30 m/s."""
-    assert name in AGENTS
+def test_the_sets_ride_figures_over_their_seeds_are_the_readmes(measured):
+    """``ppo`` beats passive over its seeds on both roads (IQM below 1; on class C the whole
+    interval), ``ppo_preview`` rides at most 0.6x passive's; neither set beats LQR without
+    preview's information (README: retrained without the true car's trim and with the pump's
+    power priced, the agents lost the lead the single seed-1 agent had)."""
+    ppo = {sc: set_interval(measured, list(SETS["ppo"]), sc) for sc in SCENARIOS}
+    ahead = {sc: set_interval(measured, list(SETS["ppo_preview"]), sc) for sc in SCENARIOS}
+    assert ppo["iso_C_20"].high < 1.0 and ppo["iso_B_30"].iqm < 1.0
     for sc in SCENARIOS:
-        mine = [r for r in measured if r["scenario"] == sc and r["controller"] == name]
-        assert mine and not any(r["failed"] for r in mine), sc
-        assert all(r["preview_s"] == (0.5 if "preview" in name else 0.0) for r in mine)
-        passive = {k: _mean(measured, sc, "passive", k)
-                   for k in ("ride_index", "handling_index", "travel_rms_m")}  # fmt: skip
-        ride = _mean(measured, sc, name, "ride_index")
-        assert ride < _mean(measured, sc, "lqr", "ride_index"), sc
-        assert ride <= (0.6 if "preview" in name else 1.0) * passive["ride_index"], sc
-        assert _mean(measured, sc, name, "travel_rms_m") <= 1.2 * passive["travel_rms_m"], sc
-        assert _mean(measured, sc, name, "handling_index") <= 1.1 * passive["handling_index"], sc
+        assert ahead[sc].high <= 0.6, sc
+        lqr = _mean(measured, sc, "lqr", "ride_index") / _mean(measured, sc, "passive",
+                                                               "ride_index")  # fmt: skip
+        assert ppo[sc].iqm > lqr, sc  # the claim that it does not: checked, not assumed
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
@@ -108,18 +122,9 @@ def test_every_agent_is_on_or_above_the_design_models_h2_envelope(name, measured
         assert bound is None or _mean(measured, sc, name, "ride_index") >= bound, sc
 
 
-@pytest.mark.slow
-def test_the_best_agent_without_preview_is_at_most_0_9_of_passive(measured):
-    plain = [n for n in AGENTS if "preview" not in n]
-    for sc in SCENARIOS:
-        best = min(_mean(measured, sc, n, "ride_index") for n in plain)
-        assert best <= 0.9 * _mean(measured, sc, "passive", "ride_index"), sc
-
-
 def test_a_preview_agent_in_an_env_without_preview_is_refused_clearly():
     name = next(n for n in AGENTS if "preview" in n)
     policy = build(name, EnvConfig())[1]
-    import numpy as np
 
     with pytest.raises(ValueError, match="preview_s"):
         policy.predict(np.zeros((1, policy.observation_size - 1)))

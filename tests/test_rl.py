@@ -338,15 +338,15 @@ def test_an_agent_is_refused_on_a_command_of_another_kind_unless_transferred(age
     with pytest.raises(ValueError, match="transfer: prefixes an agent"):
         resolve("transfer:lqr")
     with pytest.raises(SystemExit):  # named, on no actuator it can drive: the run is refused
-        ride_comfort.main(["--controllers", "ppo", "--actuator", "ideal_force", "--scenarios",
+        ride_comfort.main(["--controllers", "ppo@1", "--actuator", "ideal_force", "--scenarios",
                            "bump", "--out", str(folder / "never")])  # fmt: skip
-    assert "ppo needs a command that sets pressure" in capsys.readouterr().err
+    assert "ppo@1 needs a command that sets pressure" in capsys.readouterr().err
     res = folder / "refused"
-    ride_comfort.main(["--controllers", "passive", "ppo", "transfer:ppo", "--scenarios", "bump",
+    ride_comfort.main(["--controllers", "passive", "ppo@1", "transfer:ppo@1", "--scenarios", "bump",
                        "--actuator", "ideal_force,full_valve", "--out", str(res)])  # fmt: skip
     data = json.loads((res / "results.json").read_text())
-    assert "a command that sets pressure" in data["config"]["not_run"]["ideal_force"]["ppo"]
+    assert "a command that sets pressure" in data["config"]["not_run"]["ideal_force"]["ppo@1"]
     ran = {(r["controller"], r["actuator"]) for r in data["runs"]}
-    assert ran == {("passive", "ideal_force"), ("transfer:ppo", "ideal_force"),
-                   ("passive", "full_valve"), ("ppo", "full_valve"),
-                   ("transfer:ppo", "full_valve")}  # fmt: skip
+    assert ran == {("passive", "ideal_force"), ("transfer:ppo@1", "ideal_force"),
+                   ("passive", "full_valve"), ("ppo@1", "full_valve"),
+                   ("transfer:ppo@1", "full_valve")}  # fmt: skip

@@ -63,9 +63,9 @@ def test_what_cannot_drive_a_damper_refuses_it_naming_both(name):
 def test_an_agent_trained_on_a_valve_refuses_the_damper():
     from controllers.registry import controller_factories
 
-    why = r"ppo needs to supply power.*'semi_active' \(its command sets damping.*'reduced_valve'"
+    why = r"ppo@1 needs to supply power.*'semi_active' \(its command sets damping.*'reduced_valve'"
     with pytest.raises(ValueError, match=why):
-        controller_factories()["ppo"](EnvConfig(actuator="semi_active"))
+        controller_factories()["ppo@1"](EnvConfig(actuator="semi_active"))
 
 
 TOY = '''

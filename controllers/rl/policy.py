@@ -219,5 +219,29 @@ class SB3Policy:
             obs = obs.copy()
             obs[..., [OBS_SLOT["actuator_state"], OBS_SLOT["last_action"]]] /= r
         with one_torch_thread():  # the same bits wherever it runs (module docstring)
-            action, _ = self.model.predict(self.normalise(obs), deterministic=deterministic)
+            x = self.normalise(obs)
+            if deterministic and _is_actor_critic(self.model):
+                action = _actor_mean(self.model, x)
+            else:
+                action, _ = self.model.predict(x, deterministic=deterministic)
         return np.clip(np.clip(action, -1.0, 1.0) * r, -1.0, 1.0).astype(np.float32), state
+
+
+def _is_actor_critic(model) -> bool:
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    return isinstance(model, ActorCriticPolicy) and not model.squash_output
+
+
+def _actor_mean(model, obs: np.ndarray) -> np.ndarray:
+    """An actor-critic policy's deterministic action, its Gaussian's mean (as its ``predict``
+    gives it, bit for bit: tests/test_agent_files.py), without the distribution objects
+    ``predict`` builds each call (48 against 267 us for a batch of 3, measured): a
+    benchmark steps every member of a set each control period."""
+    import torch
+
+    batch = np.atleast_2d(obs)
+    with torch.no_grad():
+        features = model.extract_features(torch.as_tensor(batch), model.pi_features_extractor)
+        mean = model.action_net(model.mlp_extractor.forward_actor(features)).numpy()
+    return mean[0] if np.ndim(obs) == 1 else mean

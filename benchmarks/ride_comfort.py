@@ -440,7 +440,7 @@ def write_reports(out: Path, suite, names, runs, figs, config) -> None:
     for a in actuators:
         ra = [r for r in runs if r["actuator"] == a]
         if rr.robust_scenarios(suite):
-            summary = rr.robust_summary(ra, names, suite)
+            summary = rr.robust_summary(ra, names, suite, config.get("agent_sets", {}))
             rows, verdict = rr.robust_rows(summary), rr.robust_verdict(summary)
             head = f"{a}: robustness over {len(rr.robust_scenarios(suite))} scenarios"
             md += [f"### {head}", "", verdict, "", rr.ROBUST_NOTE, "",

@@ -656,19 +656,39 @@ def robust_scenarios(suite) -> list:
     return [sc for sc in suite if getattr(sc, "condition", "")]
 
 
-def robust_summary(runs: list[dict], names: list[str], suite) -> dict[str, dict]:
+def robust_summary(runs: list[dict], names: list[str], suite,
+                   sets: dict[str, list[str]] | None = None) -> dict[str, dict]:  # fmt: skip
     """Per controller, over the scenarios with a condition: its ride index, RMS travel and
     handling index each over passive's on the same scenario (the same car and roads, seed
     means), the mean and worst of those ratios, its worst ride height and its runs that
     ended early. ``ok``: no run ended early, and travel and handling within
     :data:`CONSTRAINT_FACTOR` of passive's on every scenario (the best worst case is chosen
-    among these)."""
+    among these). A set of agents (``sets``) is one row: on each scenario the IQM over its
+    seeds and roads of each figure over passive's on the same road (its ride height the
+    IQM of its members'), every member's runs that ended early counted."""
+    from benchmarks.set_report import set_interval
+
     scs = robust_scenarios(suite)
+    sets = sets or {}
     out = {}
-    for n in names:
+    for n in candidates(names, sets):
+        n_runs = sum(len(sc.seeds) for sc in scs) * len(sets.get(n, [n]))
         ride, travel, handling, height, ended, where = [], [], [], [], [], []
         for sc in scs:
-            s, ref = stats(runs, n, sc.name), stats(runs, "passive", sc.name)
+            ref = stats(runs, "passive", sc.name)
+            if n in sets:
+                ended += [(sc, r) for m in sets[n] for r in stats(runs, m, sc.name)["failed"]]
+                r_ride = set_interval(runs, sets[n], sc.name) if ref["mean"] else None
+                if r_ride is None:
+                    continue
+                where.append(sc)
+                ride.append(r_ride.iqm)
+                travel.append(set_interval(runs, sets[n], sc.name, "travel_rms_m").iqm)
+                handling.append(set_interval(runs, sets[n], sc.name, "handling_index").iqm)
+                h = set_interval(runs, sets[n], sc.name, "ride_height_m", relative=False)
+                height.append(h.iqm if h is not None else math.nan)
+                continue
+            s = stats(runs, n, sc.name)
             ended += [(sc, r) for r in s["failed"]]
             if not s["mean"] or not ref["mean"]:
                 continue
@@ -678,7 +698,7 @@ def robust_summary(runs: list[dict], names: list[str], suite) -> dict[str, dict]
             handling.append(s["mean"]["handling_index"] / ref["mean"]["handling_index"])
             height.append(s["mean"].get("ride_height_m", math.nan))
         if not ride:
-            out[n] = {"ok": False, "ended": ended, "n_runs": sum(len(sc.seeds) for sc in scs)}
+            out[n] = {"ok": False, "ended": ended, "n_runs": n_runs}
             continue
         w = int(np.argmax(ride))
         h = int(np.nanargmax(np.abs(height))) if not np.all(np.isnan(height)) else 0
@@ -686,7 +706,7 @@ def robust_summary(runs: list[dict], names: list[str], suite) -> dict[str, dict]
             "mean_ride": float(np.mean(ride)), "worst_ride": ride[w], "worst_where": where[w],
             "worst_travel": max(travel), "worst_handling": max(handling),
             "worst_height_m": height[h], "height_where": where[h], "ended": ended,
-            "n_runs": sum(len(sc.seeds) for sc in scs),
+            "n_runs": n_runs,
             "ok": not ended and max(travel) <= CONSTRAINT_FACTOR
             and max(handling) <= CONSTRAINT_FACTOR,
         }  # fmt: skip
@@ -740,5 +760,6 @@ ROBUST_NOTE = (
     "design car's rest: EnvConfig.design_car), so a payload shows in the ride height unless "
     "the controller levels it. Ratios are against passive on the same car and roads (seed "
     "means); worst: over the conditions and roads. Passive itself may end runs early on a "
-    "condition (its ratios there are against its scored part)."
+    "condition (its ratios there are against its scored part). A set of agents is one row: "
+    "on each condition the IQM of its seeds' ratios, all its seeds' runs counted."
 )

@@ -102,3 +102,29 @@ def test_a_shipped_set_lists_its_members_checked_by_the_manifest(tmp_path, monke
     del manifest["duo/seed_1"]
     (home / "manifest.json").write_text(json.dumps(manifest))
     assert agents_pkg.shipped_sets() == {"duo": {"duo@3": duo / "seed_3"}}
+
+
+def test_the_robust_table_gives_a_set_one_row_its_worst_condition_by_the_iqm():
+    """Synthetic runs on two conditions: the set's ride on each is the IQM of its members'
+    ratios to passive, its worst the larger; every member's early end is counted."""
+    from types import SimpleNamespace
+
+    from benchmarks.intervals import iqm
+    from benchmarks.ride_report import robust_summary
+
+    suite = [SimpleNamespace(name=n, condition=n, road_label="C at 20 m/s", seeds=(1, 2))
+             for n in ("nominal", "laden")]  # fmt: skip
+    ride = {("passive", "nominal"): (1.0, 1.0), ("passive", "laden"): (1.0, 2.0),
+            ("a", "nominal"): (0.8, 0.9), ("a", "laden"): (1.2, 2.0),
+            ("b", "nominal"): (0.7, 1.0), ("b", "laden"): (0.9, 3.0)}  # fmt: skip
+    runs = [{"controller": c, "scenario": sc, "seed": k + 1, "failed": c == "b" and k == 1,
+             "ended_early_at_s": 1.0, "end_reason": "bump stop",
+             "metrics": {"ride_index": x[k], "travel_rms_m": 0.01, "handling_index": 0.2,
+                         "ride_height_m": 0.0}}
+            for (c, sc), x in ride.items() for k in range(2)]  # fmt: skip
+    out = robust_summary(runs, ["passive", "a", "b"], suite, {"s": ["a", "b"]})
+    assert set(out) == {"passive", "s"}  # the members are no rows of their own
+    nominal, laden = iqm([0.8, 0.9, 0.7, 1.0]), iqm([1.2, 1.0, 0.9, 1.5])
+    assert out["s"]["worst_ride"] == pytest.approx(max(nominal, laden))
+    assert out["s"]["mean_ride"] == pytest.approx((nominal + laden) / 2)
+    assert out["s"]["n_runs"] == 8 and len(out["s"]["ended"]) == 2 and not out["s"]["ok"]

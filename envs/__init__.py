@@ -19,7 +19,7 @@ TRAIN_ENV_ID = "ActiveSuspensionTrain-v0"
 #: holds the two equal).
 TRAINING_SETUP = {"actuator": "reduced_valve", "road_classes": ("B", "C"),
                   "speed_range_m_s": (10.0, 30.0), "vehicle_randomisation": 0.05,
-                  "sensor_noise": 0.02}  # fmt: skip
+                  "payload_randomisation": 0.15, "sensor_noise": 0.02}  # fmt: skip
 
 for _id, _kwargs in ((ENV_ID, {}), (TRAIN_ENV_ID, TRAINING_SETUP)):
     if _id not in registry:

@@ -20,13 +20,17 @@ from suspension.vehicle.corner import PlantParams
 
 from .action import ACTION_MODES, ActionMap
 
-#: Default reward weights: each term is dimensionless and near 1 for passive (envs/core.py).
+#: Default reward weights of the dimensionless terms of :mod:`envs.reward` (ride and handling
+#: near 1 for passive on every road; travel and height near 0 for a car that holds its height
+#: and its stops' margin). Chosen so that the return ranks policies as the benchmark does on
+#: the env's default roads (``tests/test_reward.py``).
 DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "ride": 1.0,
     "handling": 0.2,
     "travel": 0.15,
+    "height": 4.0,
     "power": 0.5,
-    "chatter": 0.0,
+    "chatter": 0.01,
 }
 
 
@@ -102,8 +106,8 @@ class EnvConfig:
     full_state : bool
         Append the full, normalised physical state to the observation.
     reward_weights : dict
-        Weights of the reward terms (``ride``, ``handling``, ``travel``, ``power``:
-        :mod:`envs.core`); missing ones take the defaults.
+        Weights of the reward terms (``ride``, ``handling``, ``travel``, ``height``,
+        ``power``, ``chatter``: :mod:`envs.reward`); missing ones take the defaults.
     comfort_band_m : float
         Suspension travel beyond which the travel term's steep part begins (the
         stops' margin), m.

@@ -60,6 +60,7 @@ from .observation import (  # noqa: F401 (re-exported: the engine's observation 
     sense,
 )
 from .reward import (  # noqa: F401 (re-exported: the engine's reward)
+    CHATTER_REF_STEPS,
     REWARD_TERMS,
     SEVERITY_REF_GD0_M3,
     SEVERITY_REF_SPEED_M_S,
@@ -67,6 +68,8 @@ from .reward import (  # noqa: F401 (re-exported: the engine's reward)
     TERM_CAP,
     TERMINATION_STEP_COST,
     _sos_step,
+    command_hf_sos,
+    height_step,
     reward_terms,
     ride_band_sos,
     step_reward,
@@ -82,8 +85,9 @@ from .termination import (  # noqa: F401 (re-exported: the engine's end causes)
     end_cause,
 )
 
-#: The valves' chatter reference, A (the actuator declares its own:
-#: ``Actuator.command_step_reference``).
+#: The valves' command step, A (the actuator declares its own:
+#: ``Actuator.command_step_reference``); the chatter term prices the command above 6 Hz per
+#: ``CHATTER_REF_STEPS`` of it.
 CHATTER_REF_A = VALVE_CHATTER_REF_A
 #: Sample spacing of a random road's profile, m.
 ROAD_DX_M = 0.05
@@ -93,8 +97,9 @@ ROAD_MARGIN_S = 0.1
 
 @njit(cache=True)
 def _post_step(
-    mask, out, action, command, prev_command, chatter_ref, noise, step, sos, wk_zi, sos_lo,
-    lo_zi, sos_band, band_zi, ride_ref, severity, remaining, wk_out, v_est, memory, lift_off_s,
+    mask, out, action, command, rest_command, chatter_ref, noise, step, sos, wk_zi, sos_lo,
+    lo_zi, sos_band, band_zi, sos_hf, hf_zi, height, ride_ref, severity, remaining, wk_out,
+    v_est, memory, lift_off_s,
     failed, p_static, f_static, state_offset, state_gain, state_shift, dt, band_m, stop_speed,
     max_lift_s, bump_m, rebound_m, weights, obs, terms, reward, terminated, end_cause_out,
 ):  # fmt: skip
@@ -120,9 +125,10 @@ def _post_step(
         wk_out[b] = _sos_step(sos, wk_zi[b], a)
         a_lo = _sos_step(sos_lo, lo_zi[b], a) / ride_ref[0]
         a_band = _sos_step(sos_band, band_zi[b], a) / ride_ref[1]
-        reward_terms(a_lo, a_band, severity[b], travel, band_m, out[b, Y.TYRE_LOAD], f_static[b],
-                     out[b, Y.PUMP_POWER], (command[b] - prev_command[b]) / chatter_ref,
-                     terms[b])  # fmt: skip
+        cmd_hf = _sos_step(sos_hf, hf_zi[b], command[b] - rest_command[b]) / chatter_ref
+        height[b] = height_step(height[b], travel, dt)
+        reward_terms(a_lo, a_band, severity[b], travel, band_m, height[b], out[b, Y.TYRE_LOAD],
+                     f_static[b], out[b, Y.PUMP_POWER], cmd_hf, terms[b])  # fmt: skip
         r = step_reward(terms[b], weights)
         if out[b, Y.TYRE_LOAD] <= 0.0:
             lift_off_s[b] += dt
@@ -230,6 +236,9 @@ class SuspensionBatch:
         self.sos_lo, self.sos_band = ride_band_sos(1.0 / self.dt)
         self.lo_zi = np.zeros((n_cars, self.sos_lo.shape[0], 2))
         self.band_zi = np.zeros((n_cars, self.sos_band.shape[0], 2))
+        self.sos_hf = command_hf_sos(1.0 / self.dt)
+        self.hf_zi = np.zeros((n_cars, self.sos_hf.shape[0], 2))
+        self.height = np.zeros(n_cars)  # the reward's ride height: the low-passed travel, m
         self._ride_ref = np.array([REFERENCE_BAND_RMS_M_S2[b] for b in RIDE_BANDS])
         self.severity = np.ones(n_cars)
         self.accel_wk = np.zeros(n_cars)
@@ -251,8 +260,7 @@ class SuspensionBatch:
         self.weights = np.array([c.reward_weights[k] for k in REWARD_TERMS])
         self.obs = np.zeros((n_cars, self.obs_dim))
         self.terms = np.zeros((n_cars, len(REWARD_TERMS)))
-        self.prev_command = np.zeros(n_cars)
-        self._chatter_ref = self.model.command_step_reference(self.car)
+        self._chatter_ref = CHATTER_REF_STEPS * self.model.command_step_reference(self.car)
         self.reward = np.zeros(n_cars)
         self.terminated = np.zeros(n_cars, dtype=bool)
         self.truncated = np.zeros(n_cars, dtype=bool)
@@ -345,9 +353,11 @@ class SuspensionBatch:
             self.wk_zi[b] = 0.0
             self.lo_zi[b] = 0.0
             self.band_zi[b] = 0.0
+            self.hf_zi[b] = 0.0
+            self.height[b] = 0.0
             self.action[b] = float(self.action_map.to_action(self.rest_command[b],
                                                              self.rest_command[b]))  # fmt: skip
-            self.command_now[b] = self.prev_command[b] = self.rest_command[b]
+            self.command_now[b] = self.rest_command[b]
             self.terminated[b] = self.truncated[b] = False
         self.sim.reset(np.atleast_1d(cars), self.rest[np.atleast_1d(cars)])
         self._observe(np.atleast_1d(cars))
@@ -409,7 +419,6 @@ class SuspensionBatch:
             raise ValueError(f"action must be finite, got {a}")
         a = np.clip(a, -1.0, 1.0)
         self.action[:] = a
-        self.prev_command[:] = self.command_now
         self.command_now[:] = self.action_map.to_command(a, self.rest_command)
         k = np.minimum(self.step_count, self.n_steps - 1)
         _gather_windows(self.road_z, self.road_dz, k * self._stride, self._z_win, self._dz_win)
@@ -429,9 +438,10 @@ class SuspensionBatch:
         obs = np.zeros((self.n_cars, N_SENSOR_OBS))
         remaining = (self.n_steps - self.step_count).astype(float)
         _post_step(
-            mask, out, self.action, self.command_now, self.prev_command, self._chatter_ref,
+            mask, out, self.action, self.command_now, self.rest_command, self._chatter_ref,
             self.noise, k, self.sos, self.wk_zi,
-            self.sos_lo, self.lo_zi, self.sos_band, self.band_zi, self._ride_ref,
+            self.sos_lo, self.lo_zi, self.sos_band, self.band_zi, self.sos_hf, self.hf_zi,
+            self.height, self._ride_ref,
             self.severity, remaining, self.accel_wk,
             self.v_est, self.memory, self.lift_off_s, failed, self.p_static, self.f_static,
             *self.action_map.state_normalisation(self.rest_command),
@@ -481,11 +491,12 @@ class SuspensionBatch:
 
     _STATE = (
         "road_z", "road_dz", "road_ctrl", "road_preview", "rngs", "noise", "step_count",
-        "command_now", "prev_command", "action", "v_est", "memory", "lift_off_s", "wk_zi",
+        "command_now", "action", "v_est", "memory", "lift_off_s", "wk_zi",
         "p_static", "f_static",
         "rest", "rest_command", "bump_m", "rebound_m", "end_cause", "obs", "terms", "reward",
         "terminated", "truncated",
-        "road_info", "_out", "lo_zi", "band_zi", "severity", "accel_wk", "_sensor_hist",
+        "road_info", "_out", "lo_zi", "band_zi", "hf_zi", "height", "severity", "accel_wk",
+        "_sensor_hist",
     )  # fmt: skip
     _SIM_STATE = ("y", "t", "status")
 

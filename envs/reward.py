@@ -13,20 +13,37 @@ so that no step's reward can blow up a return's normalisation:
   is close to ``ride_index^2 / severity``;
 - ``handling``: ``((F_tyre - F_static) / F_static / h_ref)^2 / severity``, the per-step
   form of the ``handling_index`` over passive's on the reference road (:data:`HANDLING_REF`);
-- ``travel``: ``(travel / t_ref)^2 / severity`` (quadratic from zero: hold the ride
-  height; :data:`TRAVEL_REF_M`) plus ``((|travel| - comfort_band_m) / 1 cm)^2`` beyond
-  the band (the stops' margin, much costlier);
+- ``travel``: ``((|travel| - comfort_band_m) / 1 cm)^2`` beyond the band (the stops'
+  margin, weight 0.15 as before), nothing inside it. The benchmark limits the travel (at
+  most 1.1 times passive's) and ends a run on a stop strike; it does not rank by travel.
+  A term quadratic from zero (before) priced every millimetre, so that a policy which rode
+  worse but travelled less out-earned passive: a 50 mA dither at 50 Hz (travel 0.88x, ride
+  1.02x) did, on the env's default roads, and the return ranked the agents by their
+  travel, not their ride;
+- ``height``: ``((|h| - HEIGHT_BAND_M) / t_ref)^2 / max(severity, 1)`` beyond
+  :data:`HEIGHT_BAND_M`, ``h`` the travel through a first-order low-pass of
+  :data:`HEIGHT_TAU_S` (the ride height, not its oscillation), ``t_ref``
+  :data:`TRAVEL_REF_M`: a car that sags eats its stops' margin, and with the env levelling
+  no car (``EnvConfig.design_car``) holding the height is the policy's job; at the default
+  weight a car 15 mm low pays 3.2 a step on classes B-C, twice passive's whole cost (at a
+  quarter of that weight PPO learned in 2 M steps to ride 14 mm low: the gas spring is
+  softer with less oil in the strut). The 5 s, the 5 mm band and the division by a rough
+  road's severity keep out the travel a comfort controller lets the road's slow undulation
+  take (on the default roads' classes C-D LQR's 5 s low-passed travel reaches 18 mm,
+  passive's 7 mm): priced from zero, through a 1 s low-pass or undivided, that travel cost
+  more than the ride it buys, and the return no longer ranked as the ride index;
 - ``power``: the supply's pump shaft power over 1 kW (``Y.PUMP_POWER``, the run's supply:
   :mod:`suspension.valve.supply`): a compensated pump's or an accumulator circuit's follows
   what the valve draws, so a policy that throttles less oil through the lands pays less;
   a fixed pump's 2.1 kW is a constant no policy changes (it shifts the return, not the
   ranking). Its default weight (:data:`envs.config.DEFAULT_REWARD_WEIGHTS`) prices 100 W
   per corner at 5 % of passive's ride cost;
-- ``chatter``: ``(delta command / ref)^2``, the command's change over one control period
-  (the actuator's :meth:`~suspension.actuators.base.Actuator.command_step_reference`:
-  10 mA on a valve, 2 % of the span elsewhere): an
-  action-rate cost, since the 6-20 Hz part of a command helps no ride band and wears the
-  valve.
+- ``chatter``: ``(i_hf / ref)^2``, the command through a 2nd-order Butterworth high-pass at
+  :data:`COMMAND_HF_HZ` over :data:`CHATTER_REF_STEPS` times the actuator's
+  :meth:`~suspension.actuators.base.Actuator.command_step_reference` (50 mA on a valve):
+  the command above 6 Hz helps no ride band (the ride index ends at 6 Hz) and wears the
+  valve. At the default weight 50 mA RMS of it costs 0.01 a step (passive pays about 1.4),
+  134 mA (what the first shipped agent chattered) 0.07.
 
 ``severity`` is the random road's ``(Gd(n0) / Gd_C(n0)) (speed / 20 m/s)``: body
 accelerations grow with the square root of both, so it keeps passive's cost near one from
@@ -58,7 +75,7 @@ from numba import njit
 
 from suspension.metrics import WK_PARAMS, _wk_analog
 
-REWARD_TERMS = ("ride", "handling", "travel", "power", "chatter")
+REWARD_TERMS = ("ride", "handling", "travel", "height", "power", "chatter")
 #: Slot of each reward term in ``terms`` (``info["reward_terms"]``), from :data:`REWARD_TERMS`.
 TERM = IntEnum("TERM", [(name.upper(), k) for k, name in enumerate(REWARD_TERMS)])
 #: Every reward term is capped at this (``info["reward_terms"]``).
@@ -80,6 +97,15 @@ SEVERITY_REF_SPEED_M_S = 20.0
 BAND_EXCESS_REF_M = 0.01
 #: The pump's shaft power is priced per this much, W.
 POWER_REF_W = 1000.0
+#: Time constant of the low-pass that gives the ride height from the travel, s,
+HEIGHT_TAU_S = 5.0
+#: and the ride height within this of the design height is free, m (the tolerance within
+#: which ``tests/test_levelling.py`` counts a car as levelled).
+HEIGHT_BAND_M = 0.005
+#: The chatter term prices the command above this frequency, Hz,
+COMMAND_HF_HZ = 6.0
+#: per this many of the actuator's command steps (``command_step_reference``).
+CHATTER_REF_STEPS = 5.0
 
 
 def wk_sos(fs_Hz: float) -> np.ndarray:
@@ -109,6 +135,21 @@ def ride_band_sos(fs_Hz: float) -> tuple[np.ndarray, np.ndarray]:
     return lo, band
 
 
+def command_hf_sos(fs_Hz: float) -> np.ndarray:
+    """The chatter term's high-pass at ``fs_Hz``: 2nd-order Butterworth at
+    :data:`COMMAND_HF_HZ` (bilinear, prewarped)."""
+    if not fs_Hz > 2.0 * COMMAND_HF_HZ:
+        raise ValueError(f"the control rate must exceed {2 * COMMAND_HF_HZ:g} Hz "
+                         f"(the chatter term's high-pass), got {fs_Hz:g} Hz")  # fmt: skip
+    return sps.butter(2, COMMAND_HF_HZ, btype="highpass", output="sos", fs=fs_Hz)
+
+
+@njit(cache=True)
+def height_step(height_m: float, travel_m: float, dt_s: float) -> float:
+    """One step of the ride height's low-pass (backward Euler, :data:`HEIGHT_TAU_S`), m."""
+    return height_m + dt_s / (HEIGHT_TAU_S + dt_s) * (travel_m - height_m)
+
+
 @njit(cache=True)
 def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
     """One sample through second-order sections (transposed direct form II), state in ``zi``."""
@@ -124,22 +165,25 @@ def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
 @njit(cache=True)
 def reward_terms(
     a_lo: float, a_band: float, severity: float, travel_m: float, band_m: float,
-    tyre_load_N: float, static_tyre_load_N: float, power_W: float, d_cmd: float,
-    terms: np.ndarray,
+    height_m: float, tyre_load_N: float, static_tyre_load_N: float, power_W: float,
+    cmd_hf: float, terms: np.ndarray,
 ) -> None:  # fmt: skip
     """Fill one car's ``terms`` (slots :class:`TERM`), each capped at :data:`TERM_CAP`.
 
     ``a_lo`` and ``a_band`` are the body acceleration's 0-2 Hz and 2-6 Hz parts over
-    their references, ``d_cmd`` the command's change over its chatter reference.
+    their references, ``height_m`` the low-passed travel (:func:`height_step`), ``cmd_hf``
+    the command above :data:`COMMAND_HF_HZ` over its chatter reference.
     """
     over = max(abs(travel_m) - band_m, 0.0) / BAND_EXCESS_REF_M
     dtyre = (tyre_load_N - static_tyre_load_N) / static_tyre_load_N / HANDLING_REF
-    t_rel = travel_m / TRAVEL_REF_M
+    h_rel = max(abs(height_m) - HEIGHT_BAND_M, 0.0) / TRAVEL_REF_M
+    rough = max(severity, 1.0)
     terms[TERM.RIDE] = min(0.5 * (a_lo * a_lo + a_band * a_band) / severity, TERM_CAP)
     terms[TERM.HANDLING] = min(dtyre * dtyre / severity, TERM_CAP)
-    terms[TERM.TRAVEL] = min(t_rel * t_rel / severity + over * over, TERM_CAP)
+    terms[TERM.TRAVEL] = min(over * over, TERM_CAP)
+    terms[TERM.HEIGHT] = min(h_rel * h_rel / rough, TERM_CAP)
     terms[TERM.POWER] = min(max(power_W, 0.0) / POWER_REF_W, TERM_CAP)
-    terms[TERM.CHATTER] = min(d_cmd * d_cmd, TERM_CAP)
+    terms[TERM.CHATTER] = min(cmd_hf * cmd_hf, TERM_CAP)
 
 
 @njit(cache=True)

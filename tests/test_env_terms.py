@@ -66,17 +66,25 @@ def test_clip_observation_clips_and_zeroes_non_finite():
 def test_reward_terms_closed_forms_and_caps():
     terms = np.zeros(len(REWARD_TERMS))
     f_static, sev, band = 3000.0, 2.0, 0.05
-    reward_terms(1.0, 2.0, sev, 0.07, band, 3300.0, f_static, 500.0, 3.0, terms)
+    reward_terms(1.0, 2.0, sev, 0.07, band, -0.02, 3300.0, f_static, 500.0, 3.0, terms)
     assert terms[TERM.RIDE] == pytest.approx(0.5 * (1 + 4) / sev)
     assert terms[TERM.HANDLING] == pytest.approx((0.1 / HANDLING_REF) ** 2 / sev)
-    assert terms[TERM.TRAVEL] == pytest.approx((0.07 / TRAVEL_REF_M) ** 2 / sev + 2.0**2)
+    assert terms[TERM.TRAVEL] == pytest.approx(2.0**2)  # 2 cm beyond the band, nothing inside
+    assert terms[TERM.HEIGHT] == pytest.approx((0.015 / TRAVEL_REF_M) ** 2 / sev)  # 5 mm free
     assert terms[TERM.POWER] == pytest.approx(0.5)
     assert terms[TERM.CHATTER] == pytest.approx(9.0)
-    reward_terms(1e3, 0.0, 1.0, 0.0, band, 3000.0, f_static, -50.0, 0.0, terms)
+    reward_terms(0.0, 0.0, 1.0, 0.049, band, 0.0, 3000.0, f_static, 0.0, 0.0, terms)
+    assert terms[TERM.TRAVEL] == 0.0  # within the band travel is free
+    reward_terms(0.0, 0.0, 1.0, 0.0, band, 0.0049, 3000.0, f_static, 0.0, 0.0, terms)
+    assert terms[TERM.HEIGHT] == 0.0  # and so is the height within 5 mm
+    reward_terms(0.0, 0.0, 0.2, 0.0, band, 0.02, 3000.0, f_static, 0.0, 0.0, terms)
+    assert terms[TERM.HEIGHT] == pytest.approx((0.015 / TRAVEL_REF_M) ** 2)  # smooth: undivided
+    reward_terms(1e3, 0.0, 1.0, 0.0, band, 0.0, 3000.0, f_static, -50.0, 0.0, terms)
     assert terms[TERM.RIDE] == TERM_CAP and terms[TERM.POWER] == 0.0  # regenerated: not paid
     w = np.ones(len(REWARD_TERMS))
     assert step_reward(terms, w) == -STEP_COST_CAP
-    assert step_reward(np.full(len(REWARD_TERMS), 0.1), w) == pytest.approx(-0.5)
+    n = len(REWARD_TERMS)
+    assert step_reward(np.full(n, 0.1), w) == pytest.approx(-0.1 * n)
 
 
 def test_end_cause_precedence():

@@ -65,40 +65,116 @@ def test_a_terminated_step_costs_the_remaining_steps_and_every_step_is_bounded()
     assert seen_terminal
 
 
-def test_the_reward_ranks_the_controllers_as_the_ride_index_does():
-    """The quick suite's random roads on the full valve: Spearman >= 0.8 between mean return
-    and mean ride index. Before, the Wk term (mostly 6-20 Hz) ranked passive first.
+class Dither:
+    """The dither game: passive plus a square wave of ``amp_A`` at ``freq_Hz`` on the command."""
 
-    The default weights of the travel and handling terms were lowered with this ranking in
-    view (at 0.5 each it was 0.7), so it pins that choice on these roads; the independent
-    part is the ride term itself, built from the score's definition, not fitted to it.
-    """
-    # the controllers on the valve car that read only its sensors (sealed is another plant,
-    # preview reads another observation)
+    def __init__(self, config: EnvConfig, amp_A: float, freq_Hz: float):
+        self.passive, self.amp, self.freq = Passive(config), amp_A, freq_Hz
+        self.delta = self.passive.action_map.delta
+        self.half_period = round(0.5 / (freq_Hz * config.control_period_s))
+        self.k = 0
+
+    def reset(self):
+        self.passive.reset()
+        self.k = 0
+
+    def predict(self, obs, episode_start=None, **_):
+        a = self.passive.predict(obs, episode_start=episode_start)[0]
+        sign = 1.0 if (self.k // self.half_period) % 2 == 0 else -1.0
+        self.k += 1
+        return np.clip(a + sign * self.amp / self.delta, -1.0, 1.0), None
+
+
+#: The env's own default roads (ISO classes A-D at 10-30 m/s), 16 seeds.
+DEFAULT_ROAD_SEEDS = list(range(1000, 1016))
+GAMES = {"dither 50 mA 50 Hz": (0.05, 50.0), "dither 50 mA 25 Hz": (0.05, 25.0),
+         "dither 25 mA 50 Hz": (0.025, 50.0)}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def default_roads():
+    """Every policy that reads a valve car's sensors (the classical controllers, the shipped
+    agents without preview, the dither games) on the env's default roads, full valve: per
+    policy its returns, each road's ride index over passive's, travel over passive's and
+    runs ended early."""
+    from controllers.registry import build, expand
+
+    kw = {"actuator": "full_valve"}
+    cfg = EnvConfig.from_kwargs(**kw)
     names = [n for n, c in CONTROLLERS.items()
              if not getattr(c, "runs_on_actuator", None) and n != "preview"]  # fmt: skip
-    ret = {n: [] for n in names}
-    ride = {n: [] for n in names}
-    for cls, speed, seeds in (("C", 20.0, [1, 2, 3]), ("B", 30.0, [1, 2])):
-        kw = {"actuator": "full_valve", "road_classes": (cls,), "speed_range_m_s": (speed, speed)}
-        cfg = EnvConfig.from_kwargs(**kw, episode_s=10.0)
-        tr = run([CONTROLLERS[n](cfg) for n in names], kw, seeds, 10.0)
-        for j, n in enumerate(names):
-            for s in range(len(seeds)):
-                car = j * len(seeds) + s
-                assert tr.ended_at[car] == tr.time_s.size
-                ret[n].append(tr.reward[:, car].sum())
-                ride[n].append(metrics(tr, car, cfg.car)["ride_index"])
-    r = [-np.mean(ret[n]) for n in names]
-    i = [np.mean(ride[n]) for n in names]
-    rho = spearmanr(r, i).statistic
-    print(
-        f"Spearman {rho:.2f}:",
-        {n: (round(x), round(y, 3)) for n, x, y in zip(names, r, i, strict=True)},
-    )
-    assert rho >= 0.8
-    # and passive's cost per step is of order one
-    assert 0.5 < np.mean(ret["passive"]) / -1000 < 3.0
+    policies = [CONTROLLERS[n](cfg) for n in names]
+    agents = [*expand("ppo")[1], "sac"]
+    policies += [build(a, cfg)[1] for a in agents]
+    policies += [Dither(cfg, amp, f) for amp, f in GAMES.values()]
+    names += agents + list(GAMES)
+    seeds = DEFAULT_ROAD_SEEDS
+    tr = run(policies, kw, seeds, cfg.episode_s)
+    n = tr.time_s.size
+    steps = np.arange(n)[:, None]
+    own = np.where(steps < tr.ended_at[None, :], tr.reward, 0.0)  # each car's own episode
+    out = {}
+    for j, name in enumerate(names):
+        cars = [j * len(seeds) + s for s in range(len(seeds))]
+        ms = [metrics(tr, c, cfg.car) for c in cars]
+        out[name] = {
+            "return": own[:, cars].sum(axis=0),
+            # a run that ended before 3 s has no score (nan): it counts as ended
+            "ride": np.array([np.nan if m is None else m["ride_index"] for m in ms]),
+            "travel": np.array([np.nan if m is None else m["travel_rms_m"] for m in ms]),
+            "ended": int(sum(tr.ended_at[c] < n for c in cars)),
+        }
+    for name in out:
+        out[name]["ride_x"] = out[name]["ride"] / out["passive"]["ride"]
+        out[name]["travel_x"] = out[name]["travel"] / out["passive"]["travel"]
+    return out
+
+
+@pytest.mark.slow
+def test_the_return_ranks_policies_as_the_benchmark_does_on_the_default_roads(default_roads):
+    """On the env's default roads the mean return ranks the policies as the benchmark does
+    (Spearman >= 0.85): a policy with a run ended early behind one without (the benchmark
+    disqualifies it), then by the mean of each road's ride index over passive's. And
+    among the policies that end no run, by the ride alone (Spearman >= 0.85): the part the
+    old travel term decided (its return ranked them 0.87, and the dither above passive)."""
+    d = default_roads
+    names = list(d)
+    ret = np.array([d[n]["return"].mean() for n in names])
+    ride_x = np.array([np.nanmean(d[n]["ride_x"]) for n in names])
+    ended = np.array([d[n]["ended"] for n in names])
+    order = ended * 1e3 + ride_x  # lexicographic: runs ended early, then the ride
+    rho = spearmanr(-ret, order).statistic
+    done = ended == 0
+    rho_ride = spearmanr(-ret[done], ride_x[done]).statistic
+    print(f"Spearman {rho:.3f}; among the {done.sum()} that end no run, {rho_ride:.3f}")
+    for n, r, x, e in zip(names, ret, ride_x, ended, strict=True):
+        print(f"  {n:22s} return {r:9.1f}  ride {x:.3f}x passive  ended {e}")
+    assert done.sum() >= 8  # enough policies finish for the second ranking to mean something
+    assert rho >= 0.85
+    assert rho_ride >= 0.85
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("game", list(GAMES))
+def test_a_dither_does_not_out_earn_passive(default_roads, game):
+    """Passive plus a square dither on the command (the game the old reward paid: its
+    travel term, quadratic from zero, priced the 12 % less travel a dither gives and not
+    its worse ride). The dither rides worse than passive here, and earns less."""
+    g, p = default_roads[game], default_roads["passive"]
+    assert g["ended"] == p["ended"]
+    assert np.nanmean(g["ride_x"]) > 1.0  # the game: a worse ride
+    assert np.nanmean(g["travel_x"]) < 1.0  # bought with less travel
+    assert g["return"].mean() < p["return"].mean()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["skyhook", "hybrid"])
+def test_less_travel_for_a_worse_ride_does_not_out_earn_passive(default_roads, name):
+    """The travel game: a controller that travels less than passive with a worse ride
+    (on these valve roads skyhook and hybrid do) earns less than passive."""
+    g, p = default_roads[name], default_roads["passive"]
+    assert np.nanmean(g["ride_x"]) > 1.05 and np.nanmean(g["travel_x"]) < 0.95
+    assert g["return"].mean() < p["return"].mean()
 
 
 def test_sb3_infos_carry_the_physical_signals_every_step():
@@ -115,19 +191,53 @@ def test_sb3_infos_carry_the_physical_signals_every_step():
                                        rel=1e-5)  # fmt: skip
 
 
-def test_the_chatter_term_is_the_commands_change_per_step_over_10_mA_squared():
-    """Independent of the kernel: the command is rest + action * delta_range in delta mode."""
+def test_the_chatter_term_is_the_command_above_6_Hz_over_50_mA_squared():
+    """Independent of the kernel: scipy's Butterworth high-pass of the command sequence
+    (``info["command"]``, less the rest command), over 5 command steps (50 mA)."""
+    import scipy.signal as sps
+
     from envs.core import CHATTER_REF_A
 
-    venv = SB3VecEnv(2, actuator="reduced_valve", reward_weights={"chatter": 1.0})
+    venv = SB3VecEnv(2, actuator="reduced_valve")
     venv.seed(4)
     venv.reset()
-    delta = venv.core.action_map.delta
-    a0, a1 = np.array([[0.1], [-0.3]]), np.array([[0.15], [-0.2]])
-    venv.step(a0)
-    _, _, _, infos = venv.step(a1)
-    for b in range(2):
-        expected = ((a1[b, 0] - a0[b, 0]) * delta / CHATTER_REF_A) ** 2
-        assert infos[b]["reward_terms"]["chatter"] == pytest.approx(expected, rel=1e-9)
-    # and the default reward leaves it out (weight 0: a dither the agents use, see envs.core)
-    assert EnvConfig().reward_weights["chatter"] == 0.0
+    rest = venv.core.rest_command.copy()
+    rng = np.random.default_rng(3)
+    cmd, got = [], []
+    for _ in range(200):
+        _, _, dones, infos = venv.step(rng.uniform(-1, 1, (2, 1)))
+        assert not dones.any()
+        cmd.append([i["command"] for i in infos])
+        got.append([i["reward_terms"]["chatter"] for i in infos])
+    sos = sps.butter(2, 6.0, btype="highpass", output="sos", fs=1.0 / venv.config.control_period_s)
+    hf = sps.sosfilt(sos, np.array(cmd) - rest, axis=0)
+    assert np.array(got) == pytest.approx((hf / (5 * CHATTER_REF_A)) ** 2, rel=1e-9, abs=1e-12)
+    # a constant command above or below the rest costs nothing once its step has passed
+    venv.reset()
+    for _ in range(100):
+        _, _, _, infos = venv.step(np.full((2, 1), 0.5))
+    assert infos[0]["reward_terms"]["chatter"] < 1e-6
+
+
+def test_the_height_term_is_the_low_passed_travel_squared():
+    """The height term against a first-order low-pass (5 s) of the travel by scipy, free
+    within 5 mm."""
+    import scipy.signal as sps
+
+    from envs.reward import HEIGHT_BAND_M, HEIGHT_TAU_S, TRAVEL_REF_M
+
+    env = ActiveSuspensionVectorEnv(2, actuator="reduced_valve", road_classes=("A",))  # smooth
+    env.reset(seed=5)
+    travel, got = [], []
+    for _ in range(300):
+        _, _, term, _, info = env.step(np.full((2, 1), -0.1))  # 25 mA low: the car sags
+        assert not term.any()
+        travel.append(info["travel_m"])
+        got.append(info["reward_terms"]["height"])
+    dt = env.config.control_period_s
+    g = dt / (HEIGHT_TAU_S + dt)
+    h = sps.lfilter([g], [1.0, g - 1.0], np.array(travel), axis=0)
+    rough = np.maximum(env.core.severity, 1.0)  # 1 on class A
+    expected = (np.maximum(np.abs(h) - HEIGHT_BAND_M, 0.0) / TRAVEL_REF_M) ** 2 / rough
+    assert np.array(got) == pytest.approx(expected, rel=1e-9, abs=1e-15)
+    assert got[-1].min() > 0.1  # a sagging car pays

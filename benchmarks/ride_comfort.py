@@ -925,7 +925,7 @@ def main(argv: list[str] | None = None) -> Path:
         with ticking(f"{a}: drawing the figures"):
             drawn = [sc for sc in suite if sc.name in traces]  # a failed task has none
             figs[a] = rr.figures(drawn, ran, ra, traces, make_actuator(a).command(car).unit,
-                                 car, _linear_body(a, car), fronts)  # fmt: skip
+                                 car, _linear_body(a, car), fronts, sets)  # fmt: skip
     scenarios = [{"name": s.name, "description": s.description, "env": s.env,
                   "seeds": list(s.seeds), "duration_s": s.duration_s, "lead_in_s": s.lead_in_s,
                   "figures": list(s.figures), "car_file": s.car_file,

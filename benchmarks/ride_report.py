@@ -339,9 +339,10 @@ def _ended(tr, car: int) -> int:
     return int(tr.ended_at[car])
 
 
-def tradeoff_figure(suite, names, runs, fronts: dict | None = None) -> str | None:
+def tradeoff_figure(suite, names, runs, fronts: dict | None = None,
+                    sets: dict[str, list[str]] | None = None) -> str | None:  # fmt: skip
     """:func:`tradeoff_axes` as a base64 PNG (None without a trade-off scenario)."""
-    drawn = tradeoff_axes(suite, names, runs, fronts)
+    drawn = tradeoff_axes(suite, names, runs, fronts, sets)
     return None if drawn is None else _png(drawn[0])
 
 
@@ -365,10 +366,37 @@ def _axis_limits(xs: list[float]) -> tuple[float | None, float | None]:
     return left, right
 
 
-def tradeoff_axes(suite, names, runs, fronts: dict | None = None):
+def _trade_point(runs: list[dict], n: str, scenario: str, key: str,
+                 sets: dict[str, list[str]]) -> dict | None:  # fmt: skip
+    """One point of the trade-off figure: ``x`` (``key``) and the ride index with their
+    bars (``xerr``, ``yerr``: a controller's spread over the road seeds, symmetric; a set's
+    95 % interval of its IQM over seeds and roads, :mod:`benchmarks.set_report`) and whether
+    a run ended early; None if nothing was scored."""
+    from benchmarks.set_report import set_interval
+
+    if n in sets:
+        xi = set_interval(runs, sets[n], scenario, key, relative=False)
+        yi = set_interval(runs, sets[n], scenario, "ride_index", relative=False)
+        if xi is None or yi is None:
+            return None
+        failed = any(r["failed"] for r in runs if r["controller"] in sets[n]
+                     and r["scenario"] == scenario)  # fmt: skip
+        return {"x": xi.iqm, "y": yi.iqm, "failed": failed,
+                "xerr": [[xi.iqm - xi.low], [xi.high - xi.iqm]],
+                "yerr": [[yi.iqm - yi.low], [yi.high - yi.iqm]]}  # fmt: skip
+    st = stats(runs, n, scenario)
+    if not st["mean"] or key not in st["mean"]:
+        return None
+    return {"x": st["mean"][key], "y": st["mean"]["ride_index"], "failed": bool(st["failed"]),
+            "xerr": st["sd"][key], "yerr": st["sd"]["ride_index"]}  # fmt: skip
+
+
+def tradeoff_axes(suite, names, runs, fronts: dict | None = None,
+                  sets: dict[str, list[str]] | None = None):  # fmt: skip
     """Ride index against RMS travel (top) and against the pump's mean shaft power (bottom),
     one point per controller (spread as bars) in its own look (:mod:`benchmarks.styles`),
-    per road; ``(figure, placed labels)`` or None.
+    per road; ``(figure, placed labels)`` or None. A set of agents (``sets``) is one point,
+    its IQM over seeds and roads with its 95 % interval as bars (:func:`_trade_point`).
 
     Each point is labelled without overlap (:func:`benchmarks.labels.place_labels`; a label
     with no room is left to the legend, beside the axes). A point far right of the rest
@@ -384,7 +412,9 @@ def tradeoff_axes(suite, names, runs, fronts: dict | None = None):
     rand = [sc for sc in suite if "tradeoff" in sc.figures]
     if not rand:
         return None
-    look = styles_for(names)
+    sets = {k: v for k, v in (sets or {}).items() if set(v) & set(names)}
+    shown = [n for n in candidates(names, sets) if n in names or n in sets]
+    look = styles_for(shown)
     fig, axes = plt.subplots(
         2, len(rand), figsize=(6.0 * len(rand), 9.0), squeeze=False, layout="constrained"
     )
@@ -394,15 +424,16 @@ def tradeoff_axes(suite, names, runs, fronts: dict | None = None):
     for row, (key, scale, xlabel) in enumerate(panels):
         for ax, sc in zip(axes[row], rand, strict=True):
             pts = []
-            for n in names:
-                s = stats(runs, n, sc.name)
-                if s["mean"] and key in s["mean"]:
-                    pts.append((n, s, scale * s["mean"][key], s["mean"]["ride_index"]))
+            for n in shown:
+                p = _trade_point(runs, n, sc.name, key, sets)
+                if p is not None:
+                    pts.append((n, p, scale * p["x"], p["y"]))
             left, right = _axis_limits([x for _, _, x, _ in pts])
             labels = []
             for n, s, x, y in pts:
                 st = look[n]
-                tag = n + (" (failed runs)" if s["failed"] else "")
+                tag = n + (f" (IQM of {len(sets[n])} seeds, 95 % interval)" if n in sets
+                           else "") + (" (failed runs)" if s["failed"] else "")  # fmt: skip
                 edge = (right if right is not None and x > right else
                         left if left is not None and x < left else None)  # fmt: skip
                 if edge is not None:  # an outlier: on the edge, pointing out, with its value
@@ -412,7 +443,7 @@ def tradeoff_axes(suite, names, runs, fronts: dict | None = None):
                             clip_on=False, label=off)  # fmt: skip
                     labels.append((edge, y, f"{n}: {x:.0f}", st.colour))
                     continue
-                ax.errorbar(x, y, xerr=scale * s["sd"][key], yerr=s["sd"]["ride_index"],
+                ax.errorbar(x, y, xerr=scale * np.asarray(s["xerr"]), yerr=s["yerr"],
                             fmt="x" if s["failed"] else st.marker, capsize=3, ms=7,
                             color=st.colour, label=tag)  # fmt: skip
                 labels.append((x, y, n, st.colour))
@@ -500,8 +531,10 @@ def history_figure(sc, names, runs, tr, look, command_unit: str = "A") -> str | 
 
 
 def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
-            linear_body=None, fronts: dict | None = None) -> dict[str, str]:  # fmt: skip
-    """Base64 PNGs: trade-off, band bars, PSDs, bump traces, transmissibility.
+            linear_body=None, fronts: dict | None = None,
+            sets: dict[str, list[str]] | None = None) -> dict[str, str]:  # fmt: skip
+    """Base64 PNGs: trade-off, band bars, PSDs, bump traces, transmissibility. In the
+    trade-off figure a set of agents (``sets``) is one point (:func:`tradeoff_axes`).
 
     ``linear_body`` (optional): a function of frequency (Hz) giving the
     linearised plant's complex z_body / z_road, drawn beside the sweep's estimate.
@@ -517,7 +550,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
 
     look = styles_for(names)
     figs = {}
-    t = tradeoff_figure(suite, names, runs, fronts)
+    t = tradeoff_figure(suite, names, runs, fronts, sets)
     if t:
         figs["tradeoff"] = t
         figs["front_note"] = front_note(suite, names, runs, fronts)

@@ -128,3 +128,35 @@ def test_the_robust_table_gives_a_set_one_row_its_worst_condition_by_the_iqm():
     assert out["s"]["worst_ride"] == pytest.approx(max(nominal, laden))
     assert out["s"]["mean_ride"] == pytest.approx((nominal + laden) / 2)
     assert out["s"]["n_runs"] == 8 and len(out["s"]["ended"]) == 2 and not out["s"]["ok"]
+
+
+def test_the_tradeoff_figure_draws_a_set_as_one_point_at_its_iqm_with_its_interval():
+    """Synthetic runs of passive and a three-member set on one road: the set is one point,
+    at the IQM over seeds and roads of its members' travel and ride (the members are not
+    drawn), its bars the 95 % interval; passive keeps its own point."""
+    from types import SimpleNamespace
+
+    from benchmarks.intervals import iqm
+    from benchmarks.ride_report import tradeoff_axes
+
+    rng = np.random.default_rng(5)
+    suite = [SimpleNamespace(name="iso_C_20", description="C at 20 m/s", figures=("tradeoff",))]
+    runs, travel, ride = [], {}, {}
+    for c in ("passive", "s@1", "s@2", "s@3"):
+        for seed in range(1, 5):
+            t, r = rng.uniform(10e-3, 14e-3), rng.uniform(0.8, 1.0)
+            travel[c, seed], ride[c, seed] = t, r
+            runs.append({"controller": c, "scenario": "iso_C_20", "seed": seed,
+                         "failed": False, "metrics": {"ride_index": r, "travel_rms_m": t,
+                                                      "pump_power_W": 300.0}})  # fmt: skip
+    members = ["s@1", "s@2", "s@3"]
+    fig, _ = tradeoff_axes(suite, ["passive", *members], runs, sets={"s": members})
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend == ["passive", "s (IQM of 3 seeds, 95 % interval)"]
+    ax = fig.axes[0]
+    points = {c.get_label(): c for c in ax.containers}  # each errorbar, by its label
+    x, y = points[legend[1]].lines[0].get_data()
+    assert x[0] == pytest.approx(1e3 * iqm([travel[m, k] for m in members for k in range(1, 5)]))
+    assert y[0] == pytest.approx(iqm([ride[m, k] for m in members for k in range(1, 5)]))
+    px, _ = points["passive"].lines[0].get_data()
+    assert px[0] == pytest.approx(1e3 * np.mean([travel["passive", k] for k in range(1, 5)]))

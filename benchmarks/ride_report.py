@@ -499,13 +499,23 @@ def _draw_predictions(ax, runs: list[dict], names: list[str], scenario: str, loo
 HISTORY_WINDOW_S = 4.0
 
 
-def history_figure(sc, names, runs, tr, look, command_unit: str = "A") -> str | None:
+def history_figure(sc, names, runs, tr, look, command_unit: str = "A",
+                   sets: dict[str, list[str]] | None = None) -> str | None:  # fmt: skip
     """A time history of a random road (its first seed, :data:`HISTORY_WINDOW_S` after the
     lead-in): body acceleration, travel and command of passive and of the scenario's best
-    controller under the constraint (:func:`best_controller`); None without both."""
+    controller under the constraint (:func:`best_controller`, a set of agents weighed as
+    one); a set is shown by its member nearest its IQM
+    (:func:`benchmarks.set_report.representative`); None without both."""
     import matplotlib.pyplot as plt
 
-    best, _ = best_controller(runs, names, sc.name)
+    from benchmarks.set_report import representative
+
+    best, _ = best_controller(runs, names, sc.name, sets)
+    label = best
+    if best in (sets or {}):
+        member = representative(runs, sets[best], sc.name)
+        label = f"{best}, by {member}, its seed nearest the set's IQM"
+        best = member
     shown = [n for n in dict.fromkeys(("passive", best)) if n in names]
     if len(shown) < 2:
         return None
@@ -525,7 +535,8 @@ def history_figure(sc, names, runs, tr, look, command_unit: str = "A") -> str | 
     axes[1].set_ylabel("travel, mm (+ rebound)")
     axes[2].set_ylabel(f"command, {command_unit}")
     axes[2].set_xlabel("time, s")
-    axes[0].set_title(f"{sc.description}, seed {sc.seeds[0]}: passive and the best ({best})")
+    axes[0].set_title(f"{sc.description}, seed {sc.seeds[0]}: passive and the best ({label})",
+                      fontsize=10)  # fmt: skip
     _legend_outside(fig, axes[0])
     return _png(fig)
 
@@ -615,7 +626,7 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         _legend_outside(fig, axes[0])
         figs[f"trace_{sc.name}"] = _png(fig)
     for sc in [s for s in suite if "tradeoff" in s.figures][:1]:
-        history = history_figure(sc, names, runs, traces[sc.name], look, command_unit)
+        history = history_figure(sc, names, runs, traces[sc.name], look, command_unit, sets)
         if history:
             figs[f"trace_{sc.name}"] = history
     for sc in (s for s in suite if "transmissibility" in s.figures):

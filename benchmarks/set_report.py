@@ -64,6 +64,16 @@ def set_interval(runs: list[dict], members: list[str], scenario: str, key: str =
     return stratified_interval(s) if s.size else None
 
 
+def representative(runs: list[dict], members: list[str], scenario: str) -> str | None:
+    """The member whose mean ride index on ``scenario`` lies nearest the set's IQM (the seed a
+    trace of the set shows: its best seed would be a draw, not the set), or None."""
+    s = scores(runs, members, scenario, "ride_index", relative=False)
+    if not s.size:
+        return None
+    centre = stratified_interval(s).iqm
+    return members[int(np.argmin(np.abs(s.mean(axis=1) - centre)))]
+
+
 def set_rows(runs: list[dict], sets: dict[str, list[str]], scenarios: list[str]) -> list[list[str]]:
     """Per set and scenario: the seeds, each :data:`SET_METRICS` figure's IQM [interval], each
     seed's ride index over passive, and the runs that ended early."""

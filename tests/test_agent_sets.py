@@ -160,3 +160,15 @@ def test_the_tradeoff_figure_draws_a_set_as_one_point_at_its_iqm_with_its_interv
     assert y[0] == pytest.approx(iqm([ride[m, k] for m in members for k in range(1, 5)]))
     px, _ = points["passive"].lines[0].get_data()
     assert px[0] == pytest.approx(1e3 * np.mean([travel["passive", k] for k in range(1, 5)]))
+
+
+def test_a_sets_trace_is_shown_by_its_member_nearest_its_iqm():
+    """``representative``: of members riding 0.80, 0.90 and 1.30 (IQM over their roads
+    0.90), the one at 0.90; not the best seed."""
+    from benchmarks.set_report import representative
+
+    runs = [{"controller": c, "scenario": "sc", "seed": k, "failed": False,
+             "metrics": {"ride_index": x}}
+            for c, x in (("s@1", 0.8), ("s@2", 0.9), ("s@3", 1.3)) for k in (1, 2)]  # fmt: skip
+    assert representative(runs, ["s@1", "s@2", "s@3"], "sc") == "s@2"
+    assert representative(runs, ["s@1", "s@2", "s@3"], "other") is None

@@ -6,7 +6,9 @@ of :data:`~suspension.valve.supply.SUPPLY_KINDS` (``python -m benchmarks.ride_co
 --supply KIND --scenarios iso_C_20``, each run's folder kept under ``DIR``), then one table:
 per controller and supply the ride index and the pump's mean shaft power (W) and energy per
 km (kJ/km), and on the car's default supply the valve's draw, the net power into the strut
-and the coil's. Written to ``DIR/supply_power.md`` and printed.
+and the coil's. An agent set is one row: each figure the IQM over its seeds and roads
+(:mod:`benchmarks.set_report`), its members' early ends counted. Written to
+``DIR/supply_power.md`` and printed.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ import tempfile
 from pathlib import Path
 
 from benchmarks import ride_comfort
-from benchmarks.ride_report import stats
+from benchmarks.ride_report import candidates, stats
+from benchmarks.set_report import set_interval
 from suspension.valve.supply import SUPPLY_KINDS
 from suspension.vehicle.corner import PlantParams
 
@@ -38,11 +41,33 @@ def run_supplies(out: Path, scenario: str) -> dict[str, dict]:
     return results
 
 
+#: The table's figures.
+KEYS = ("ride_index", "pump_power_W", "pump_energy_kJ_km", "valve_power_W", "strut_power_W",
+        "coil_power_W")  # fmt: skip
+
+
+def row_figures(runs: list[dict], name: str, scenario: str,
+                sets: dict[str, list[str]]) -> tuple[dict[str, float], int, int]:  # fmt: skip
+    """``(figures, runs ended early, runs)`` of a controller (its seed means) or of a set
+    (the IQM over its members and roads of each absolute figure)."""
+    if name in sets:
+        members = sets[name]
+        ran = [r for r in runs if r["controller"] in members and r["scenario"] == scenario]
+        out = {}
+        for k in KEYS:
+            ci = set_interval(runs, members, scenario, k, relative=False)
+            out[k] = ci.iqm if ci is not None else float("nan")
+        return out, sum(bool(r["failed"]) for r in ran), len(ran)
+    s = stats(runs, name, scenario)
+    return s["mean"], len(s["failed"]), s["n"]
+
+
 def table(results: dict[str, dict], scenario: str) -> str:
     """The power table (module docstring) as Markdown."""
     default = PlantParams().supply.kind
     first = results[SUPPLY_KINDS[0]]
-    names = list(dict.fromkeys(r["controller"] for r in first["runs"]))
+    sets = first["config"].get("agent_sets", {})
+    names = candidates(list(dict.fromkeys(r["controller"] for r in first["runs"])), sets)
     header = ["controller"]
     for kind in SUPPLY_KINDS:
         header += [f"ride index, {SHORT[kind]}", f"pump, {SHORT[kind]}, W",
@@ -50,14 +75,13 @@ def table(results: dict[str, dict], scenario: str) -> str:
     header += [f"valve draw ({SHORT[default]}), W", "net strut power, W", "coil, W"]
     rows = []
     for n in names:
-        cells = [n]
+        cells = [n + (f" (IQM of {len(sets[n])} seeds)" if n in sets else "")]
         for kind in SUPPLY_KINDS:
-            s = stats(results[kind]["runs"], n, scenario)
-            m = s["mean"]
-            failed = f" ({len(s['failed'])}/{s['n']} ended early)" if s["failed"] else ""
+            m, n_failed, n_runs = row_figures(results[kind]["runs"], n, scenario, sets)
+            failed = f" ({n_failed}/{n_runs} ended early)" if n_failed else ""
             cells += [f"{m['ride_index']:.3f}{failed}", f"{m['pump_power_W']:.0f}",
                       f"{m.get('pump_energy_kJ_km', float('nan')):.1f}"]  # fmt: skip
-        m = stats(results[default]["runs"], n, scenario)["mean"]
+        m = row_figures(results[default]["runs"], n, scenario, sets)[0]
         cells += [f"{m['valve_power_W']:.0f}", f"{m['strut_power_W']:.1f}",
                   f"{m['coil_power_W']:.2f}"]  # fmt: skip
         rows.append(cells)

@@ -172,3 +172,23 @@ def test_a_sets_trace_is_shown_by_its_member_nearest_its_iqm():
             for c, x in (("s@1", 0.8), ("s@2", 0.9), ("s@3", 1.3)) for k in (1, 2)]  # fmt: skip
     assert representative(runs, ["s@1", "s@2", "s@3"], "sc") == "s@2"
     assert representative(runs, ["s@1", "s@2", "s@3"], "other") is None
+
+
+def test_the_supply_table_gives_a_set_one_row_of_iqms():
+    """``benchmarks.supply_power.table`` on synthetic runs: a set's row holds the IQM of its
+    members' figures (not one member's), with its members' early ends counted."""
+    from benchmarks.intervals import iqm
+    from benchmarks.supply_power import KEYS, table
+    from suspension.valve.supply import SUPPLY_KINDS
+
+    rng = np.random.default_rng(2)
+    runs = [{"controller": c, "scenario": "iso_C_20", "seed": k, "failed": c == "s@2" and k == 1,
+             "metrics": {key: float(rng.uniform(1, 2)) for key in KEYS}}
+            for c in ("passive", "s@1", "s@2", "s@3") for k in (1, 2)]  # fmt: skip
+    results = {kind: {"runs": runs, "config": {"agent_sets": {"s": ["s@1", "s@2", "s@3"]}}}
+               for kind in SUPPLY_KINDS}  # fmt: skip
+    rows = [line.split(" | ") for line in table(results, "iso_C_20").splitlines()[2:]]
+    assert [r[0].strip("| ") for r in rows] == ["passive", "s (IQM of 3 seeds)"]
+    pump = iqm([r["metrics"]["pump_power_W"] for r in runs if r["controller"] != "passive"])
+    ride = iqm([r["metrics"]["ride_index"] for r in runs if r["controller"] != "passive"])
+    assert rows[1][1] == f"{ride:.3f} (1/6 ended early)" and rows[1][2] == f"{pump:.0f}"

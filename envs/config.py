@@ -28,7 +28,7 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "ride": 1.0,
     "handling": 0.2,
     "travel": 0.15,
-    "height": 4.0,
+    "height": 2.0,
     "power": 0.5,
     "chatter": 0.01,
 }

@@ -25,13 +25,17 @@ so that no step's reward can blow up a return's normalisation:
   :data:`HEIGHT_TAU_S` (the ride height, not its oscillation), ``t_ref``
   :data:`TRAVEL_REF_M`: a car that sags eats its stops' margin, and with the env levelling
   no car (``EnvConfig.design_car``) holding the height is the policy's job; at the default
-  weight a car 15 mm low pays 3.2 a step on classes B-C, twice passive's whole cost (at a
-  quarter of that weight PPO learned in 2 M steps to ride 14 mm low: the gas spring is
-  softer with less oil in the strut). The 5 s, the 5 mm band and the division by a rough
-  road's severity keep out the travel a comfort controller lets the road's slow undulation
-  take (on the default roads' classes C-D LQR's 5 s low-passed travel reaches 18 mm,
-  passive's 7 mm): priced from zero, through a 1 s low-pass or undivided, that travel cost
-  more than the ride it buys, and the return no longer ranked as the ride index;
+  weight a car 15 mm low pays 0.8 a step on classes B-C, half of passive's whole cost. The
+  band and the division by a rough road's severity keep out the travel a comfort controller
+  lets the road's slow undulation take (on the default roads' classes C-D LQR's 5 s
+  low-passed travel reaches 18 mm, passive's 7 mm): priced from zero, or undivided, or at
+  twice this weight (each measured on four blocks of 16 default roads), that travel cost
+  more than the ride it buys and the return no longer ranked as the ride index. The 2 s
+  is for learning: through a 5 s low-pass (at weight 4, 5 mm band) a PPO agent never
+  related the cost to its command (gamma 0.99 sees about 1 s) and rode 15 mm low after
+  10 M steps, paying more for the height than for the ride; at 2 s it held the height to
+  2-8 mm low in 2 M steps. A band this wide leaves the agent free to ride that low: the
+  gas spring is softer with less oil in the strut;
 - ``power``: the supply's pump shaft power over 1 kW (``Y.PUMP_POWER``, the run's supply:
   :mod:`suspension.valve.supply`): a compensated pump's or an accumulator circuit's follows
   what the valve draws, so a policy that throttles less oil through the lands pays less;
@@ -98,10 +102,9 @@ BAND_EXCESS_REF_M = 0.01
 #: The pump's shaft power is priced per this much, W.
 POWER_REF_W = 1000.0
 #: Time constant of the low-pass that gives the ride height from the travel, s,
-HEIGHT_TAU_S = 5.0
-#: and the ride height within this of the design height is free, m (the tolerance within
-#: which ``tests/test_levelling.py`` counts a car as levelled).
-HEIGHT_BAND_M = 0.005
+HEIGHT_TAU_S = 2.0
+#: and the ride height within this of the design height is free, m.
+HEIGHT_BAND_M = 0.008
 #: The chatter term prices the command above this frequency, Hz,
 COMMAND_HF_HZ = 6.0
 #: per this many of the actuator's command steps (``command_step_reference``).

@@ -10,6 +10,7 @@ import pytest
 from envs import observation as ob
 from envs.reward import (
     HANDLING_REF,
+    HEIGHT_BAND_M,
     REWARD_TERMS,
     STEP_COST_CAP,
     TERM,
@@ -70,15 +71,17 @@ def test_reward_terms_closed_forms_and_caps():
     assert terms[TERM.RIDE] == pytest.approx(0.5 * (1 + 4) / sev)
     assert terms[TERM.HANDLING] == pytest.approx((0.1 / HANDLING_REF) ** 2 / sev)
     assert terms[TERM.TRAVEL] == pytest.approx(2.0**2)  # 2 cm beyond the band, nothing inside
-    assert terms[TERM.HEIGHT] == pytest.approx((0.015 / TRAVEL_REF_M) ** 2 / sev)  # 5 mm free
+    assert terms[TERM.HEIGHT] == pytest.approx(((0.02 - HEIGHT_BAND_M) / TRAVEL_REF_M) ** 2 / sev)
     assert terms[TERM.POWER] == pytest.approx(0.5)
     assert terms[TERM.CHATTER] == pytest.approx(9.0)
     reward_terms(0.0, 0.0, 1.0, 0.049, band, 0.0, 3000.0, f_static, 0.0, 0.0, terms)
     assert terms[TERM.TRAVEL] == 0.0  # within the band travel is free
-    reward_terms(0.0, 0.0, 1.0, 0.0, band, 0.0049, 3000.0, f_static, 0.0, 0.0, terms)
-    assert terms[TERM.HEIGHT] == 0.0  # and so is the height within 5 mm
+    reward_terms(0.0, 0.0, 1.0, 0.0, band, HEIGHT_BAND_M - 1e-4, 3000.0, f_static, 0.0, 0.0, terms)
+    assert terms[TERM.HEIGHT] == 0.0  # and so is the height within its band
     reward_terms(0.0, 0.0, 0.2, 0.0, band, 0.02, 3000.0, f_static, 0.0, 0.0, terms)
-    assert terms[TERM.HEIGHT] == pytest.approx((0.015 / TRAVEL_REF_M) ** 2)  # smooth: undivided
+    assert terms[TERM.HEIGHT] == pytest.approx(
+        ((0.02 - HEIGHT_BAND_M) / TRAVEL_REF_M) ** 2
+    )  # smooth
     reward_terms(1e3, 0.0, 1.0, 0.0, band, 0.0, 3000.0, f_static, -50.0, 0.0, terms)
     assert terms[TERM.RIDE] == TERM_CAP and terms[TERM.POWER] == 0.0  # regenerated: not paid
     w = np.ones(len(REWARD_TERMS))

@@ -350,3 +350,21 @@ def test_an_agent_is_refused_on_a_command_of_another_kind_unless_transferred(age
     assert ran == {("passive", "ideal_force"), ("transfer:ppo@1", "ideal_force"),
                    ("passive", "full_valve"), ("ppo@1", "full_valve"),
                    ("transfer:ppo@1", "full_valve")}  # fmt: skip
+
+
+@pytest.mark.parametrize("config", sorted(p.name for p in rl_train.CONFIG_DIR.glob("*.toml")
+                                          if "search" not in p.name))  # fmt: skip
+def test_every_config_evaluates_on_the_nominal_car_without_noise(config):
+    """The evaluations that pick ``best_model.zip`` run on the [env] section updated by the
+    [eval] one: whatever the training randomises (cars, payloads, noise), the evaluation
+    must not, or the best model is the luckiest draw (a v3 draft evaluated on +-15 %
+    payloads, where a heavy car's strike decided the pick)."""
+    import tomllib
+
+    from controllers.rl.train import _env_kwargs
+    from envs.config import EnvConfig
+
+    cfg = tomllib.loads((rl_train.CONFIG_DIR / config).read_text())
+    ev = EnvConfig.from_kwargs(**(_env_kwargs(cfg["env"]) | _env_kwargs(cfg["eval"])))
+    assert ev.vehicle_randomisation == 0.0 and ev.payload_randomisation == 0.0
+    assert ev.sensor_noise == 0.0 and ev.actuator == "full_valve"

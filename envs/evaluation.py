@@ -62,6 +62,12 @@ class Traces:
     #: each car's forward speed on its road, m/s (NaN where the road has none), (n_cars,)
     speed_m_s: np.ndarray | None = None
 
+    def episode_returns(self) -> np.ndarray:
+        """Each car's return over its own episode, (n_cars,): the rewards up to the step it
+        ended on (its termination cost included), none of the episode the autoreset began."""
+        steps = np.arange(self.time_s.size)[:, None]
+        return np.where(steps < self.ended_at[None, :], self.reward, 0.0).sum(axis=0)
+
 
 def run(controllers: list[Policy], env_kwargs: dict, seeds: list[int], duration_s: float,
         on_progress=None) -> Traces:  # fmt: skip

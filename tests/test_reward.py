@@ -111,14 +111,13 @@ def default_roads():
     seeds = DEFAULT_ROAD_SEEDS
     tr = run(policies, kw, seeds, cfg.episode_s)
     n = tr.time_s.size
-    steps = np.arange(n)[:, None]
-    own = np.where(steps < tr.ended_at[None, :], tr.reward, 0.0)  # each car's own episode
+    own = tr.episode_returns()
     out = {}
     for j, name in enumerate(names):
         cars = [j * len(seeds) + s for s in range(len(seeds))]
         ms = [metrics(tr, c, cfg.car) for c in cars]
         out[name] = {
-            "return": own[:, cars].sum(axis=0),
+            "return": own[cars],
             # a run that ended before 3 s has no score (nan): it counts as ended
             "ride": np.array([np.nan if m is None else m["ride_index"] for m in ms]),
             "travel": np.array([np.nan if m is None else m["travel_rms_m"] for m in ms]),
@@ -136,7 +135,13 @@ def test_the_return_ranks_policies_as_the_benchmark_does_on_the_default_roads(de
     (Spearman >= 0.85): a policy with a run ended early behind one without (the benchmark
     disqualifies it), then by the mean of each road's ride index over passive's. And
     among the policies that end no run, by the ride alone (Spearman >= 0.85): the part the
-    old travel term decided (its return ranked them 0.87, and the dither above passive)."""
+    old travel term decided (its return ranked them 0.67 here, and the dither above passive).
+
+    This pins a choice: the default weights (travel only beyond the band, the height's band,
+    low-pass and weight, the chatter weight) were chosen with these roads among four blocks
+    of 16 in view, so it holds that choice to them; the independent part is the ride term,
+    built from the score's definition. (On these roads the 50 mA dithers' worse ride about
+    cancels what they save in power and handling; the chatter price is what they lose by.)"""
     d = default_roads
     names = list(d)
     ret = np.array([d[n]["return"].mean() for n in names])

@@ -89,8 +89,7 @@ def reference_returns(run_dir: Path) -> dict[str, float]:
     episode_s = float(kw.pop("episode_s", 10.0))
     config = EnvConfig.from_kwargs(**kw)
     tr = run([Passive(config), LQR(config)], kw, list(range(seed, seed + n)), episode_s)
-    steps = np.arange(tr.time_s.size)[:, None]
-    total = np.where(steps < tr.ended_at[None, :], tr.reward, 0.0).sum(axis=0)  # own episodes
+    total = tr.episode_returns()
     return {"passive": float(total[:n].mean()), "lqr": float(total[n:].mean())}
 
 

@@ -31,6 +31,7 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "height": 2.0,
     "power": 0.5,
     "chatter": 0.01,
+    "travel_budget": 0.05,
 }
 
 

@@ -70,6 +70,7 @@ from .reward import (  # noqa: F401 (re-exported: the engine's reward)
     _sos_step,
     command_hf_sos,
     height_step,
+    mean_square_step,
     reward_terms,
     ride_band_sos,
     step_reward,
@@ -98,8 +99,8 @@ ROAD_MARGIN_S = 0.1
 @njit(cache=True)
 def _post_step(
     mask, out, action, command, rest_command, chatter_ref, noise, step, sos, wk_zi, sos_lo,
-    lo_zi, sos_band, band_zi, sos_hf, hf_zi, height, ride_ref, severity, remaining, wk_out,
-    v_est, memory, lift_off_s,
+    lo_zi, sos_band, band_zi, sos_hf, hf_zi, height, travel_ms, ride_ref, severity, remaining,
+    wk_out, v_est, memory, lift_off_s,
     failed, p_static, f_static, state_offset, state_gain, state_shift, dt, band_m, stop_speed,
     max_lift_s, bump_m, rebound_m, weights, obs, terms, reward, terminated, end_cause_out,
 ):  # fmt: skip
@@ -127,8 +128,10 @@ def _post_step(
         a_band = _sos_step(sos_band, band_zi[b], a) / ride_ref[1]
         cmd_hf = _sos_step(sos_hf, hf_zi[b], command[b] - rest_command[b]) / chatter_ref
         height[b] = height_step(height[b], travel, dt)
+        travel_ms[b] = mean_square_step(travel_ms[b], travel, dt)
         reward_terms(a_lo, a_band, severity[b], travel, band_m, height[b], out[b, Y.TYRE_LOAD],
-                     f_static[b], out[b, Y.PUMP_POWER], cmd_hf, terms[b])  # fmt: skip
+                     f_static[b], out[b, Y.PUMP_POWER], cmd_hf, travel_ms[b],
+                     terms[b])  # fmt: skip
         r = step_reward(terms[b], weights)
         if out[b, Y.TYRE_LOAD] <= 0.0:
             lift_off_s[b] += dt
@@ -239,6 +242,7 @@ class SuspensionBatch:
         self.sos_hf = command_hf_sos(1.0 / self.dt)
         self.hf_zi = np.zeros((n_cars, self.sos_hf.shape[0], 2))
         self.height = np.zeros(n_cars)  # the reward's ride height: the low-passed travel, m
+        self.travel_ms = np.zeros(n_cars)  # the travel budget's running mean square, m^2
         self._ride_ref = np.array([REFERENCE_BAND_RMS_M_S2[b] for b in RIDE_BANDS])
         self.severity = np.ones(n_cars)
         self.accel_wk = np.zeros(n_cars)
@@ -355,6 +359,7 @@ class SuspensionBatch:
             self.band_zi[b] = 0.0
             self.hf_zi[b] = 0.0
             self.height[b] = 0.0
+            self.travel_ms[b] = 0.0
             self.action[b] = float(self.action_map.to_action(self.rest_command[b],
                                                              self.rest_command[b]))  # fmt: skip
             self.command_now[b] = self.rest_command[b]
@@ -441,7 +446,7 @@ class SuspensionBatch:
             mask, out, self.action, self.command_now, self.rest_command, self._chatter_ref,
             self.noise, k, self.sos, self.wk_zi,
             self.sos_lo, self.lo_zi, self.sos_band, self.band_zi, self.sos_hf, self.hf_zi,
-            self.height, self._ride_ref,
+            self.height, self.travel_ms, self._ride_ref,
             self.severity, remaining, self.accel_wk,
             self.v_est, self.memory, self.lift_off_s, failed, self.p_static, self.f_static,
             *self.action_map.state_normalisation(self.rest_command),
@@ -495,7 +500,8 @@ class SuspensionBatch:
         "p_static", "f_static",
         "rest", "rest_command", "bump_m", "rebound_m", "end_cause", "obs", "terms", "reward",
         "terminated", "truncated",
-        "road_info", "_out", "lo_zi", "band_zi", "hf_zi", "height", "severity", "accel_wk",
+        "road_info", "_out", "lo_zi", "band_zi", "hf_zi", "height", "travel_ms", "severity",
+        "accel_wk",
         "_sensor_hist",
     )  # fmt: skip
     _SIM_STATE = ("y", "t", "status")

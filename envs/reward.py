@@ -36,6 +36,19 @@ so that no step's reward can blow up a return's normalisation:
   10 M steps, paying more for the height than for the ride; at 2 s it held the height to
   2-8 mm low in 2 M steps. A band this wide leaves the agent free to ride that low: the
   gas spring is softer with less oil in the strut;
+- ``travel_budget``: ``((rms / budget - 1) / 0.1)^2`` beyond the budget, ``rms`` the
+  travel's running RMS (its square through a first-order low-pass of :data:`BUDGET_TAU_S`,
+  the ride height included), ``budget`` :func:`travel_budget_m`: 1.2 times passive's RMS
+  travel on a road of the car's severity (the benchmark's constraint,
+  ``benchmarks.ride_report.CONSTRAINT_FACTOR``), with a floor of 7 mm under passive's
+  (15.8 mm on the reference road, where passive travels 11.1 mm). The benchmark ranks by
+  the ride within a travel limit; without this term the travel inside the stops' band was
+  free, and a PPO agent on this reward spent it (0.957x passive's ride at 19.5 mm RMS
+  travel, 1.8x passive's, on class C at 20 m/s). The floor, the factor and the weight 0.05
+  leave LQR and LQG's travel (1.1-1.9x passive's on the default roads, the most on smooth
+  ones) nearly free, so that the return still ranks them by their ride (measured offline on
+  three blocks of 16 default roads: Spearman 0.979, 0.956, 0.918); an agent at 1.8x pays
+  0.29 a step on class C, four times what that travel bought it in ride;
 - ``power``: the supply's pump shaft power over 1 kW (``Y.PUMP_POWER``, the run's supply:
   :mod:`suspension.valve.supply`): a compensated pump's or an accumulator circuit's follows
   what the valve draws, so a policy that throttles less oil through the lands pays less;
@@ -79,7 +92,7 @@ from numba import njit
 
 from suspension.metrics import WK_PARAMS, _wk_analog
 
-REWARD_TERMS = ("ride", "handling", "travel", "height", "power", "chatter")
+REWARD_TERMS = ("ride", "handling", "travel", "height", "power", "chatter", "travel_budget")
 #: Slot of each reward term in ``terms`` (``info["reward_terms"]``), from :data:`REWARD_TERMS`.
 TERM = IntEnum("TERM", [(name.upper(), k) for k, name in enumerate(REWARD_TERMS)])
 #: Every reward term is capped at this (``info["reward_terms"]``).
@@ -105,6 +118,16 @@ POWER_REF_W = 1000.0
 HEIGHT_TAU_S = 2.0
 #: and the ride height within this of the design height is free, m.
 HEIGHT_BAND_M = 0.008
+#: The travel budget: the travel's running RMS (a first-order low-pass of its square over
+#: this time constant, s) is free up to
+BUDGET_TAU_S = 1.0
+#: this factor times passive's RMS travel on a road of the car's severity, modelled as
+#: ``sqrt(TRAVEL_REF_M^2 severity + BUDGET_FLOOR_M^2)``,
+BUDGET_FACTOR = 1.2
+#: the floor keeping a smooth road's budget clear of a comfort controller's slow travel, m,
+BUDGET_FLOOR_M = 0.007
+#: and priced per this fraction of the budget beyond it.
+BUDGET_EXCESS_REF = 0.1
 #: The chatter term prices the command above this frequency, Hz,
 COMMAND_HF_HZ = 6.0
 #: per this many of the actuator's command steps (``command_step_reference``).
@@ -154,6 +177,22 @@ def height_step(height_m: float, travel_m: float, dt_s: float) -> float:
 
 
 @njit(cache=True)
+def mean_square_step(ms_m2: float, travel_m: float, dt_s: float) -> float:
+    """One step of the travel budget's running mean square (backward Euler,
+    :data:`BUDGET_TAU_S`), m^2."""
+    return ms_m2 + dt_s / (BUDGET_TAU_S + dt_s) * (travel_m * travel_m - ms_m2)
+
+
+@njit(cache=True)
+def travel_budget_m(severity: float) -> float:
+    """The travel budget on a road of ``severity``, m: :data:`BUDGET_FACTOR` times
+    passive's RMS travel there, ``sqrt(TRAVEL_REF_M^2 severity + BUDGET_FLOOR_M^2)``
+    (15.8 mm on the reference road, where passive travels 11.1 mm)."""
+    return BUDGET_FACTOR * math.sqrt(TRAVEL_REF_M * TRAVEL_REF_M * severity
+                                     + BUDGET_FLOOR_M * BUDGET_FLOOR_M)  # fmt: skip
+
+
+@njit(cache=True)
 def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
     """One sample through second-order sections (transposed direct form II), state in ``zi``."""
     for s in range(sos.shape[0]):
@@ -169,24 +208,28 @@ def _sos_step(sos: np.ndarray, zi: np.ndarray, x: float) -> float:
 def reward_terms(
     a_lo: float, a_band: float, severity: float, travel_m: float, band_m: float,
     height_m: float, tyre_load_N: float, static_tyre_load_N: float, power_W: float,
-    cmd_hf: float, terms: np.ndarray,
+    cmd_hf: float, travel_ms_m2: float, terms: np.ndarray,
 ) -> None:  # fmt: skip
     """Fill one car's ``terms`` (slots :class:`TERM`), each capped at :data:`TERM_CAP`.
 
     ``a_lo`` and ``a_band`` are the body acceleration's 0-2 Hz and 2-6 Hz parts over
     their references, ``height_m`` the low-passed travel (:func:`height_step`), ``cmd_hf``
-    the command above :data:`COMMAND_HF_HZ` over its chatter reference.
+    the command above :data:`COMMAND_HF_HZ` over its chatter reference, ``travel_ms_m2``
+    the travel's running mean square (:func:`mean_square_step`).
     """
     over = max(abs(travel_m) - band_m, 0.0) / BAND_EXCESS_REF_M
     dtyre = (tyre_load_N - static_tyre_load_N) / static_tyre_load_N / HANDLING_REF
     h_rel = max(abs(height_m) - HEIGHT_BAND_M, 0.0) / TRAVEL_REF_M
     rough = max(severity, 1.0)
+    budget_over = max(math.sqrt(travel_ms_m2) / travel_budget_m(severity) - 1.0, 0.0)
+    budget_over /= BUDGET_EXCESS_REF
     terms[TERM.RIDE] = min(0.5 * (a_lo * a_lo + a_band * a_band) / severity, TERM_CAP)
     terms[TERM.HANDLING] = min(dtyre * dtyre / severity, TERM_CAP)
     terms[TERM.TRAVEL] = min(over * over, TERM_CAP)
     terms[TERM.HEIGHT] = min(h_rel * h_rel / rough, TERM_CAP)
     terms[TERM.POWER] = min(max(power_W, 0.0) / POWER_REF_W, TERM_CAP)
     terms[TERM.CHATTER] = min(cmd_hf * cmd_hf, TERM_CAP)
+    terms[TERM.TRAVEL_BUDGET] = min(budget_over * budget_over, TERM_CAP)
 
 
 @njit(cache=True)

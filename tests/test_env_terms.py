@@ -9,6 +9,7 @@ import pytest
 
 from envs import observation as ob
 from envs.reward import (
+    BUDGET_EXCESS_REF,
     HANDLING_REF,
     HEIGHT_BAND_M,
     REWARD_TERMS,
@@ -18,6 +19,7 @@ from envs.reward import (
     TRAVEL_REF_M,
     reward_terms,
     step_reward,
+    travel_budget_m,
 )
 from envs.termination import (
     END_LIFT_OFF,
@@ -67,22 +69,28 @@ def test_clip_observation_clips_and_zeroes_non_finite():
 def test_reward_terms_closed_forms_and_caps():
     terms = np.zeros(len(REWARD_TERMS))
     f_static, sev, band = 3000.0, 2.0, 0.05
-    reward_terms(1.0, 2.0, sev, 0.07, band, -0.02, 3300.0, f_static, 500.0, 3.0, terms)
+    ms = (1.5 * travel_budget_m(sev)) ** 2  # a running RMS half as much again as the budget
+    reward_terms(1.0, 2.0, sev, 0.07, band, -0.02, 3300.0, f_static, 500.0, 3.0, ms, terms)
     assert terms[TERM.RIDE] == pytest.approx(0.5 * (1 + 4) / sev)
     assert terms[TERM.HANDLING] == pytest.approx((0.1 / HANDLING_REF) ** 2 / sev)
     assert terms[TERM.TRAVEL] == pytest.approx(2.0**2)  # 2 cm beyond the band, nothing inside
     assert terms[TERM.HEIGHT] == pytest.approx(((0.02 - HEIGHT_BAND_M) / TRAVEL_REF_M) ** 2 / sev)
     assert terms[TERM.POWER] == pytest.approx(0.5)
     assert terms[TERM.CHATTER] == pytest.approx(9.0)
-    reward_terms(0.0, 0.0, 1.0, 0.049, band, 0.0, 3000.0, f_static, 0.0, 0.0, terms)
+    assert terms[TERM.TRAVEL_BUDGET] == pytest.approx((0.5 / BUDGET_EXCESS_REF) ** 2)
+    # the budget: 1.2 x sqrt(t_ref^2 sev + floor^2), here at sev 2: 1.2 sqrt(11.1^2 2 + 7^2) mm
+    assert travel_budget_m(sev) == pytest.approx(1.2 * np.sqrt(2 * 0.0111**2 + 0.007**2))
+    reward_terms(0.0, 0.0, 1.0, 0.049, band, 0.0, 3000.0, f_static, 0.0, 0.0, 0.0, terms)
     assert terms[TERM.TRAVEL] == 0.0  # within the band travel is free
-    reward_terms(0.0, 0.0, 1.0, 0.0, band, HEIGHT_BAND_M - 1e-4, 3000.0, f_static, 0.0, 0.0, terms)
+    reward_terms(0.0, 0.0, 1.0, 0.0, band, HEIGHT_BAND_M - 1e-4, 3000.0, f_static, 0.0, 0.0,
+                 (0.99 * travel_budget_m(1.0)) ** 2, terms)  # fmt: skip
     assert terms[TERM.HEIGHT] == 0.0  # and so is the height within its band
-    reward_terms(0.0, 0.0, 0.2, 0.0, band, 0.02, 3000.0, f_static, 0.0, 0.0, terms)
+    assert terms[TERM.TRAVEL_BUDGET] == 0.0  # and the running RMS travel within its budget
+    reward_terms(0.0, 0.0, 0.2, 0.0, band, 0.02, 3000.0, f_static, 0.0, 0.0, 0.0, terms)
     assert terms[TERM.HEIGHT] == pytest.approx(
         ((0.02 - HEIGHT_BAND_M) / TRAVEL_REF_M) ** 2
     )  # smooth
-    reward_terms(1e3, 0.0, 1.0, 0.0, band, 0.0, 3000.0, f_static, -50.0, 0.0, terms)
+    reward_terms(1e3, 0.0, 1.0, 0.0, band, 0.0, 3000.0, f_static, -50.0, 0.0, 0.0, terms)
     assert terms[TERM.RIDE] == TERM_CAP and terms[TERM.POWER] == 0.0  # regenerated: not paid
     w = np.ones(len(REWARD_TERMS))
     assert step_reward(terms, w) == -STEP_COST_CAP

@@ -225,8 +225,8 @@ def test_the_chatter_term_is_the_command_above_6_Hz_over_50_mA_squared():
 
 
 def test_the_height_term_is_the_low_passed_travel_squared():
-    """The height term against a first-order low-pass (5 s) of the travel by scipy, free
-    within 5 mm."""
+    """The height term against a first-order low-pass (:data:`HEIGHT_TAU_S`) of the travel
+    by scipy, free within :data:`HEIGHT_BAND_M`."""
     import scipy.signal as sps
 
     from envs.reward import HEIGHT_BAND_M, HEIGHT_TAU_S, TRAVEL_REF_M
@@ -246,3 +246,34 @@ def test_the_height_term_is_the_low_passed_travel_squared():
     expected = (np.maximum(np.abs(h) - HEIGHT_BAND_M, 0.0) / TRAVEL_REF_M) ** 2 / rough
     assert np.array(got) == pytest.approx(expected, rel=1e-9, abs=1e-15)
     assert got[-1].min() > 0.1  # a sagging car pays
+
+
+def test_the_travel_budget_prices_the_running_rms_travel_beyond_its_budget():
+    """The travel budget term against scipy: the squared travel through a first-order
+    low-pass (``BUDGET_TAU_S``), its root over the road's budget, priced beyond it per
+    ``BUDGET_EXCESS_REF``, the budget ``1.2 sqrt(t_ref^2 severity + 7 mm^2)`` computed here
+    from the road's class and speed. A car pumped at 1.5 Hz, 10 mA about rest on a smooth
+    road travels beyond it; passive there does not."""
+    import scipy.signal as sps
+
+    from envs.reward import BUDGET_EXCESS_REF, BUDGET_TAU_S, TERM_CAP, TRAVEL_REF_M
+    from suspension.road import iso8608_gd0
+
+    env = ActiveSuspensionVectorEnv(2, actuator="reduced_valve", road_classes=("A",))
+    env.reset(seed=7)
+    dt = env.config.control_period_s
+    travel, got = [], []
+    for k in range(400):
+        pump = 0.04 * np.sin(2 * np.pi * 1.5 * k * dt)  # car 0 pumped, car 1 at rest
+        _, _, term, _, info = env.step(np.array([[pump], [0.0]]))
+        assert not term.any()
+        travel.append(info["travel_m"])
+        got.append(info["reward_terms"]["travel_budget"])
+    g = dt / (BUDGET_TAU_S + dt)
+    rms = np.sqrt(sps.lfilter([g], [1.0, g - 1.0], np.array(travel) ** 2, axis=0))
+    severity = iso8608_gd0("A") / iso8608_gd0("C") * env.core.road_speed_m_s / 20.0
+    budget = 1.2 * np.sqrt(TRAVEL_REF_M**2 * severity + 0.007**2)
+    expected = np.minimum((np.maximum(rms / budget - 1.0, 0.0) / BUDGET_EXCESS_REF) ** 2, TERM_CAP)
+    assert np.array(got) == pytest.approx(expected, rel=1e-9, abs=1e-15)
+    assert np.array(got)[-100:, 0].mean() > 1.0  # the pumped car pays
+    assert np.array(got)[:, 1].max() == 0.0  # passive on a smooth road is within its budget

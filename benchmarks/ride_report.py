@@ -412,8 +412,7 @@ def tradeoff_axes(suite, names, runs, fronts: dict | None = None,
     rand = [sc for sc in suite if "tradeoff" in sc.figures]
     if not rand:
         return None
-    sets = {k: v for k, v in (sets or {}).items() if set(v) & set(names)}
-    shown = [n for n in candidates(names, sets) if n in names or n in sets]
+    sets, shown = _sets_shown(names, sets)
     look = styles_for(shown)
     fig, axes = plt.subplots(
         2, len(rand), figsize=(6.0 * len(rand), 9.0), squeeze=False, layout="constrained"
@@ -541,11 +540,112 @@ def history_figure(sc, names, runs, tr, look, command_unit: str = "A",
     return _png(fig)
 
 
+def _sets_shown(names: list[str], sets: dict[str, list[str]] | None):
+    """``(sets, shown)``: the sets with a member among ``names``, and what a figure draws:
+    every controller of ``names`` but a set's members, and each set once."""
+    sets = {k: v for k, v in (sets or {}).items() if set(v) & set(names)}
+    return sets, [n for n in candidates(names, sets) if n in names or n in sets]
+
+
+def _drawn_member(runs: list[dict], n: str, sets: dict[str, list[str]], scenario: str) -> str:
+    """The controller a single-road figure draws for ``n``: itself, or for a set the member
+    nearest its IQM on ``scenario`` (:func:`benchmarks.set_report.representative`; its first
+    member if none was scored there)."""
+    from benchmarks.set_report import representative
+
+    if n not in sets:
+        return n
+    return representative(runs, sets[n], scenario) or sets[n][0]
+
+
+def bands_axes(rand, names: list[str], runs: list[dict],
+               sets: dict[str, list[str]] | None = None):  # fmt: skip
+    """The seed's bands of body acceleration, one panel per scenario of ``rand``: a bar per
+    controller (its mean over the road seeds); a set of agents (``sets``) one bar, its IQM
+    over seeds and roads with its 95 % interval (:mod:`benchmarks.set_report`). The figure."""
+    import matplotlib.pyplot as plt
+
+    from benchmarks.set_report import set_interval
+    from benchmarks.styles import styles_for
+
+    sets, shown = _sets_shown(names, sets)
+    look = styles_for(shown)
+    fig, axes = plt.subplots(1, len(rand), figsize=(5.0 * len(rand), 3.6), squeeze=False,
+                             layout="constrained")  # fmt: skip
+    x = np.arange(len(BANDS))
+    width = 0.8 / len(shown)
+    for ax, sc in zip(axes[0], rand, strict=True):
+        for j, n in enumerate(shown):
+            at = x + (j - len(shown) / 2 + 0.5) * width
+            if n in sets:
+                ci = [set_interval(runs, sets[n], sc.name, f"band_{b}", relative=False)
+                      for b in BANDS]  # fmt: skip
+                h = [c.iqm if c else np.nan for c in ci]
+                err = [[c.iqm - c.low if c else 0.0 for c in ci],
+                       [c.high - c.iqm if c else 0.0 for c in ci]]  # fmt: skip
+                ax.bar(at, h, width, yerr=err, capsize=2,
+                       label=f"{n} (IQM of {len(sets[n])} seeds, 95 % interval)",
+                       **look[n].bar_kwargs())  # fmt: skip
+                continue
+            m = mean_metrics(runs, n, sc.name)
+            ax.bar(at, [m.get(f"band_{b}", np.nan) for b in BANDS], width, label=n,
+                   **look[n].bar_kwargs())  # fmt: skip
+        ax.set_xticks(x, BANDS)
+        ax.set_ylabel("body accel. RMS, m/s^2")
+        ax.set_title(sc.description)
+    _legend_outside(fig, axes[0][0])
+    return fig
+
+
+def psd_axes(sc, tr, names: list[str], sets: dict[str, list[str]] | None = None):
+    """The body acceleration's PSD on scenario ``sc`` (Welch, 256 samples, after the first
+    second), per controller the mean over its road seeds; a set of agents (``sets``) one
+    line, the mean over every member's roads. The figure."""
+    import matplotlib.pyplot as plt
+    from scipy.signal import welch
+
+    from benchmarks.styles import styles_for
+
+    sets, shown = _sets_shown(names, sets)
+    look = styles_for(shown)
+    col = {n: j for j, n in enumerate(names)}  # a controller's block of cars in the trace
+    fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
+    fig, ax = plt.subplots(figsize=(8.5, 3.8), layout="constrained")
+    for n in shown:
+        psd = []
+        for m in sets.get(n, [n]):
+            for s in range(len(sc.seeds)):
+                car_k = col[m] * len(sc.seeds) + s
+                k1 = _ended(tr, car_k)
+                if k1 - 100 >= 256:
+                    f, p = welch(tr.body_accel_m_s2[100:k1, car_k], fs, nperseg=256)
+                    psd.append(p)
+        if psd:
+            label = f"{n} (mean of {len(sets[n])} seeds)" if n in sets else n
+            ax.loglog(f[1:], np.mean(psd, axis=0)[1:], label=label, lw=1.2,
+                      **look[n].line_kwargs())  # fmt: skip
+    ax.axvspan(0.1, 2.0, color="tab:blue", alpha=0.08)
+    ax.axvspan(2.0, 6.0, color="tab:orange", alpha=0.12)
+    ax.text(0.5, 0.02, "0-2 Hz: valve follows current", transform=ax.get_xaxis_transform())
+    ax.text(2.1, 0.1, "2-6 Hz: spool regulates", transform=ax.get_xaxis_transform())
+    ax.set_xlim(0.2, 50)
+    ax.set_xlabel("frequency, Hz")
+    ax.set_ylabel("body accel. PSD, (m/s^2)^2/Hz")
+    ax.set_title(f"{sc.description}, mean over {len(sc.seeds)} seeds")
+    if ax.get_lines():  # a run shorter than the PSD's window draws none
+        _legend_outside(fig, ax)
+    return fig
+
+
 def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
             linear_body=None, fronts: dict | None = None,
             sets: dict[str, list[str]] | None = None) -> dict[str, str]:  # fmt: skip
-    """Base64 PNGs: trade-off, band bars, PSDs, bump traces, transmissibility. In the
-    trade-off figure a set of agents (``sets``) is one point (:func:`tradeoff_axes`).
+    """Base64 PNGs: trade-off, band bars, PSDs, bump traces, transmissibility. A set of
+    agents (``sets``) is drawn as one: in the trade-off figure one point
+    (:func:`tradeoff_axes`), in the band bars its IQM over seeds and roads with its 95 %
+    interval, in the PSD the mean over every member's roads, in a road's trace the member
+    nearest its IQM (:func:`benchmarks.set_report.representative`), in the bump traces and
+    the sweep's transmissibility the same member (one road each: no IQM to draw).
 
     ``linear_body`` (optional): a function of frequency (Hz) giving the
     linearised plant's complex z_body / z_road, drawn beside the sweep's estimate.
@@ -554,12 +654,14 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from scipy.signal import welch
 
     from benchmarks.styles import styles_for
     from suspension.spectral import h1_estimate, invariant_frequencies_Hz
 
-    look = styles_for(names)
+    sets, shown = _sets_shown(names, sets)
+    look = styles_for(names) | styles_for(shown)
+    col = {n: j for j, n in enumerate(names)}  # a controller's block of cars in a trace
+
     figs = {}
     t = tradeoff_figure(suite, names, runs, fronts, sets)
     if t:
@@ -567,55 +669,21 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         figs["front_note"] = front_note(suite, names, runs, fronts)
     rand = [sc for sc in suite if "bands" in sc.figures]
     if rand:
-        fig, axes = plt.subplots(1, len(rand), figsize=(5.0 * len(rand), 3.6), squeeze=False,
-                                 layout="constrained")  # fmt: skip
-        for ax, sc in zip(axes[0], rand, strict=True):
-            x = np.arange(len(BANDS))
-            for j, n in enumerate(names):
-                m = mean_metrics(runs, n, sc.name)
-                ax.bar(x + (j - len(names) / 2 + 0.5) * 0.8 / len(names),
-                       [m.get(f"band_{b}", np.nan) for b in BANDS], 0.8 / len(names),
-                       label=n, **look[n].bar_kwargs())  # fmt: skip
-            ax.set_xticks(x, BANDS)
-            ax.set_ylabel("body accel. RMS, m/s^2")
-            ax.set_title(sc.description)
-        _legend_outside(fig, axes[0][0])
-        figs["bands"] = _png(fig)
+        figs["bands"] = _png(bands_axes(rand, names, runs, sets))
     psd_scenarios = [sc for sc in suite if "psd" in sc.figures]
     if psd_scenarios:
         sc = psd_scenarios[0]
-        tr = traces[sc.name]
-        fs = 1.0 / (tr.time_s[1] - tr.time_s[0])
-        fig, ax = plt.subplots(figsize=(8.5, 3.8), layout="constrained")
-        for j, n in enumerate(names):
-            psd = []
-            for s in range(len(sc.seeds)):
-                car_k = j * len(sc.seeds) + s
-                k1 = _ended(tr, car_k)
-                if k1 - 100 >= 256:
-                    f, p = welch(tr.body_accel_m_s2[100:k1, car_k], fs, nperseg=256)
-                    psd.append(p)
-            if psd:
-                ax.loglog(f[1:], np.mean(psd, axis=0)[1:], label=n, lw=1.2,
-                          **look[n].line_kwargs())  # fmt: skip
-        ax.axvspan(0.1, 2.0, color="tab:blue", alpha=0.08)
-        ax.axvspan(2.0, 6.0, color="tab:orange", alpha=0.12)
-        ax.text(0.5, 0.02, "0-2 Hz: valve follows current", transform=ax.get_xaxis_transform())
-        ax.text(2.1, 0.1, "2-6 Hz: spool regulates", transform=ax.get_xaxis_transform())
-        ax.set_xlim(0.2, 50)
-        ax.set_xlabel("frequency, Hz")
-        ax.set_ylabel("body accel. PSD, (m/s^2)^2/Hz")
-        ax.set_title(f"{sc.description}, mean over {len(sc.seeds)} seeds")
-        if ax.get_lines():  # a run shorter than the PSD's window draws none
-            _legend_outside(fig, ax)
-        figs["psd"] = _png(fig)
+        figs["psd"] = _png(psd_axes(sc, traces[sc.name], names, sets))
     for sc in (s for s in suite if "trace" in s.figures):
         tr = traces[sc.name]
         fig, axes = plt.subplots(3, 1, figsize=(8.5, 6.5), sharex=True, layout="constrained")
-        for j, n in enumerate(names):
+        for n in shown:
+            member = _drawn_member(runs, n, sets, sc.name)
+            j = col[member]
             k1 = _ended(tr, j)
             kw = look[n].line_kwargs() | {"lw": 1.1}
-            axes[0].plot(tr.time_s[:k1], tr.body_accel_m_s2[:k1, j], label=n, **kw)
+            label = n if member == n else f"{n} ({member}, nearest the set's IQM)"
+            axes[0].plot(tr.time_s[:k1], tr.body_accel_m_s2[:k1, j], label=label, **kw)
             axes[1].plot(tr.time_s[:k1], 1e3 * tr.travel_m[:k1, j], **kw)
             axes[2].plot(tr.time_s[:k1], tr.command[:k1, j], **kw)
         axes[0].set_ylabel("body accel., m/s^2")
@@ -636,7 +704,9 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
         outputs = (("body", "|z_body / z_road|", "body_accel", "sqrt(kt/mu)"),
                    ("travel", "|travel / z_road|", "travel", "sqrt(kt/(ms+mu))"))  # fmt: skip
         for ax, (what, ylabel, inv_key, inv_txt) in zip(axes, outputs, strict=True):
-            for j, n in enumerate(names):
+            for n in shown:
+                member = _drawn_member(runs, n, sets, sc.name)
+                j = col[member]
                 k1 = _ended(tr, j)
                 if k1 < tr.time_s.size:
                     continue  # an ended run has no whole sweep
@@ -644,7 +714,8 @@ def figures(suite, names, runs, traces, command_unit: str = "A", car=None,
                 est = h1_estimate(tr.road_m[:k1, j], y, fs)
                 keep = (est.frequency_Hz >= 0.5) & (est.frequency_Hz <= 20.0)
                 h = np.where(est.trusted(0.9), np.abs(est.response), np.nan)
-                ax.loglog(est.frequency_Hz[keep], h[keep], label=n, lw=1.1,
+                ax.loglog(est.frequency_Hz[keep], h[keep], lw=1.1,
+                          label=n if member == n else f"{n} ({member})",
                           **look[n].line_kwargs())  # fmt: skip
             if linear_body is not None and what == "body":
                 f_lin = np.geomspace(0.5, 20.0, 200)

@@ -192,3 +192,54 @@ def test_the_supply_table_gives_a_set_one_row_of_iqms():
     pump = iqm([r["metrics"]["pump_power_W"] for r in runs if r["controller"] != "passive"])
     ride = iqm([r["metrics"]["ride_index"] for r in runs if r["controller"] != "passive"])
     assert rows[1][1] == f"{ride:.3f} (1/6 ended early)" and rows[1][2] == f"{pump:.0f}"
+
+
+def test_the_band_bars_draw_a_set_as_one_bar_per_band_at_its_iqm():
+    """Synthetic runs of passive and a three-member set: one bar per band for the set, at the
+    IQM over seeds and roads of its members' band RMS, its error bar the 95 % interval; the
+    members get no bars of their own."""
+    from types import SimpleNamespace
+
+    from benchmarks.intervals import iqm
+    from benchmarks.ride_report import BANDS, bands_axes
+
+    rng = np.random.default_rng(8)
+    sc = SimpleNamespace(name="iso_C_20", description="C at 20 m/s")
+    band = {(c, k, b): rng.uniform(0.2, 0.6) for c in ("passive", "s@1", "s@2", "s@3")
+            for k in range(1, 5) for b in BANDS}  # fmt: skip
+    runs = [{"controller": c, "scenario": "iso_C_20", "seed": k, "failed": False,
+             "metrics": {"accel_band_rms_m_s2": {b: band[c, k, b] for b in BANDS}}}
+            for c in ("passive", "s@1", "s@2", "s@3") for k in range(1, 5)]  # fmt: skip
+    members = ["s@1", "s@2", "s@3"]
+    fig = bands_axes([sc], ["passive", *members], runs, {"s": members})
+    ax = fig.axes[0]
+    bars = {c.get_label(): c for c in ax.containers if hasattr(c, "patches")}
+    assert sorted(bars) == ["passive", "s (IQM of 3 seeds, 95 % interval)"]
+    heights = [p.get_height() for p in bars["s (IQM of 3 seeds, 95 % interval)"].patches]
+    assert heights == pytest.approx(
+        [iqm([band[m, k, b] for m in members for k in range(1, 5)]) for b in BANDS]
+    )
+    passive = [p.get_height() for p in bars["passive"].patches]
+    assert passive == pytest.approx([np.mean([band["passive", k, b] for k in range(1, 5)])
+                                     for b in BANDS])  # fmt: skip
+
+
+def test_the_psd_draws_a_set_as_the_mean_over_every_members_roads():
+    """A trace of passive and a two-member set on two roads each (random accelerations): the
+    set's line is Welch's PSD averaged over the four member runs; no member has a line."""
+    from types import SimpleNamespace
+
+    from scipy.signal import welch
+
+    from benchmarks.ride_report import psd_axes
+
+    rng = np.random.default_rng(1)
+    n, cars = 1500, 6  # passive, s@1, s@2 in blocks of two roads
+    tr = SimpleNamespace(time_s=np.arange(n) * 0.01, body_accel_m_s2=rng.normal(size=(n, cars)),
+                         ended_at=np.full(cars, n))  # fmt: skip
+    sc = SimpleNamespace(name="iso_C_20", description="C at 20 m/s", seeds=(1, 2))
+    fig = psd_axes(sc, tr, ["passive", "s@1", "s@2"], {"s": ["s@1", "s@2"]})
+    lines = {ln.get_label(): ln for ln in fig.axes[0].get_lines()}
+    assert sorted(lines) == ["passive", "s (mean of 2 seeds)"]
+    _, p = welch(tr.body_accel_m_s2[100:, 2:], 100.0, nperseg=256, axis=0)
+    assert lines["s (mean of 2 seeds)"].get_ydata() == pytest.approx(p.mean(axis=1)[1:])

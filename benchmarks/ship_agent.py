@@ -8,8 +8,9 @@ is a controller by ``NAME`` (each member by ``NAME@<k>``), reported over its see
 again when the benchmark changes under it (the car's supply, a metric).
 
 Copies the agent that :mod:`controllers.rl.train` wrote in ``RUN_DIR`` (its best
-evaluated model by default, ``--model final`` for the last one) with its observation
-normalisation into ``controllers/agents/NAME/``, runs the benchmark's quick suite on the
+evaluated model by default, with the observation statistics it was evaluated with;
+``--model final`` for the last one, with the run's final statistics) into
+``controllers/agents/NAME/``, runs the benchmark's quick suite on the
 full valve for it beside passive (:func:`benchmarks.ride_comfort.run_suite`, the same
 roads and seeds as ``ride_comfort``), and writes the scores into its ``card.json``
 (``quick_suite``: per scenario, the agent's and passive's mean ride index, handling
@@ -90,18 +91,25 @@ def ship(run_dir: Path, name: str, model: str = "best", dest: Path = AGENTS_DIR,
     """Copy the agent into ``dest/name`` (or ``target``, a set's member folder inside
     ``dest``) with its scores in the card and its learning curve beside it; returns the card."""
     run_dir = Path(run_dir)
+    from controllers.rl.agent_files import BEST_NORMALISATION, NORMALISATION
+
     src = run_dir / ("best_model.zip" if model == "best" else "model.zip")
+    stats = run_dir / (BEST_NORMALISATION if model == "best" else NORMALISATION)
     if not name.replace("@", "_").isidentifier():
         raise ValueError(f"--name must be a Python identifier (a controller's name), got {name!r}")
-    for f in (src, run_dir / "obs_normalisation.npz", run_dir / "card.json"):
+    for f in (src, run_dir / NORMALISATION, run_dir / "card.json"):
         if not f.exists():
             raise ValueError(f"{run_dir} lacks {f.name}: not written by controllers.rl.train")
+    if not stats.exists():
+        raise ValueError(f"{run_dir} lacks {stats.name}, the statistics its best model "
+                         "was evaluated with (a run from before they were saved): give "
+                         "--model final")  # fmt: skip
     card = read_card(run_dir / "card.json")
     with tempfile.TemporaryDirectory() as tmp:
         stage = Path(tmp) / name
         stage.mkdir()
         shutil.copy(src, stage / "model.zip")
-        shutil.copy(run_dir / "obs_normalisation.npz", stage / "obs_normalisation.npz")
+        shutil.copy(stats, stage / NORMALISATION)  # the model's own statistics
         config_file = config_file_of(card)
         card |= {
             "name": name,

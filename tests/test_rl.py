@@ -80,6 +80,47 @@ def test_resume_continues_the_count_and_writes_the_next_curve_segment(agent, tmp
     assert curve.main([str(copy)]).exists()
 
 
+def _eval_return(policy, seed: int = 1000) -> float:
+    """The tiny config's evaluation: its 2 cars on the eval roads ``seed``, ``seed + 1``
+    (the training env's keywords), deterministic, the mean return of one episode each."""
+    from envs.sb3 import SB3VecEnv
+
+    env = SB3VecEnv(2, actuator="reduced_valve", road_classes=("C",), episode_s=2.0)
+    env.seed(seed)
+    obs, ret, done = env.reset(), np.zeros(2), np.zeros(2, dtype=bool)
+    while not done.all():
+        obs, r, d, _ = env.step(policy.predict(obs, deterministic=True)[0])
+        ret += np.where(done, 0.0, r)
+        done |= d
+    return float(ret.mean())
+
+
+def test_the_best_model_is_the_best_on_the_same_roads_with_its_own_statistics(agent, tmp_path):
+    """Every evaluation runs on the same roads, and the best model is loaded with the
+    observation statistics it was evaluated with: the best model and
+    ``best_obs_normalisation.npz`` score ``best_eval_return`` again on the evaluation roads.
+    Here the best is the second evaluation, which (before) ran on the next roads the eval
+    env drew, with statistics that the final ones (``obs_normalisation.npz``, paired with
+    the best model before) had moved on from on a longer run."""
+    import shutil
+
+    from controllers.rl.agent_files import BEST_NORMALISATION, NORMALISATION, normalisation_file
+
+    _, _, out = agent
+    card = json.loads((out / "card.json").read_text())
+    with np.load(out / "evaluations.npz") as ev:
+        assert np.argmax(ev["results"].mean(axis=1)) > 0  # the best is not the first
+    assert normalisation_file(out) == out / BEST_NORMALISATION
+    best = _eval_return(SB3Policy.load(out))
+    assert best == pytest.approx(card["best_eval_return"], rel=1e-5)
+    assert best != pytest.approx(_eval_return(SB3Policy.load(out), seed=1002), rel=1e-3)
+    final = tmp_path / "final_only"  # the last model belongs with the final statistics
+    final.mkdir()
+    for f in ("model.zip", NORMALISATION, "card.json"):
+        shutil.copy(out / f, final / f)
+    assert normalisation_file(final) == final / NORMALISATION
+
+
 def test_a_saved_agent_is_a_deterministic_controller(agent):
     _, _, out = agent
     policy = SB3Policy.load(out)

@@ -47,6 +47,9 @@ POLICY_KWARGS = {
 }
 #: The files of an agent folder (the model: ``best_model.zip`` preferred, else ``model.zip``).
 CARD, NORMALISATION, MODELS = "card.json", "obs_normalisation.npz", ("best_model.zip", "model.zip")
+#: The observation statistics ``best_model.zip`` was evaluated with (a training run's folder;
+#: ``obs_normalisation.npz`` holds the run's final ones, which belong to ``model.zip``).
+BEST_NORMALISATION = "best_obs_normalisation.npz"
 
 
 class AgentFileError(ValueError):
@@ -63,6 +66,18 @@ def model_file(folder: Path) -> Path:
         if (folder / name).is_file():
             return folder / name
     raise AgentFileError(f"agent folder {folder} holds no {' or '.join(MODELS)}")
+
+
+def normalisation_file(folder: Path) -> Path:
+    """The observation statistics of the model :func:`model_file` loads: for
+    ``best_model.zip`` those it was evaluated with (:data:`BEST_NORMALISATION`) where the
+    run saved them, else ``obs_normalisation.npz`` (a run before 2026-12-22 saved only its
+    final statistics, which its best model was not evaluated with)."""
+    folder = Path(folder)
+    best = folder / BEST_NORMALISATION
+    if model_file(folder).name == MODELS[0] and best.is_file():
+        return best
+    return folder / NORMALISATION
 
 
 def read_card(path: Path) -> dict:

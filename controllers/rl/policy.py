@@ -102,7 +102,7 @@ class SB3Policy:
         if missing:
             raise af.AgentFileError(f"agent folder {folder} lacks {missing}")
         card = af.read_card(folder / af.CARD)
-        norm = af.read_normalisation(folder / af.NORMALISATION)
+        norm = af.read_normalisation(af.normalisation_file(folder))
         return cls._built(card, norm, af.model_file(folder))
 
     @classmethod

@@ -14,8 +14,10 @@ reward is already of order one per step and a running return variance remembers 
 episodes' termination penalties for the whole run, which shrank every later reward to noise;
 its statistics are saved). ``action_noise_sigma`` among the hyperparameters gives TD3 and
 SAC Gaussian exploration noise on the action (SB3's ``NormalActionNoise``). Every
-``eval.every_steps`` the policy is run deterministically on held-out roads (seeds from
-``eval.seed``, the full valve by default) and the best is kept as ``best_model.zip``;
+``eval.every_steps`` the policy is run deterministically on held-out roads (the same roads
+each time: seeds from ``eval.seed``; the full valve by default) and the best is kept as
+``best_model.zip``, with the observation statistics it was evaluated with
+(``best_obs_normalisation.npz``);
 checkpoints go to ``DIR/checkpoints``. ``--resume`` continues the run in ``DIR`` from its
 last model, its normalisation and its step count (its episodes go to the next
 ``DIR/monitor_<k>.monitor.csv``, after ``DIR/monitor.monitor.csv``, its first step in
@@ -85,12 +87,44 @@ def _env_kwargs(section: dict) -> dict:
     return kw
 
 
-def save_normalisation(vecnorm, folder: Path) -> None:
+def save_normalisation(vecnorm, folder: Path, name: str = "obs_normalisation.npz") -> None:
     """The observation statistics (the policy needs them at run time, a resumed run goes on
     from them), as plain arrays: never a pickle (:mod:`controllers.rl.agent_files`)."""
-    np.savez(folder / "obs_normalisation.npz", mean=vecnorm.obs_rms.mean,
+    np.savez(folder / name, mean=vecnorm.obs_rms.mean,
              var=vecnorm.obs_rms.var, count=vecnorm.obs_rms.count, clip_obs=vecnorm.clip_obs,
              epsilon=vecnorm.epsilon)  # fmt: skip
+
+
+def _evaluation_callback(eval_env, out: Path, road_seed: int, every: int, n_episodes: int):
+    """stable-baselines3's ``EvalCallback``, with two changes that make its best model the
+    best one:
+
+    - every evaluation runs on the same roads: the evaluation env is seeded with
+      ``road_seed`` before each (seeded once, each evaluation drew the next roads, so the
+      candidates were compared on different roads);
+    - each new best model's observation statistics are saved beside it, as
+      ``best_obs_normalisation.npz`` (:data:`~controllers.rl.agent_files.BEST_NORMALISATION`):
+      the statistics go on moving after the best evaluation, and the final ones
+      (``obs_normalisation.npz``) are not those the best model was evaluated with.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+    from .agent_files import BEST_NORMALISATION
+
+    class SaveStatistics(BaseCallback):
+        def _on_step(self) -> bool:
+            save_normalisation(self.model.get_vec_normalize_env(), out, BEST_NORMALISATION)
+            return True
+
+    class SameRoadsEval(EvalCallback):
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(road_seed)
+            return super()._on_step()
+
+    return SameRoadsEval(eval_env, callback_on_new_best=SaveStatistics(),
+                         best_model_save_path=str(out), log_path=str(out), eval_freq=every,
+                         n_eval_episodes=n_episodes, deterministic=True, verbose=0)  # fmt: skip
 
 
 def _new_model(cls, cfg: dict, venv, seed: int, tb):
@@ -107,7 +141,7 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
           torch_threads: int | None = None, log=print) -> dict:  # fmt: skip
     """Train (or resume) and save; returns the card."""
     import torch
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CheckpointCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from envs.sb3 import SB3VecEnv
@@ -123,7 +157,6 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
     venv = VecMonitor(venv, str(out / (f"monitor_{segment}" if segment else "monitor")))
     ev = cfg["eval"]
     eval_env = VecMonitor(SB3VecEnv(int(ev.get("n_envs", 8)), **(env_kw | _env_kwargs(ev))))
-    eval_env.seed(int(ev.get("seed", 100_000)))
     cls = algo_class(algo)
     tb = str(out / "tb") if importlib.util.find_spec("tensorboard") else None
     done_before = 0
@@ -153,9 +186,8 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False, clip_obs=10.0)
     every = max(int(ev.get("every_steps", 100_000)) // n_envs, 1)
     callbacks = [
-        EvalCallback(eval_env, best_model_save_path=str(out), log_path=str(out),
-                     eval_freq=every, n_eval_episodes=int(ev.get("n_envs", 8)),
-                     deterministic=True, verbose=0),
+        _evaluation_callback(eval_env, out, int(ev.get("seed", 100_000)), every,
+                             int(ev.get("n_envs", 8))),
         CheckpointCallback(save_freq=every, save_path=str(out / "checkpoints"),
                            name_prefix=algo),
     ]  # fmt: skip

@@ -134,33 +134,46 @@ def ride_table(results: dict) -> str:
     ``results.json`` run on ``full_valve`` and one dithered full valve (``--actuator
     full_valve full_valve:dither_A=...``): the ride index (seed means) on
     :data:`RIDE_SCENARIOS`, its change, the 6-20 Hz coil command, the valve's power and the
-    runs of the whole suite that ended early."""
-    from benchmarks.ride_report import stats
+    runs of the whole suite that ended early. An agent set (``config.agent_sets``) is one
+    row: each figure the IQM over its seeds and roads (:mod:`benchmarks.set_report`), every
+    member's early ends counted."""
+    from benchmarks.ride_report import candidates, stats
+    from benchmarks.set_report import set_interval
 
     acts = results["config"]["actuators"]
     if len(acts) != 2 or not all(make_actuator_name(a) == "full_valve" for a in acts):
         raise ValueError(f"need a run on two full valves (without and with a dither), got {acts}")
     off, on = sorted(acts, key=len)
     runs = {a: [r for r in results["runs"] if r["actuator"] == a] for a in acts}
-    names = list(dict.fromkeys(r["controller"] for r in runs[off]))
+    sets = results["config"].get("agent_sets") or {}
+    names = candidates(list(dict.fromkeys(r["controller"] for r in runs[off])), sets)
+
+    def figure(x: str, n: str, sc: str, key: str) -> float | None:
+        if n in sets:
+            ci = set_interval(runs[x], sets[n], sc, key, relative=False)
+            return None if ci is None else ci.iqm
+        return stats(runs[x], n, sc)["mean"].get(key)
+
     head = ["controller"]
     for sc in RIDE_SCENARIOS:
         head += [f"{sc}: ride index", "dithered", "change"]
     head += ["6-20 Hz command mA", "valve power W", "ended early (of runs)"]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for n in names:
-        cells = [n]
+        cells = [f"{n} (IQM of {len(sets[n])} seeds)" if n in sets else n]
         for sc in RIDE_SCENARIOS:
-            a, b = (stats(runs[x], n, sc)["mean"].get("ride_index") for x in (off, on))
+            a, b = (figure(x, n, sc, "ride_index") for x in (off, on))
             if a is None or b is None:
                 cells += ["-", "-", "-"]
                 continue
             cells += [f"{a:.3f}", f"{b:.3f}", f"{100 * (b / a - 1):+.1f} %"]
-        c = [stats(runs[x], n, RIDE_SCENARIOS[0])["mean"] for x in (off, on)]
-        i6 = [1e3 * m["command_6_20Hz_rms"] for m in c]
+        sc = RIDE_SCENARIOS[0]
+        i6 = [1e3 * figure(x, n, sc, "command_6_20Hz_rms") for x in (off, on)]
         cells.append(f"{i6[0]:.0f} / {i6[1]:.0f}")
-        cells.append(f"{c[0]['valve_power_W']:.0f} / {c[1]['valve_power_W']:.0f}")
-        mine = {x: [r for r in runs[x] if r["controller"] == n] for x in (off, on)}
+        power = [figure(x, n, sc, "valve_power_W") for x in (off, on)]
+        cells.append(f"{power[0]:.0f} / {power[1]:.0f}")
+        who = set(sets.get(n, [n]))
+        mine = {x: [r for r in runs[x] if r["controller"] in who] for x in (off, on)}
         early = [sum(r["ended_early_at_s"] is not None for r in mine[x]) for x in (off, on)]
         cells.append(f"{early[0]} / {early[1]} (of {len(mine[off])})")
         lines.append("| " + " | ".join(cells) + " |")

@@ -111,5 +111,21 @@ def test_the_ride_table_needs_a_run_without_and_with_a_dither():
                "runs": [run("full_valve", "lqr", 0.9), run(dithered, "lqr", 0.81)]}  # fmt: skip
     row = ride_table(results).splitlines()[2]
     assert row.startswith("| lqr | 0.900 | 0.810 | -10.0 % |")
+    # a set of agents is one row, at the IQM of its members' figures (three members, four
+    # roads each), its members' early ends counted
+    from benchmarks.intervals import iqm
+
+    rng = np.random.default_rng(4)
+    ride = {(a, m, k): rng.uniform(0.8, 1.0) for a in ("full_valve", dithered)
+            for m in ("s@1", "s@2", "s@3") for k in range(1, 5)}  # fmt: skip
+    results["config"]["agent_sets"] = {"s": ["s@1", "s@2", "s@3"]}
+    results["runs"] += [run(a, m, x) | {"seed": k} for (a, m, k), x in ride.items()]
+    results["runs"][-1]["ended_early_at_s"] = 2.0
+    rows = ride_table(results).splitlines()[2:]
+    assert [r.split(" | ")[0] for r in rows] == ["| lqr", "| s (IQM of 3 seeds)"]
+    off, on = (iqm([x for (a, _, _), x in ride.items() if a == want])
+               for want in ("full_valve", dithered))  # fmt: skip
+    assert rows[1].startswith(f"| s (IQM of 3 seeds) | {off:.3f} | {on:.3f} |")
+    assert rows[1].endswith("| 0 / 1 (of 12) |")
     with pytest.raises(ValueError, match="two full valves"):
         ride_table({"config": {"actuators": ["full_valve", "ideal_force"]}, "runs": []})

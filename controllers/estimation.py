@@ -8,7 +8,9 @@ design model with the road velocity as the process noise
 less rest: :data:`~controllers.design_model.MEASURED`) as measurements, each with
 its noise's standard deviation; discretised at the control period (zero-order
 hold of the command and of the measurements). A road velocity known ahead (road
-preview) enters as a known input.
+preview) enters as a known input. With ``disturbance_drift_s`` the state also holds the
+car's load and the actuator's offset as random walks (:mod:`~controllers.offset_free`),
+the last two entries of the estimate.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from suspension.road import iso8608_gd0
 
 from .conditioning import checked_stable, kalman_gain, state_scales, zoh
 from .design_model import DesignModel
+from .offset_free import augmented
 
 #: Sensor noise standard deviations assumed by the filter, in MEASURED's order and units.
 SENSOR_SIGMA = (0.05, 1e-3, 0.01, 2e4, 1e-3)
@@ -45,21 +48,33 @@ def checked_sensor_sigma(sensor_sigma) -> np.ndarray:
 
 
 class KalmanEstimator:
-    """The filter of the module docstring for ``model``, stepped once per control period."""
+    """The filter of the module docstring for ``model``, stepped once per control period.
+
+    ``disturbance_drift_s`` (s, or None: none): estimate the load and the actuator's
+    offset too, each a random walk drifting by its magnitude in about that time
+    (:func:`~controllers.offset_free.augmented`).
+    """
 
     def __init__(self, model: DesignModel, dt: float, design_road: tuple = ("C", 20.0),
-                 sensor_sigma=SENSOR_SIGMA, who: str = "Kalman filter") -> None:  # fmt: skip
+                 sensor_sigma=SENSOR_SIGMA, who: str = "Kalman filter",
+                 disturbance_drift_s: float | None = None) -> None:  # fmt: skip
         sig = checked_sensor_sigma(sensor_sigma)
         m = model
-        self.n = m.A.shape[0]
-        qn = np.array([[road_velocity_intensity(*design_road)]])
-        rn = np.diag(np.square(sig)) * dt  # discrete noise as continuous intensity
+        q_road = road_velocity_intensity(*design_road)
         # measurements in units of their own noise, states in their physical magnitudes
         t = state_scales(m.states)
-        self.L = kalman_gain(who, m.A, m.G, m.C, qn, rn, t, sig)
+        a, b, g, c = m.A, m.B, m.G, m.C
+        qn = np.array([[q_road]])
+        if disturbance_drift_s is not None:
+            a, b, g, c, q_d, t_d = augmented(m, disturbance_drift_s)
+            qn = np.diag(np.concatenate([[q_road], q_d]))
+            t = np.concatenate([t, t_d])
+        self.n = a.shape[0]
+        rn = np.diag(np.square(sig)) * dt  # discrete noise as continuous intensity
+        self.L = kalman_gain(who, a, g, c, qn, rn, t, sig)
         # dx/dt = (A - L C) x + B u + L y, discretised at the control period; the road
         # velocity as a known input (preview) beside them
-        ad, bd = zoh(m.A - self.L @ m.C, np.hstack([m.B, self.L, m.G]), dt, t)
+        ad, bd = zoh(a - self.L @ c, np.hstack([b, self.L, g[:, :1]]), dt, t)
         self.Ad, self.Bd, self.Gd = ad, bd[:, :-1], bd[:, -1:]
         checked_stable(who, self.Ad, True, "the Kalman filter, discretised")
         self.x = np.zeros((0, self.n))

@@ -13,7 +13,10 @@ the road velocities of the next ``N = horizon_s / dt`` periods are states of the
 design, fed forward by the LQ preview gain, and the road velocity of the present
 period is a known input of the estimator.
 
-Both see only what the env observes (plus the preview for ``preview``).
+Both see only what the env observes (plus the preview for ``preview``). With
+``load_drift_s`` (s; default None: off) the estimator also estimates the car's load and
+the valve's offset and the law steers about the state that holds them at zero travel
+(:mod:`~controllers.offset_free`; :mod:`~controllers.mpc` has it on).
 Defaults from :mod:`controllers.tuning`.
 """
 
@@ -24,9 +27,11 @@ import numpy as np
 from envs.observation import N_SENSOR_OBS, PREVIEW_SCALE_M, checked_observations
 
 from .base import Controller, HeightHold, Sensors
+from .conditioning import state_scales
 from .design_choice import design_model_for
 from .estimation import SENSOR_SIGMA, KalmanEstimator
 from .h2 import ScoreWeights, ShapedDesign
+from .offset_free import SteadyTarget
 
 #: Defaults from controllers.tuning: the H2 weights' travel and tyre references
 #: and the command's (as a share of the rated current, on any actuator)
@@ -66,7 +71,8 @@ class LQG(Controller):
                  height_ref_m_s: float = LQG_HEIGHT_REF_M_S,
                  band_2_6_weight: float = LQG_BAND_2_6_WEIGHT, design_road: tuple = ("C", 20.0),
                  sensor_sigma=SENSOR_SIGMA, preview_steps: int = 0,
-                 height_hold_N_m: float = 0.0) -> None:  # fmt: skip
+                 height_hold_N_m: float = 0.0,
+                 load_drift_s: float | None = None) -> None:  # fmt: skip
         super().__init__(config)
         if isinstance(height_hold_N_m, (bool, str)) or not (np.isfinite(height_hold_N_m)
                                                             and height_hold_N_m >= 0):  # fmt: skip
@@ -83,9 +89,15 @@ class LQG(Controller):
                                     band_2_6_weight)  # fmt: skip
         self.model = design_model_for(self.actuator, self.car, self.dt, DESIGN_REGULATION)
         self.design = ShapedDesign(self.model, self.weights, self.dt, preview_steps, self.name)
-        self.estimator = KalmanEstimator(
-            self.model, self.dt, design_road, sensor_sigma, who=self.name
-        )
+        self.estimator = KalmanEstimator(self.model, self.dt, design_road, sensor_sigma,
+                                         who=self.name,
+                                         disturbance_drift_s=load_drift_s)  # fmt: skip
+        #: the offset-free target on the estimated load and actuator offset (None: the
+        #: plain law, the load left to the travel integral and the height hold)
+        self.target = (
+            None if load_drift_s is None else SteadyTarget.of(
+                self.model, state_scales(self.model.states), self.weights.command_ref, self.name)
+        )  # fmt: skip
         d = self.design
         k = d.K[0]
         n, nf = d.n_plant, d.n_filter
@@ -109,10 +121,15 @@ class LQG(Controller):
                       s.actuator_state - i0], axis=1)  # fmt: skip
         w = self._road_velocities()
         x = self.estimator.step(self._u, y, episode_start, None if w is None else w[:, 0])
+        n_p = self.model.A.shape[0]
+        u_ss = np.zeros(n)
+        if self.target is not None:  # steer about the state that holds the estimated load
+            x_ss, u_ss = self.target.target(x[:, n_p:])
+            x = x[:, :n_p] - x_ss
         d = self.design
         self._f = self._f @ d.filter_A.T + s.body_accel_m_s2[:, None] * d.filter_B[:, 0]
         self._q += s.travel_m * self.dt
-        du = self._feedback(x, w, s.travel_m, episode_start)
+        du = u_ss + self._feedback(x, w, s.travel_m, episode_start, u_ss)
         if self.height is not None:
             f_hold = self.height.force(s.travel_m, episode_start, self.dt)
             du += self.realiser.realise(f_hold, s.travel_rate_m_s) - self.realiser.rest_command
@@ -121,9 +138,10 @@ class LQG(Controller):
         return command
 
     def _feedback(self, x: np.ndarray, w: np.ndarray | None, travel_m: np.ndarray,
-                  starts: np.ndarray) -> np.ndarray:  # fmt: skip
-        """The command (less rest) of the design's state: plant estimate ``x``, the filters'
-        and the integral's own states, the road velocities ahead ``w`` (or None); the LQ law
+                  starts: np.ndarray, u_ss: np.ndarray) -> np.ndarray:  # fmt: skip
+        """The command (less rest and less the target's ``u_ss``) of the design's state:
+        plant estimate ``x`` (less the target's), the filters' and the integral's own
+        states, the road velocities ahead ``w`` (or None); the LQ law
         (:mod:`controllers.mpc` constrains it, with the measured travel; ``starts``: the
         cars whose episode starts now)."""
         du = -(x @ self.K_x) - self._f @ self.K_f - self.K_q * self._q

@@ -17,6 +17,13 @@ constant output disturbance: a changed load), plus the model's own prediction er
 each step of the horizon, learned online (each period the measured travel against what
 was predicted for it 1..N periods before, averaged with ``bias_rate``): the linear
 model does not know the valve's ride height sagging under heavy excitation.
+
+Both are offset-free in the command as well (:mod:`~controllers.offset_free`): the
+estimator also estimates the car's load and the valve's offset (random walks,
+:data:`LOAD_DRIFT_S`), and the law steers about the steady state that holds them at zero
+travel, the plan's command range taken about its steady command. So a car heavier or
+lighter than the design's is levelled from the nominal reference point, and the valve's
+sag under heavy excitation is undone (``tests/test_mpc.py``; docs/measured.md).
 Without an active constraint the optimum's first move is the LQ law itself (the terminal
 cost makes the finite horizon exact: ``tests/test_mpc.py`` holds them equal), so each
 period first computes the unconstrained optimum for every car (one matrix product) and
@@ -58,6 +65,11 @@ BIAS_RATE = 0.1
 #: and period): the linear one 50 times the constraint's multiplier in the tests' cases, so
 #: that the slack stays 0 wherever the constraint can be met (an exact penalty)
 SLACK_LINEAR = 1.0
+#: The load and the actuator offset are estimated as random walks that drift by their
+#: magnitude in this time, s (:mod:`~controllers.offset_free`), and the car levelled on them:
+#: on the standard suite (8 seeds) 10, 20 and 50 s ride within a few % of each other;
+#: 20 s ends no run of the robust suite, 50 s one of mpc's (docs/measured.md)
+LOAD_DRIFT_S = 20.0
 SLACK_QUADRATIC = 1.0
 
 
@@ -195,38 +207,46 @@ class ConstrainedLaw:
         return self.bias
 
     def first_moves(self, z: np.ndarray, travel_m: np.ndarray,
-                    starts: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+                    starts: np.ndarray | None = None,
+                    command_offset: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
         """The first command (less rest) of every car's optimal plan; ``z`` (B, n) the design
         states, ``travel_m`` (B,) the measured travel, ``starts`` (B,) the cars whose
-        episode starts now (their learned prediction error is reset)."""
+        episode starts now (their learned prediction error is reset), ``command_offset``
+        (B,) what the command is taken about beside the rest (an offset-free target's
+        steady command: the plan's range is the command's less it; None: 0)."""
         zs = z / self.t
         offset = travel_m - zs @ self.travel_now
         own = zs @ self.travel_z.T + offset[:, None]  # the model's, of the LQ plan (v = 0)
         travel = own + self._learn(travel_m, starts)
         command = zs @ self.command_z.T
         lo, hi = self.travel_bounds_m
-        ulo, uhi = self.u_bounds
+        # the plan's range, about the steady command
+        off = 0.0 if command_offset is None else np.asarray(command_offset, float) / self.u_ref
+        ulo = np.broadcast_to(self.u_bounds[0] - off, travel_m.shape)
+        uhi = np.broadcast_to(self.u_bounds[1] - off, travel_m.shape)
         near = travel[:, : self.K]
         bad = np.any((near < lo) | (near > hi), axis=1)
-        bad |= np.any((command < ulo) | (command > uhi), axis=1)
+        bad |= np.any((command < ulo[:, None]) | (command > uhi[:, None]), axis=1)
         self.steps += z.shape[0]
         first = command[:, 0].copy()
         for i in np.flatnonzero(bad):
-            v = self._solve(travel[i], command[i])
+            v = self._solve(travel[i], command[i], (ulo[i], uhi[i]))
             first[i] += v[0]
             own[i] += self.travel_v @ v
         self._past = np.roll(self._past, 1, axis=0)
         self._past[0] = own  # the model's own prediction of the plan taken
         return np.clip(first, ulo, uhi) * self.u_ref
 
-    def _solve(self, travel: np.ndarray, command: np.ndarray) -> np.ndarray:
+    def _solve(self, travel: np.ndarray, command: np.ndarray,
+               command_bounds: tuple[float, float]) -> np.ndarray:  # fmt: skip
         """The corrections v of the plan whose LQ part gives ``travel`` and ``command``
-        over the horizon (0 if the solver fails: counted)."""
+        over the horizon within ``command_bounds`` (scaled; 0 if the solver fails:
+        counted)."""
         if self._solver is None:
             self._setup()
         N, K = self.N, self.K
         lo, hi = self.travel_bounds_m
-        ulo, uhi = self.u_bounds
+        ulo, uhi = command_bounds
         inf = np.full(K, np.inf)
         near = travel[:K]
         q = np.concatenate([np.zeros(N), np.full(K, SLACK_LINEAR)])
@@ -253,9 +273,14 @@ class _Constrained:
     """What ``mpc`` and ``mpc_preview`` add to their LQ parents: the constrained law, its
     parameters (:class:`MPC`'s) before the parent's."""
 
+    #: the load and the actuator's offset estimated and levelled on (``load_drift_s`` of
+    #: :class:`~controllers.lqg.LQG`; :mod:`~controllers.offset_free`), by default
+    default_load_drift_s: float | None = LOAD_DRIFT_S
+
     def __init__(self, config=None, horizon: int = HORIZON_STEPS,
                  travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
                  constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
+        kw.setdefault("load_drift_s", self.default_load_drift_s)
         super().__init__(config, **kw)
         self._constrain(horizon, travel_margin_m, bias_rate, constraint_steps)
 
@@ -274,9 +299,9 @@ class _Constrained:
             else constraint_steps,
         )  # fmt: skip
 
-    def _feedback(self, x, w, travel_m, starts):
+    def _feedback(self, x, w, travel_m, starts, u_ss):
         parts = [x, self._f, self._q[:, None]] + ([] if w is None else [w])
-        return self.law.first_moves(np.hstack(parts), travel_m, starts)
+        return self.law.first_moves(np.hstack(parts), travel_m, starts, u_ss)
 
 
 class MPC(_Constrained, LQG):
@@ -299,6 +324,7 @@ class MPC(_Constrained, LQG):
     """
 
     name = "mpc"
+    levels_payload = True  # the estimated load (tests/test_mpc.py, tests/test_levelling.py)
 
 
 class MPCPreview(_Constrained, Preview):
@@ -306,3 +332,4 @@ class MPCPreview(_Constrained, Preview):
     and :class:`~controllers.lqg.Preview`."""
 
     name = "mpc_preview"
+    levels_payload = True

@@ -41,11 +41,12 @@ def test_the_horizons_cost_is_the_lq_value_plus_the_corrections(mpc):
     assert preview.law.travel_z.shape == (50, 62)  # 12 design states and 50 road velocities
 
 
-def test_inside_its_constraints_mpc_is_lqg():
+@pytest.mark.parametrize("drift_s", [None, MPC.default_load_drift_s])
+def test_inside_its_constraints_mpc_is_lqg(drift_s):
     """On the same sensor readings, a small state: every plan inside the stops and the command
-    range, so MPC commands what LQG commands."""
+    range, so MPC commands what LQG commands, with the load estimated (the default) or not."""
     rng = np.random.default_rng(4)
-    lqg, mpc = LQG(), MPC()
+    lqg, mpc = LQG(load_drift_s=drift_s), MPC(load_drift_s=drift_s)
     n_obs = mpc.observation_slots
     for k in range(40):
         obs = (0.02 * rng.normal(size=(3, n_obs))).astype(np.float32)
@@ -54,6 +55,38 @@ def test_inside_its_constraints_mpc_is_lqg():
         b, _ = mpc.predict(obs, episode_start=start)
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-12)
     assert mpc.law.solve_times_s == [] and mpc.law.steps == 120
+
+
+def test_a_loaded_car_is_levelled_by_the_nominal_design():
+    """25 % more sprung mass than the design's, at the design car's reference (what an ECU
+    knows), on ISO C at 20 m/s: mpc and mpc_preview estimate the load and hold the mean
+    travel after 5 s within LEVELLED_WITHIN_M, ending no run; lqg, the same design without
+    the estimate, sinks (tests/test_levelling.py: it does not level)."""
+    import dataclasses
+
+    from benchmarks.ride_comfort import run_suite
+    from benchmarks.suite_files import Scenario
+    from controllers.base import LEVELLED_WITHIN_M
+    from suspension.vehicle.corner import PlantParams
+
+    nominal = PlantParams()
+    heavy = dataclasses.replace(nominal, car=dataclasses.replace(
+        nominal.car, sprung_mass_kg=1.25 * nominal.car.sprung_mass_kg))  # fmt: skip
+    seeds = (1, 2)
+    sc = Scenario("laden_C_20", {"road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)},
+                  seeds, 8.0, car=heavy)  # fmt: skip
+    names = ["controllers.mpc:MPC", "controllers.mpc:MPCPreview", "lqg"]
+    _, traces = run_suite([sc], names, "full_valve", nominal)
+    tr = traces[sc.name]
+    k5 = round(5.0 / (tr.time_s[1] - tr.time_s[0]))
+    for c, name in enumerate(names):
+        for k in range(c * len(seeds), (c + 1) * len(seeds)):
+            height = float(np.mean(tr.travel_m[k5:, k]))
+            if name == "lqg":
+                assert height < -3 * LEVELLED_WITHIN_M, (name, height)
+            else:
+                assert int(tr.ended_at[k]) == tr.time_s.size, name
+                assert abs(height) <= LEVELLED_WITHIN_M, (name, height)
 
 
 def _program(law, travel, command):
@@ -136,6 +169,7 @@ BAD = [
     ({"horizon": 0}, "horizon"),
     ({"travel_margin_m": 0.2}, "travel_margin_m"),
     ({"bias_rate": 2.0}, "bias_rate"),
+    ({"load_drift_s": 0.0}, "drift_s"),
 ]
 
 

@@ -23,9 +23,8 @@ import numpy as np
 from benchmarks._cli import parse_args, parser, write_json
 
 ROADS = (("D", 15.0), ("C", 20.0))
-#: (constrained, the LQ law it constrains): MPC is not among the named controllers yet (its
-#: strikes on class D: docs/measured.md), so it is named by module and class
-PAIRS = (("controllers.mpc:MPCPreview", "preview"), ("controllers.mpc:MPC", "lqg"))
+#: (constrained, the LQ law it constrains)
+PAIRS = (("mpc_preview", "preview"), ("mpc", "lqg"))
 
 
 def _drive(name: str, road_class: str, speed_m_s: float, episode_s: float, seed: int) -> dict:

@@ -45,6 +45,8 @@ LABELS = {
     "passive": "passive (static current, height hold)",
     "lqg": "lqg (H2 on the score)",
     "preview": "preview (LQ preview, 0.5 s, 50 samples)",
+    "mpc": "mpc (lqg constrained, the load estimated)",
+    "mpc_preview": "mpc_preview (preview constrained, the load estimated)",
     "ppo_preview": "ppo_preview (0.5 s, 5 samples)",
 }
 #: gamma's tolerance in --check (relative)

@@ -49,6 +49,8 @@ NAMED: dict[str, Style] = {
     "lqg": Style("tab:red", "-", "P"),
     "preview": Style("tab:red", "--", "*"),
     "hinf": Style("tab:purple", "-", "X"),
+    "mpc": Style("tab:pink", "-", "p"),
+    "mpc_preview": Style("tab:pink", "--", "<"),
     "ppo": Style("tab:green", "-", "o"),
     "ppo_preview": Style("tab:green", "--", "*"),
     "sac": Style("tab:olive", "-", "h"),

@@ -41,10 +41,12 @@ per period, so the horizon's prediction knows them).
 from __future__ import annotations
 
 import time
+from typing import ClassVar
 
 import numpy as np
 from scipy import linalg, sparse
 
+from . import lqg as _lq
 from .lqg import LQG, Preview
 
 #: The default horizon, control periods (0.5 s at 10 ms).
@@ -70,6 +72,22 @@ SLACK_LINEAR = 1.0
 #: on the standard suite (8 seeds) 10, 20 and 50 s ride within a few % of each other;
 #: 20 s ends no run of the robust suite, 50 s one of mpc's (docs/measured.md)
 LOAD_DRIFT_S = 20.0
+#: mpc's LQ weights: lqg's. The project's tuning (:mod:`controllers.tuning`) would take
+#: them to no travel or tyre weight and ten times the command reference (1.0 m, 1e5 N, 2.69 A):
+#: 0.867x passive on C at 20 m/s (these: 0.915x), but 1.25x passive's travel on D at
+#: 15 m/s and one run of the robust suite ended (the heavy car on D), where these end none
+#: (its criterion sees neither; docs/measured.md)
+MPC_TRAVEL_REF_M = _lq.LQG_TRAVEL_REF_M
+MPC_TYRE_REF_N = _lq.LQG_TYRE_REF_N
+MPC_CURRENT_REF_A = _lq.LQG_CURRENT_REF_A
+MPC_HEIGHT_REF_M_S = _lq.LQG_HEIGHT_REF_M_S
+MPC_BAND_2_6_WEIGHT = _lq.LQG_BAND_2_6_WEIGHT
+#: mpc_preview's, from controllers.tuning (``python -m controllers.tuning mpc_preview``,
+#: from preview's: tuned with the load estimated and the constraints on; 24 min)
+MPC_PREVIEW_TRAVEL_REF_M = 0.104
+MPC_PREVIEW_CURRENT_REF_A = 0.2
+MPC_PREVIEW_HEIGHT_REF_M_S = 45.6  # next to no height integral: the load estimate levels
+MPC_PREVIEW_BAND_2_6_WEIGHT = 2.38
 SLACK_QUADRATIC = 1.0
 
 
@@ -276,11 +294,15 @@ class _Constrained:
     #: the load and the actuator's offset estimated and levelled on (``load_drift_s`` of
     #: :class:`~controllers.lqg.LQG`; :mod:`~controllers.offset_free`), by default
     default_load_drift_s: float | None = LOAD_DRIFT_S
+    #: the LQ weights, by the parent's parameter names (its own tuned defaults)
+    default_weights: ClassVar[dict[str, float]] = {}
 
     def __init__(self, config=None, horizon: int = HORIZON_STEPS,
                  travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
                  constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
         kw.setdefault("load_drift_s", self.default_load_drift_s)
+        for k, v in self.default_weights.items():
+            kw.setdefault(k, v)
         super().__init__(config, **kw)
         self._constrain(horizon, travel_margin_m, bias_rate, constraint_steps)
 
@@ -325,6 +347,11 @@ class MPC(_Constrained, LQG):
 
     name = "mpc"
     levels_payload = True  # the estimated load (tests/test_mpc.py, tests/test_levelling.py)
+    default_weights: ClassVar[dict[str, float]] = {
+        "travel_ref_m": MPC_TRAVEL_REF_M, "tyre_ref_N": MPC_TYRE_REF_N,
+        "current_ref_A": MPC_CURRENT_REF_A, "height_ref_m_s": MPC_HEIGHT_REF_M_S,
+        "band_2_6_weight": MPC_BAND_2_6_WEIGHT,
+    }  # fmt: skip
 
 
 class MPCPreview(_Constrained, Preview):
@@ -333,3 +360,8 @@ class MPCPreview(_Constrained, Preview):
 
     name = "mpc_preview"
     levels_payload = True
+    default_weights: ClassVar[dict[str, float]] = {
+        "travel_ref_m": MPC_PREVIEW_TRAVEL_REF_M, "current_ref_A": MPC_PREVIEW_CURRENT_REF_A,
+        "height_ref_m_s": MPC_PREVIEW_HEIGHT_REF_M_S,
+        "band_2_6_weight": MPC_PREVIEW_BAND_2_6_WEIGHT,
+    }  # fmt: skip

@@ -70,6 +70,7 @@ LIMITS = {
     "lqg": {"travel_ref": _NO_TRAVEL_WEIGHT, "tyre_ref": _NO_TYRE_WEIGHT},
     "hinf": {"travel_ref": _NO_TRAVEL_WEIGHT},
     "preview": {"travel_ref": _NO_TRAVEL_WEIGHT},
+    "mpc_preview": {"travel_ref": _NO_TRAVEL_WEIGHT},
 }
 #: A parameter without a named limit is searched over this many decades either way.
 _OPEN = Limit(1e-12, 1e12, "")
@@ -218,7 +219,7 @@ def _designs_everywhere(make: Callable[..., object]) -> Callable[..., object]:
 def specs() -> dict:
     """Each tuned controller: ``(factory of the parameters, defaults now, criterion key)``."""
     from . import classical as cl
-    from . import hinf, lqg, lqr
+    from . import hinf, lqg, lqr, mpc
 
     return {
         "skyhook": (lambda **k: cl.Skyhook(c_sky_N_s_m=k["c_sky"],
@@ -256,6 +257,15 @@ def specs() -> dict:
                      "current_ref": lqg.PREVIEW_CURRENT_REF_A,
                      "height_ref": lqg.PREVIEW_HEIGHT_REF_M_S,
                      "band_2_6_weight": lqg.PREVIEW_BAND_2_6_WEIGHT}, "ride_index"),
+        "mpc_preview": (lambda **k: mpc.MPCPreview(_preview_config(),
+                                                   travel_ref_m=k["travel_ref"],
+                                                   current_ref_A=k["current_ref"],
+                                                   height_ref_m_s=k["height_ref"],
+                                                   band_2_6_weight=k["band_2_6_weight"]),
+                        {"travel_ref": mpc.MPC_PREVIEW_TRAVEL_REF_M,
+                         "current_ref": mpc.MPC_PREVIEW_CURRENT_REF_A,
+                         "height_ref": mpc.MPC_PREVIEW_HEIGHT_REF_M_S,
+                         "band_2_6_weight": mpc.MPC_PREVIEW_BAND_2_6_WEIGHT}, "ride_index"),
     }  # fmt: skip
 
 

@@ -75,7 +75,7 @@ def test_a_loaded_car_is_levelled_by_the_nominal_design():
     seeds = (1, 2)
     sc = Scenario("laden_C_20", {"road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)},
                   seeds, 8.0, car=heavy)  # fmt: skip
-    names = ["controllers.mpc:MPC", "controllers.mpc:MPCPreview", "lqg"]
+    names = ["mpc", "mpc_preview", "lqg"]
     _, traces = run_suite([sc], names, "full_valve", nominal)
     tr = traces[sc.name]
     k5 = round(5.0 / (tr.time_s[1] - tr.time_s[0]))

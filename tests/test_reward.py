@@ -102,7 +102,7 @@ def default_roads():
     kw = {"actuator": "full_valve"}
     cfg = EnvConfig.from_kwargs(**kw)
     names = [n for n, c in CONTROLLERS.items()
-             if not getattr(c, "runs_on_actuator", None) and n != "preview"]  # fmt: skip
+             if not getattr(c, "runs_on_actuator", None) and "preview" not in n]  # fmt: skip
     policies = [CONTROLLERS[n](cfg) for n in names]
     agents = [*expand("ppo")[1], "sac"]
     policies += [build(a, cfg)[1] for a in agents]

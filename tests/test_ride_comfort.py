@@ -295,14 +295,15 @@ def test_the_designs_own_prediction_is_kept_beside_the_measured_point():
 
 
 def test_twenty_controllers_each_have_their_own_look_and_no_labels_overlap():
-    """A trade-off plot of 20 controllers (the 12 named and 8 of a user's, clustered as the
-    quick suite's are between ride index 0.8 and 1.1): no two share a look, every look is
+    """A trade-off plot of 20 controllers (the named ones and a user's up to 20, clustered as
+    the quick suite's are between ride index 0.8 and 1.1): no two share a look, every look is
     the same whatever else is in the run, and no two point labels overlap."""
     from benchmarks import ride_report as rr
     from benchmarks.labels import overlaps
     from benchmarks.styles import NAMED, style_of, styles_for
 
-    names = [*NAMED, *(f"my_controllers:Variant{k}" for k in range(8))]
+    names = [*NAMED, *(f"my_controllers:Variant{k}" for k in range(20 - len(NAMED)))]
+    assert len(NAMED) <= 16 and len(names) == 20
     look = styles_for(names)
     assert len(set(look.values())) == len(names)
     assert look == styles_for(list(reversed(names))) | {}  # order does not matter
@@ -324,7 +325,7 @@ def test_twenty_controllers_each_have_their_own_look_and_no_labels_overlap():
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert all(any(x.startswith(n) for x in legend) for n in names)  # every one is named
     # the outliers sit on the axes' edges, their values in the legend: the rest not squeezed
-    assert "my_controllers:Variant7 (35 mm, off the axis)" in legend
+    assert f"{names[19]} (35 mm, off the axis)" in legend
     assert fig.axes[0].get_xlim()[1] < 20
     assert any(t.get_text() == "sealed: 0" for t in labels)  # 0 W, on the power axis's edge
     assert fig.axes[1].get_xlim()[0] > 100

@@ -249,24 +249,25 @@ def specs() -> dict:
                                                              height_ref_m_s=k["height_ref"])),
                  {"travel_ref": hinf.HINF_TRAVEL_REF_M, "current_ref": hinf.HINF_CURRENT_REF_A,
                   "height_ref": hinf.HINF_HEIGHT_REF_M_S}, "ride_index"),
-        "preview": (lambda **k: lqg.Preview(_preview_config(), travel_ref_m=k["travel_ref"],
-                                            current_ref_A=k["current_ref"],
-                                            height_ref_m_s=k["height_ref"],
-                                            band_2_6_weight=k["band_2_6_weight"]),
-                    {"travel_ref": lqg.PREVIEW_TRAVEL_REF_M,
-                     "current_ref": lqg.PREVIEW_CURRENT_REF_A,
-                     "height_ref": lqg.PREVIEW_HEIGHT_REF_M_S,
-                     "band_2_6_weight": lqg.PREVIEW_BAND_2_6_WEIGHT}, "ride_index"),
-        "mpc_preview": (lambda **k: mpc.MPCPreview(_preview_config(),
-                                                   travel_ref_m=k["travel_ref"],
-                                                   current_ref_A=k["current_ref"],
-                                                   height_ref_m_s=k["height_ref"],
-                                                   band_2_6_weight=k["band_2_6_weight"]),
-                        {"travel_ref": mpc.MPC_PREVIEW_TRAVEL_REF_M,
-                         "current_ref": mpc.MPC_PREVIEW_CURRENT_REF_A,
-                         "height_ref": mpc.MPC_PREVIEW_HEIGHT_REF_M_S,
-                         "band_2_6_weight": mpc.MPC_PREVIEW_BAND_2_6_WEIGHT}, "ride_index"),
+        "preview": _preview_spec(lqg.Preview, lqg.PREVIEW_TRAVEL_REF_M,
+                                 lqg.PREVIEW_CURRENT_REF_A, lqg.PREVIEW_HEIGHT_REF_M_S,
+                                 lqg.PREVIEW_BAND_2_6_WEIGHT),
+        "mpc_preview": _preview_spec(mpc.MPCPreview, mpc.MPC_PREVIEW_TRAVEL_REF_M,
+                                     mpc.MPC_PREVIEW_CURRENT_REF_A,
+                                     mpc.MPC_PREVIEW_HEIGHT_REF_M_S,
+                                     mpc.MPC_PREVIEW_BAND_2_6_WEIGHT),
     }  # fmt: skip
+
+
+def _preview_spec(cls, travel_ref: float, current_ref: float, height_ref: float,
+                  band_2_6_weight: float) -> tuple:  # fmt: skip
+    """A preview design's tuning spec: ``cls`` (:class:`~controllers.lqg.Preview` or a
+    subclass) on the tuning roads with the road ahead, its four weights from these defaults."""
+    return (lambda **k: cls(_preview_config(), travel_ref_m=k["travel_ref"],
+                            current_ref_A=k["current_ref"], height_ref_m_s=k["height_ref"],
+                            band_2_6_weight=k["band_2_6_weight"]),
+            {"travel_ref": travel_ref, "current_ref": current_ref, "height_ref": height_ref,
+             "band_2_6_weight": band_2_6_weight}, "ride_index")  # fmt: skip
 
 
 def _preview_config():

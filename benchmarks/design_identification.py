@@ -4,13 +4,15 @@
 At four schedule points (ISO C at 20 m/s, B at 30 m/s, D at 15 m/s, A at 40 m/s: the
 road's severity Gd(n0) x speed over two decades), the car's two-input H1 gains from the
 road and from an added random current (25 mA RMS at the coil) to the body acceleration and
-the travel (:func:`controllers.random_identification.random_gains`, 4 road seeds of 100 s
+the travel (:func:`controllers.random_identification.random_gains`, 16 road seeds of 300 s
 each) are set beside
 
 - ``sine-identified``: the regulating design model that lqg and preview are designed on
   (:func:`controllers.design_validation.identify`: six constants fitted to sines);
 - ``random, own point``: the six constants fitted to that point's own H1 gains
   (:func:`controllers.random_identification.fit_random`);
+- ``random, C 20 m/s``: the fit at C 20 m/s that ``mpc_preview`` designs on
+  (:data:`controllers.design_model.RANDOM_IDENTIFIED_DEFAULT_CAR`), at every point;
 - ``random, all points``: one set fitted to all four points at once;
 - ``random, scheduled on road RMS``: each constant's logarithm interpolated in the log of
   the road's measured RMS between the four points' own fits
@@ -42,7 +44,7 @@ PATHS = (("road", "body_accel"), ("road", "travel"), ("command", "body_accel"),
 
 def run(actuator: str = "full_valve") -> dict:
     """Every model's errors at every point (module docstring)."""
-    from controllers.design_model import design_model
+    from controllers.design_model import RANDOM_IDENTIFIED_DEFAULT_CAR, design_model
     from controllers.design_validation import identify
     from controllers.random_identification import (
         fit_random,
@@ -60,6 +62,7 @@ def run(actuator: str = "full_valve") -> dict:
     everywhere = fit_random([measured[label] for label in own], car, actuator)
     constants = {"sine-identified": {label: identify(car) for label in measured},
                  "random, own point": own,
+                 "random, C 20 m/s": dict.fromkeys(measured, RANDOM_IDENTIFIED_DEFAULT_CAR),
                  "random, all points": dict.fromkeys(measured, everywhere),
                  "random, scheduled on road RMS": {
                      label: scheduled_constants(schedule, g.road_rms_m)

@@ -972,14 +972,16 @@ def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
     from controllers.design_choice import design_model_for
     from controllers.estimation import road_velocity_intensity
     from controllers.h2 import cached_envelope
-    from controllers.lqg import DESIGN_REGULATION
+    from controllers.lqg import DESIGN_REGULATION, PREVIEW_DESIGN_REGULATION
     from envs.config import EnvConfig
 
     dt = EnvConfig().control_period_s
     model_of = make_actuator(actuator)
     if model_of.capabilities.design_model is None:
         return {}  # no linear model to bound it with
-    model = design_model_for(model_of, car, dt, DESIGN_REGULATION)
+    # each front on the model its controllers design on (lqg's; preview's)
+    models = {0: design_model_for(model_of, car, dt, DESIGN_REGULATION),
+              1: design_model_for(model_of, car, dt, PREVIEW_DESIGN_REGULATION)}  # fmt: skip
     limit = envelope_command_limit(actuator, car)
     cmd = model_of.command(car)
     scale = (cmd.high - cmd.low) / car.valve.solenoid.rated_current_A
@@ -991,7 +993,7 @@ def h2_fronts(suite: list[Scenario], actuator: str, car: PlantParams,
         q = road_velocity_intensity(classes[0], speeds[0])
         out[sc.name] = {
             label: [(p["travel_rms_m"], p["ride_index"])
-                    for p in cached_envelope(model, dt, q, limit, steps, scale)]
+                    for p in cached_envelope(models[steps > 0], dt, q, limit, steps, scale)]
             for label, steps in ((f"H2 envelope (full state, RMS command <= {limit:.3g} "
                                   f"{cmd.unit})", 0),
                                  (f"with {preview_s:g} s preview", round(preview_s / dt)))

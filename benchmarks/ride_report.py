@@ -48,9 +48,11 @@ FRONT_NOTE = (
     "(solid; dashed: with the road ahead, as the legend says), the lowest ride index a "
     "full-state linear controller reaches at each RMS travel with its RMS command at most half "
     "the actuator's delta range, so that it stays in the range. Nothing is drawn beyond its "
-    "last design. It bounds the linear design model, identified from the full valve's "
-    "describing functions (how closely it follows the nonlinear car at each frequency: "
-    "python -m benchmarks.design_validation), not the nonlinear car."
+    "last design. It bounds the linear design model its controllers design on (solid: "
+    "lqg's, identified from the full valve's describing functions, python -m "
+    "benchmarks.design_validation; dashed: preview's, fitted to the full valve's gains on "
+    "ISO C at 20 m/s with a random current, python -m benchmarks.design_identification), "
+    "not the nonlinear car."
 )
 
 

@@ -15,8 +15,18 @@ from dataclasses import replace
 from suspension.actuators import Actuator
 from suspension.vehicle.corner import PlantParams
 
-from .design_model import IDENTIFIED_DEFAULT_CAR, DesignModel, design_model, force_design_model
+from .design_model import (
+    IDENTIFIED_DEFAULT_CAR,
+    RANDOM_IDENTIFIED_DEFAULT_CAR,
+    DesignModel,
+    design_model,
+    force_design_model,
+)
 from .design_validation import identify
+from .random_identification import identify_random
+
+#: The valve's regulating models by ``regulation`` (:func:`design_model_for`).
+REGULATIONS = ("derived", "identified", "random")
 
 
 def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: float,
@@ -25,22 +35,28 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
 
     ``regulation`` (valve actuators): ``"derived"``, the reduced valve's secant at
     :data:`E_TYP_PA` (module docstring), or ``"identified"``, its constants fitted to the
-    full-valve car's describing functions (:func:`controllers.design_validation.identify`;
-    stored for the default car, identified on first use for another, about 20 s; an
-    accumulator circuit's car on its steady rest supply, :meth:`SupplyParams.at_rest`).
+    full-valve car's describing functions (:func:`controllers.design_validation.identify`),
+    or ``"random"``, fitted to its two-input H1 gains on ISO C at 20 m/s with a random
+    current (:func:`controllers.random_identification.identify_random`). Each stored for
+    the default car, identified on first use for another, 10-20 s; an accumulator
+    circuit's car on its steady rest supply, :meth:`SupplyParams.at_rest`.
     """
-    if regulation not in ("derived", "identified"):
-        raise ValueError(f"regulation must be 'derived' or 'identified', got {regulation!r}")
+    if regulation not in REGULATIONS:
+        raise ValueError(f"regulation must be one of {REGULATIONS}, got {regulation!r}")
     family = actuator.capabilities.design_model
     if family == "valve":
         if regulation == "derived":
             return design_model(car)
+        stored, fit = {
+            "identified": (IDENTIFIED_DEFAULT_CAR, identify),
+            "random": (RANDOM_IDENTIFIED_DEFAULT_CAR, identify_random),
+        }[regulation]
         if car == PlantParams():
-            return design_model(car, **IDENTIFIED_DEFAULT_CAR)
+            return design_model(car, **stored)
         # identified as on a test bench, on a steady supply: an accumulator circuit at its
         # cut-out pressure (its swing between cut-in and cut-out is a disturbance the
         # controller meets on the road, not part of the valve's dynamics)
-        return design_model(car, **identify(replace(car, supply=car.supply.at_rest())))
+        return design_model(car, **fit(replace(car, supply=car.supply.at_rest())))
     if family == "force":
         lag = actuator.design_lag_s()
         return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)

@@ -221,3 +221,14 @@ IDENTIFIED_DEFAULT_CAR = {
     "damper_resistance_Pa_s_m3": 3.72e9, "gas_stiffness_Pa_m3": 7.031e10,
     "set_pressure_slope_Pa_A": 1.499e7, "coil_time_constant_s": 0.131,
 }  # fmt: skip
+
+#: The same constants fitted to the full-valve car's two-input H1 gains on the benchmark's
+#: own excitation, ISO C at 20 m/s with 25 mA RMS of random current at the coil
+#: (``controllers.random_identification.identify_random()``; ``regulation="random"`` in
+#: :func:`controllers.design_choice.design_model_for`; ``tests/test_random_identification.py``
+#: re-identifies them): within 4 % of the car's gains on all four paths at 0.5-10 Hz there.
+RANDOM_IDENTIFIED_DEFAULT_CAR = {
+    "flow_gain_m3_s_Pa": 1.718e-10, "regulation_time_constant_s": 0.02751,
+    "damper_resistance_Pa_s_m3": 4.095e9, "gas_stiffness_Pa_m3": 3.831e10,
+    "set_pressure_slope_Pa_A": 1.443e7, "coil_time_constant_s": 0.07775,
+}  # fmt: skip

@@ -298,7 +298,7 @@ def front_at(points, travel_m: float) -> float:
 #: current's share, the tyre load's, the height hold's and the 2-6 Hz band's relative weight.
 ENVELOPE_GRID = {
     "travel_ref_m": tuple(float(x) for x in np.geomspace(0.0015, 0.3, 14)),
-    "command_ref": (0.025, 0.05, 0.1, 0.2, 0.8),
+    "command_ref": (0.025, 0.05, 0.1, 0.2, 0.4, 0.8),
     "tyre_ref_N": (1.0e4,),
     "height_ref_m_s": (0.05, 0.5),
     "band_2_6_weight": (0.5, 1.0, 2.0),

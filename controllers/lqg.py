@@ -34,23 +34,35 @@ from .h2 import ScoreWeights, ShapedDesign
 from .offset_free import SteadyTarget
 
 #: Defaults from controllers.tuning: the H2 weights' travel and tyre references
-#: and the command's (as a share of the rated current, on any actuator)
+#: and the command's (as a share of the rated current, on any actuator). lqg's on the
+#: sine-identified model (:data:`DESIGN_REGULATION`), preview's on the random-excitation
+#: one (:data:`PREVIEW_DESIGN_REGULATION`; ``python -m controllers.tuning preview``)
 LQG_TRAVEL_REF_M = 0.707
 LQG_TYRE_REF_N = 7.08e4
 LQG_CURRENT_REF_A = 0.26
 LQG_HEIGHT_REF_M_S = 0.114
 LQG_BAND_2_6_WEIGHT = 0.707
-PREVIEW_TRAVEL_REF_M = 0.104
-PREVIEW_CURRENT_REF_A = 0.309
-PREVIEW_HEIGHT_REF_M_S = 0.178
-PREVIEW_BAND_2_6_WEIGHT = 0.841
+PREVIEW_TRAVEL_REF_M = 1.0  # no travel weight: the height integral and the margin hold it
+#: preview's (and mpc_preview's) tyre reference, not tuned: lqg's (with 4.21e4 N, lqg's
+#: optimum on the random-excitation model, preview strikes on the tuning's class D roads)
+PREVIEW_TYRE_REF_N = 7.08e4
+PREVIEW_CURRENT_REF_A = 0.218
+PREVIEW_HEIGHT_REF_M_S = 0.0265
+PREVIEW_BAND_2_6_WEIGHT = 1.0
 #: The preview controller carries passive's slow height hold (N/m; its integral gain half
 #: of it per s) beside its own travel integral: without it the car sinks 17-30 mm on
 #: class D roads and strikes the bump stop (5 of 8 runs at 15 m/s, measured)
 PREVIEW_HEIGHT_HOLD_N_M = 4000.0
-#: The design model's regulation (design_model_for): the constants identified from the
-#: full-valve car's describing functions ride better than the derived secant (README)
+#: lqg's design model (design_model_for): the constants identified from the full-valve
+#: car's describing functions ride better than the derived secant (README). Redesigned and
+#: retuned on the random-excitation model (within 4 % of the car on ISO C at 20 m/s, where
+#: this one misses by 44-53 %) lqg rode 0.882x passive there against 0.863x and spent 1.21x
+#: passive's travel on B at 30 m/s, so it keeps this one (docs/measured.md)
 DESIGN_REGULATION = "identified"
+#: preview's (and mpc_preview's): the constants fitted to the full-valve car's two-input H1
+#: gains on the benchmark's own road, ISO C at 20 m/s, with a random current; retuned on it
+#: preview rides 0.336x passive there against 0.446x on the sine-identified model
+PREVIEW_DESIGN_REGULATION = "random"
 #: The preview controller's default horizon, s, and its samples (one per 10 ms).
 PREVIEW_HORIZON_S = 0.5
 PREVIEW_POINTS = 50
@@ -71,8 +83,8 @@ class LQG(Controller):
                  height_ref_m_s: float = LQG_HEIGHT_REF_M_S,
                  band_2_6_weight: float = LQG_BAND_2_6_WEIGHT, design_road: tuple = ("C", 20.0),
                  sensor_sigma=SENSOR_SIGMA, preview_steps: int = 0,
-                 height_hold_N_m: float = 0.0,
-                 load_drift_s: float | None = None) -> None:  # fmt: skip
+                 height_hold_N_m: float = 0.0, load_drift_s: float | None = None,
+                 design_regulation: str = DESIGN_REGULATION) -> None:  # fmt: skip
         super().__init__(config)
         if isinstance(height_hold_N_m, (bool, str)) or not (np.isfinite(height_hold_N_m)
                                                             and height_hold_N_m >= 0):  # fmt: skip
@@ -87,7 +99,7 @@ class LQG(Controller):
         command_ref = self.command_for_current_share(current_ref_A)
         self.weights = ScoreWeights(travel_ref_m, tyre_ref_N, command_ref, height_ref_m_s,
                                     band_2_6_weight)  # fmt: skip
-        self.model = design_model_for(self.actuator, self.car, self.dt, DESIGN_REGULATION)
+        self.model = design_model_for(self.actuator, self.car, self.dt, design_regulation)
         self.design = ShapedDesign(self.model, self.weights, self.dt, preview_steps, self.name)
         self.estimator = KalmanEstimator(self.model, self.dt, design_road, sensor_sigma,
                                          who=self.name,
@@ -174,10 +186,12 @@ class Preview(LQG):
 
     def __init__(self, config=None, horizon_s: float = PREVIEW_HORIZON_S,
                  points: int = PREVIEW_POINTS, travel_ref_m: float = PREVIEW_TRAVEL_REF_M,
+                 tyre_ref_N: float = PREVIEW_TYRE_REF_N,
                  current_ref_A: float = PREVIEW_CURRENT_REF_A,
                  height_ref_m_s: float = PREVIEW_HEIGHT_REF_M_S,
                  band_2_6_weight: float = PREVIEW_BAND_2_6_WEIGHT,
-                 height_hold_N_m: float = PREVIEW_HEIGHT_HOLD_N_M, **kw) -> None:  # fmt: skip
+                 height_hold_N_m: float = PREVIEW_HEIGHT_HOLD_N_M,
+                 design_regulation: str = PREVIEW_DESIGN_REGULATION, **kw) -> None:  # fmt: skip
         from envs.config import EnvConfig
 
         c = config if config is not None else EnvConfig()
@@ -195,9 +209,11 @@ class Preview(LQG):
                              f"({c.control_period_s} s), got {horizon_s}")  # fmt: skip
         #: what this controller asks of the env: (preview_s, preview_points)
         self.preview = (float(horizon_s), int(points))
-        super().__init__(config, travel_ref_m=travel_ref_m, current_ref_A=current_ref_A,
+        super().__init__(config, travel_ref_m=travel_ref_m, tyre_ref_N=tyre_ref_N,
+                         current_ref_A=current_ref_A,
                          height_ref_m_s=height_ref_m_s, band_2_6_weight=band_2_6_weight,
-                         preview_steps=steps, height_hold_N_m=height_hold_N_m, **kw)  # fmt: skip
+                         preview_steps=steps, height_hold_N_m=height_hold_N_m,
+                         design_regulation=design_regulation, **kw)  # fmt: skip
         t_pts = horizon_s * np.arange(points + 1) / points
         t_steps = np.arange(steps + 1) * self.dt
         # road elevation ahead at every period from the samples: z_steps = P z_points

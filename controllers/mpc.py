@@ -35,7 +35,9 @@ back to the unconstrained plan clipped to the command's range, counted in
 
 ``mpc`` has the LQG's estimator and design; ``mpc_preview`` also the road ahead as a
 known disturbance (the preview's road velocities are states of the design, shifted one
-per period, so the horizon's prediction knows them).
+per period, so the horizon's prediction knows them). Each designs on its parent's model:
+``mpc`` on lqg's sine-identified one, ``mpc_preview`` on preview's, fitted to the car's
+two-input H1 gains on ISO C at 20 m/s (``design_regulation="random"``).
 """
 
 from __future__ import annotations
@@ -76,18 +78,20 @@ LOAD_DRIFT_S = 20.0
 #: them to no travel or tyre weight and ten times the command reference (1.0 m, 1e5 N, 2.69 A):
 #: 0.867x passive on C at 20 m/s (these: 0.915x), but 1.25x passive's travel on D at
 #: 15 m/s and one run of the robust suite ended (the heavy car on D), where these end none
-#: (its criterion sees neither; docs/measured.md)
+#: (its criterion sees neither). On the random-excitation model mpc rode the same within 1 %
+#: but ended one robust run; like lqg it keeps the sine-identified one (docs/measured.md)
 MPC_TRAVEL_REF_M = _lq.LQG_TRAVEL_REF_M
 MPC_TYRE_REF_N = _lq.LQG_TYRE_REF_N
 MPC_CURRENT_REF_A = _lq.LQG_CURRENT_REF_A
 MPC_HEIGHT_REF_M_S = _lq.LQG_HEIGHT_REF_M_S
 MPC_BAND_2_6_WEIGHT = _lq.LQG_BAND_2_6_WEIGHT
-#: mpc_preview's, from controllers.tuning (``python -m controllers.tuning mpc_preview``,
-#: from preview's: tuned with the load estimated and the constraints on; 24 min)
-MPC_PREVIEW_TRAVEL_REF_M = 0.104
-MPC_PREVIEW_CURRENT_REF_A = 0.2
-MPC_PREVIEW_HEIGHT_REF_M_S = 45.6  # next to no height integral: the load estimate levels
-MPC_PREVIEW_BAND_2_6_WEIGHT = 2.38
+#: mpc_preview's, from controllers.tuning (``python -m controllers.tuning mpc_preview``:
+#: tuned with the load estimated and the constraints on, on the random-excitation model;
+#: 20 min beside preview's and lqg's on 2 workers)
+MPC_PREVIEW_TRAVEL_REF_M = 0.0874
+MPC_PREVIEW_CURRENT_REF_A = 0.0707
+MPC_PREVIEW_HEIGHT_REF_M_S = 216.0  # next to no height integral: the load estimate levels
+MPC_PREVIEW_BAND_2_6_WEIGHT = 4.76
 SLACK_QUADRATIC = 1.0
 
 

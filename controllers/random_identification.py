@@ -6,7 +6,10 @@ amplitude; on a road both inputs act at once, at every frequency, with the ampli
 road class and a speed give. Here the full-valve car (one car per road seed, one batch)
 drives an ISO 8608 road at a constant speed while an independent random current is added
 to passive's command (band-limited Gaussian, :data:`RANDOM_EXCITATION`: 25 mA RMS at the
-coil over 0.3-12 Hz), passive's height hold closed around the car as around the model
+coil, its spectrum there flat over 0.3-12 Hz: the command pre-emphasised by the inverse
+of the coil's L/R lag, so that the current's share of the response at 8-10 Hz, where the
+lag would take it down five-fold, is not lost in the road's), passive's height hold
+closed around the car as around the model
 (:func:`~.design_validation.linear_gains`). The two-input H1 estimate
 (:func:`suspension.spectral.h1_two_input`, the seeds' spectra pooled) from the road
 elevation and the added current to the body acceleration and the travel, with its
@@ -18,6 +21,7 @@ acceleration and travel, every frequency of 0.5-10 Hz whose coherence is at leas
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -27,6 +31,7 @@ from scipy.signal import butter, sosfiltfilt
 
 from suspension import _validate as v
 from suspension.actuators import make_actuator
+from suspension.numerics.first_use import say, ticking
 from suspension.road import RandomRoad
 from suspension.simulator import BatchSimulator
 from suspension.spectral import h1_two_input
@@ -44,9 +49,11 @@ from .design_validation import (
 
 #: The added current: its RMS at the coil (A), band (Hz); the records: seeds (one car
 #: each), length (s) after a settling lead-in (s); the control period (s); the estimate's
-#: taper half-bandwidth (Hz).
-RANDOM_EXCITATION = {"coil_rms_A": 0.025, "band_Hz": (0.3, 12.0), "seeds": (1, 2, 3, 4),
-                     "duration_s": 100.0, "lead_in_s": 5.0, "control_period_s": 0.01,
+#: taper half-bandwidth (Hz). 16 records of 300 s: with 4 of 100 s (and a current flat at
+#: the command, not at the coil) the current path's estimate scattered by 10-30 % at
+#: 8-10 Hz from one point to the next, noise that a fit cannot follow (docs/measured.md)
+RANDOM_EXCITATION = {"coil_rms_A": 0.025, "band_Hz": (0.3, 12.0), "seeds": tuple(range(1, 17)),
+                     "duration_s": 300.0, "lead_in_s": 5.0, "control_period_s": 0.01,
                      "half_bandwidth_Hz": 0.05}  # fmt: skip
 #: The frequencies compared and fitted, Hz (the sine identification's, 0.5-10 Hz).
 FREQUENCIES_HZ = (0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6, 8.0, 10.0)
@@ -54,6 +61,9 @@ FREQUENCIES_HZ = (0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6, 8.0, 10.0)
 OUTPUTS = {"body_accel": (Y.BODY_ACCEL, 0), "travel": (Y.TRAVEL, 1)}
 INPUTS = ("road", "command")
 MIN_COHERENCE = 0.8
+#: The design point of ``regulation="random"`` (:func:`identify_random`): the benchmark's
+#: headline road, ISO class and speed m/s (the Kalman filter's ``design_road`` too).
+DESIGN_POINT = ("C", 20.0)
 
 
 @dataclass(frozen=True)
@@ -72,14 +82,19 @@ class RandomGains:
 
 def random_current(n: int, period_s: float, coil_rms_A: float, seed: int,
                    car: PlantParams | None = None) -> np.ndarray:  # fmt: skip
-    """A band-limited Gaussian current of ``n`` control periods whose part at the coil (behind
-    its L/R lag) has ``coil_rms_A`` RMS, A (:data:`RANDOM_EXCITATION`'s band)."""
+    """A current command of ``n`` control periods whose part at the coil (behind its L/R
+    lag) is band-limited Gaussian, flat over :data:`RANDOM_EXCITATION`'s band, with
+    ``coil_rms_A`` RMS, A: band-limited white noise through the lag's inverse
+    ``1 + j w tau`` (periodic, an FFT filter; :func:`_at_coil` undoes it exactly)."""
     prm = car if car is not None else PlantParams()
     lo, hi = RANDOM_EXCITATION["band_Hz"]
     rng = np.random.default_rng([seed, 27])
     x = sosfiltfilt(butter(4, (lo, hi), "bandpass", fs=1.0 / period_s, output="sos"),
                     rng.normal(size=n))  # fmt: skip
-    return x * (v.positive("coil_rms_A", coil_rms_A) / np.std(_at_coil(x, period_s, prm)))
+    tau = prm.valve.solenoid.time_constant_s
+    f = np.fft.rfftfreq(n, period_s)
+    u = np.fft.irfft(np.fft.rfft(x) * (1.0 + 2j * np.pi * f * tau), n)
+    return u * (v.positive("coil_rms_A", coil_rms_A) / np.std(_at_coil(u, period_s, prm)))
 
 
 def _at_coil(command_A: np.ndarray, period_s: float, car: PlantParams) -> np.ndarray:
@@ -250,3 +265,15 @@ def scheduled_constants(schedule: list[tuple[float, dict[str, float]]],
     at = math.log(v.positive("road_rms_m", road_rms_m))
     return {k: float(math.exp(np.interp(at, x, [math.log(c[k]) for _, c in pts])))
             for k in IDENTIFIED}  # fmt: skip
+
+
+@functools.lru_cache(maxsize=8)
+def identify_random(car: PlantParams | None = None,
+                    point: tuple[str, float] = DESIGN_POINT) -> dict[str, float]:  # fmt: skip
+    """The six constants of ``car`` fitted at ``point`` (:func:`random_gains` on the full
+    valve, then :func:`fit_random`; about 45 s, cached per car and point)."""
+    cls, speed = point
+    what = f"identifying a design model on ISO {cls} at {speed:g} m/s with a random current"
+    say(f"{what}, about 45 s")
+    with ticking(what):
+        return fit_random([random_gains(cls, speed, car=car)], car)

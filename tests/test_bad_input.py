@@ -263,6 +263,7 @@ def _controller_cases() -> list:
         ("design_model_for regulation 'x'",
          lambda: design_model_for(make_actuator("full_valve"), PlantParams(), 0.01, "x"),
          ["regulation"]),
+        ("LQG design_regulation 'x'", lambda: LQG(design_regulation="x"), ["regulation"]),
         ("ShapedDesign preview_steps -1",
          lambda: ShapedDesign(design_model(), ScoreWeights(), 0.01, -1), ["preview_steps"]),
         ("sine_gains frequency nan", lambda: sine_gains([NAN], "road", 0.005), ["frequency_Hz"]),

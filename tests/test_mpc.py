@@ -60,7 +60,8 @@ def test_inside_its_constraints_mpc_is_lqg(drift_s):
 def test_a_loaded_car_is_levelled_by_the_nominal_design():
     """25 % more sprung mass than the design's, at the design car's reference (what an ECU
     knows), on ISO C at 20 m/s: mpc and mpc_preview estimate the load and hold the mean
-    travel after 5 s within LEVELLED_WITHIN_M, ending no run; lqg, the same design without
+    travel over 5-10 s within LEVELLED_WITHIN_M (tests/test_levelling.py's window; over
+    3 s the road's long waves move it by +-5 mm), ending no run; lqg, the same design without
     the estimate, sinks (tests/test_levelling.py: it does not level)."""
     import dataclasses
 
@@ -74,7 +75,7 @@ def test_a_loaded_car_is_levelled_by_the_nominal_design():
         nominal.car, sprung_mass_kg=1.25 * nominal.car.sprung_mass_kg))  # fmt: skip
     seeds = (1, 2)
     sc = Scenario("laden_C_20", {"road_classes": ("C",), "speed_range_m_s": (20.0, 20.0)},
-                  seeds, 8.0, car=heavy)  # fmt: skip
+                  seeds, 10.0, car=heavy)  # fmt: skip
     names = ["mpc", "mpc_preview", "lqg"]
     _, traces = run_suite([sc], names, "full_valve", nominal)
     tr = traces[sc.name]

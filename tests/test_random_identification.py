@@ -36,6 +36,12 @@ def test_the_added_current_has_its_coil_rms_behind_the_lag():
     f, p = sps.welch(u, fs=1 / PERIOD_S, nperseg=2048)
     inside = p[(f > 1.0) & (f < 10.0)].mean()
     assert p[(f > 25.0)].mean() < 1e-3 * inside  # band-limited to 0.3-12 Hz
+    # flat at the coil: its PSD in 1-2 Hz and in 8-10 Hz alike (the command's 8-10 Hz
+    # share raised by |1 + j w tau|^2, 20-40 at tau = 78 ms)
+    fc, pc = sps.welch(coil[500:], fs=1 / PERIOD_S, nperseg=1024)
+    low, high = pc[(fc > 1.0) & (fc < 2.0)].mean(), pc[(fc > 8.0) & (fc < 10.0)].mean()
+    assert high == pytest.approx(low, rel=0.25)
+    assert p[(f > 8.0) & (f < 10.0)].mean() > 10 * p[(f > 1.0) & (f < 2.0)].mean()
     assert not np.array_equal(u, random_current(20000, PERIOD_S, 0.025, seed=4, car=car))
 
 
@@ -104,3 +110,32 @@ def test_the_schedule_interpolates_each_constant_log_linearly_in_the_road_rms():
         scheduled_constants(schedule, -1.0)
     with pytest.raises(ValueError, match="at least one"):
         scheduled_constants([], 0.01)
+
+
+@pytest.mark.slow
+def test_the_random_identified_constants_are_reproduced_and_hold_at_their_point():
+    """``regulation="random"``'s stored constants are what the fit finds on ISO C at 20 m/s,
+    and that model is within 10 % of the car's four gains at every trusted frequency of
+    0.5-10 Hz there, where the sine-identified model misses by more than 30 % (about 45 s)."""
+    from controllers.design_model import IDENTIFIED_DEFAULT_CAR, RANDOM_IDENTIFIED_DEFAULT_CAR
+    from controllers.random_identification import (
+        DESIGN_POINT,
+        fit_random,
+        model_errors,
+        random_gains,
+    )
+
+    measured = random_gains(*DESIGN_POINT)
+    found = fit_random([measured])
+    for k, v in RANDOM_IDENTIFIED_DEFAULT_CAR.items():
+        assert found[k] == pytest.approx(v, rel=0.02), k
+
+    def worst(constants):
+        e = model_errors(design_model(**constants), measured)
+        return max(float(np.max(np.abs(e[i][o])[e["trusted"][o]]))
+                   for i in ("road", "command") for o in OUTPUTS)  # fmt: skip
+
+    for o in OUTPUTS:
+        assert measured.coherence[o].min() >= 0.8, o  # every frequency trusted
+    assert worst(RANDOM_IDENTIFIED_DEFAULT_CAR) < 0.10
+    assert worst(IDENTIFIED_DEFAULT_CAR) > 0.3

@@ -10,6 +10,7 @@ from both so that the model and its validation import neither each other nor thi
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 from suspension.actuators import Actuator
@@ -38,8 +39,9 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
     full-valve car's describing functions (:func:`controllers.design_validation.identify`),
     or ``"random"``, fitted to its two-input H1 gains on ISO C at 20 m/s with a random
     current (:func:`controllers.random_identification.identify_random`). Each stored for
-    the default car, identified on first use for another, 10-20 s; an accumulator
-    circuit's car on its steady rest supply, :meth:`SupplyParams.at_rest`.
+    the default car, identified on first use for another (10-45 s) and kept on disk
+    (:func:`identified_constants`); an accumulator circuit's car on its steady rest supply,
+    :meth:`SupplyParams.at_rest`.
     """
     if regulation not in REGULATIONS:
         raise ValueError(f"regulation must be one of {REGULATIONS}, got {regulation!r}")
@@ -56,10 +58,30 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
         # identified as on a test bench, on a steady supply: an accumulator circuit at its
         # cut-out pressure (its swing between cut-in and cut-out is a disturbance the
         # controller meets on the road, not part of the valve's dynamics)
-        return design_model(car, **fit(replace(car, supply=car.supply.at_rest())))
+        return design_model(car, **identified_constants(replace(car, supply=car.supply.at_rest()),
+                                                        regulation, fit))  # fmt: skip
     if family == "force":
         lag = actuator.design_lag_s()
         return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)
     raise ValueError(f"the actuator {actuator.name!r} has no design model (its command sets "
                      f"{actuator.capabilities.commands}): a model-based controller cannot "
                      "design on it")  # fmt: skip
+
+
+Fit = Callable[[PlantParams], dict[str, float]]
+
+
+def identified_constants(car: PlantParams, regulation: str, fit: Fit) -> dict[str, float]:
+    """``fit(car)``, the six constants of ``regulation``'s identification of ``car``, kept on
+    disk (:func:`suspension.cache_dir`, keyed by the identification's sources and the car:
+    another process, a worker or the next run reads them back instead of identifying again)."""
+    import hashlib
+
+    from suspension import cache_dir
+    from suspension._artefacts import cached_json
+
+    module = {"identified": "controllers.design_validation",
+              "random": "controllers.random_identification"}[regulation]  # fmt: skip
+    key = hashlib.sha1(repr(car).encode()).hexdigest()[:20]
+    path = cache_dir("design_identification", module) / f"{regulation}-{key}.json"
+    return cached_json(path, lambda: fit(car), f"the {regulation} design model's constants")

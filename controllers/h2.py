@@ -353,10 +353,9 @@ def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
     (:func:`suspension.cache_dir`, keyed by the sources, the model and the road: its
     hundreds of designs take tens of seconds)."""
     import hashlib
-    import json
 
     from suspension import cache_dir
-    from suspension._artefacts import DamagedArtefactError, discard, read_sealed, write_sealed
+    from suspension._artefacts import cached_json
     from suspension.numerics.first_use import say, ticking
 
     grid = dict(PREVIEW_ENVELOPE_GRID if preview_steps else ENVELOPE_GRID)
@@ -367,25 +366,21 @@ def cached_envelope(model: DesignModel, dt: float, road_intensity_m2_s: float,
     h.update(repr((dt, road_intensity_m2_s, command_rms_limit, preview_steps, grid,
                    model.states)).encode())  # fmt: skip
     path = cache_dir("h2_envelope", __name__) / f"{h.hexdigest()[:20]}.json"
-    try:
-        return json.loads(read_sealed(path))
-    except FileNotFoundError:
-        pass
-    except (DamagedArtefactError, ValueError, OSError) as e:
-        discard(path, f"the H2 envelope {path} is unreadable ({e})")
-    n = int(np.prod([len(v) for v in grid.values()]))
-    what = f"the H2 envelope ({n} designs{', with preview' if preview_steps else ''})"
-    say(f"{what}: computing, about 8 s, then kept on disk")
-    with ticking(what):
-        env = h2_envelope(model, dt, road_intensity_m2_s, command_rms_limit, preview_steps,
-                          grid)  # fmt: skip
-    env = [
-        {k: p[k] for k in ("travel_rms_m", "ride_index", "command_rms", "tyre_load_rms_N")}
-        | {"weights": {k: float(x) for k, x in p["weights"].items()}}
-        for p in env
-    ]
-    write_sealed(path, json.dumps(env).encode())
-    return env
+
+    def compute() -> list[dict]:
+        n = int(np.prod([len(v) for v in grid.values()]))
+        what = f"the H2 envelope ({n} designs{', with preview' if preview_steps else ''})"
+        say(f"{what}: computing, about 8 s, then kept on disk")
+        with ticking(what):
+            env = h2_envelope(model, dt, road_intensity_m2_s, command_rms_limit, preview_steps,
+                              grid)  # fmt: skip
+        return [
+            {k: p[k] for k in ("travel_rms_m", "ride_index", "command_rms", "tyre_load_rms_N")}
+            | {"weights": {k: float(x) for k, x in p["weights"].items()}}
+            for p in env
+        ]
+
+    return cached_json(path, compute, "the H2 envelope")
 
 
 def envelope_at(points, travel_m: float) -> float | None:

@@ -12,10 +12,13 @@ full) is said once and the run goes on without writing it.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 MAGIC = b"suspension-testbed artefact 1\n"
 _DIGEST = 32
@@ -80,3 +83,17 @@ def discard(path: Path, why: str) -> None:
     except OSError:
         pass
     note(f"{why}; rebuilding it")
+
+
+def cached_json(path: Path, compute: Callable[[], Any], what: str) -> Any:
+    """``compute()``'s JSON value, kept sealed at ``path``: read back where it is sound; else
+    computed (a damaged file discarded, saying ``what`` it was) and written."""
+    try:
+        return json.loads(read_sealed(path))
+    except FileNotFoundError:
+        pass
+    except (DamagedArtefactError, ValueError, OSError) as e:
+        discard(path, f"{what} {path} is unreadable ({e})")
+    value = compute()
+    write_sealed(path, json.dumps(value).encode())
+    return value

@@ -59,6 +59,51 @@ DAMAGE = {"garbage": _garbage, "empty": _empty, "truncated": _truncated,
           "flipped byte": _flipped, "altered": _altered}  # fmt: skip
 
 
+@pytest.mark.parametrize("regulation", ["identified", "random"])
+def test_another_cars_design_model_is_identified_once_and_rebuilt_when_damaged(
+    tmp_path, monkeypatch, capsys, regulation
+):
+    """A car other than the default one: its design model's constants are identified on
+    first use and kept on disk, so a second process (here: the same call, the fit's own
+    in-process cache out of the way) reads them back without identifying again; a damaged
+    file is identified again, to the same model, and said."""
+    import dataclasses
+
+    import controllers.design_choice as dc
+    import suspension
+    from controllers.design_model import IDENTIFIED_DEFAULT_CAR
+    from suspension.actuators import make_actuator
+    from suspension.vehicle.corner import PlantParams
+
+    monkeypatch.setattr(suspension, "cache_dir", lambda kind, module=None: tmp_path / kind / "k")
+    calls = []
+
+    def fit(car):  # stands in for the 10-45 s identification
+        calls.append(car)
+        return {k: v * (1.0 + 0.01 * len(calls)) for k, v in IDENTIFIED_DEFAULT_CAR.items()}
+
+    monkeypatch.setattr(
+        dc, {"identified": "identify", "random": "identify_random"}[regulation], fit
+    )
+    nominal = PlantParams()
+    car = dataclasses.replace(nominal, car=dataclasses.replace(
+        nominal.car, sprung_mass_kg=1.1 * nominal.car.sprung_mass_kg))  # fmt: skip
+    valve = make_actuator("full_valve")
+    first = dc.design_model_for(valve, car, 0.01, regulation)
+    again = dc.design_model_for(valve, car, 0.01, regulation)
+    assert len(calls) == 1 and (again.A == first.A).all()
+    (path,) = (tmp_path / "design_identification").glob("*/*.json")
+    assert path.name.startswith(regulation)
+    _flipped(path)
+    capsys.readouterr()
+    art._said.clear()
+    rebuilt = dc.design_model_for(valve, car, 0.01, regulation)
+    assert len(calls) == 2 and "unreadable" in capsys.readouterr().err
+    assert not (rebuilt.A == first.A).all()  # identified again (the stand-in moves a little)
+    assert dc.design_model_for(valve, car, 0.01, regulation).A.tolist() == rebuilt.A.tolist()
+    assert len(calls) == 2
+
+
 def test_a_sealed_file_refuses_every_damage(tmp_path):
     p = tmp_path / "a.json"
     assert art.write_sealed(p, json.dumps({"x": [1.0, 2.0]}).encode())

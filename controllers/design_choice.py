@@ -10,7 +10,6 @@ from both so that the model and its validation import neither each other nor thi
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import replace
 
 from suspension.actuators import Actuator
@@ -49,17 +48,15 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
     if family == "valve":
         if regulation == "derived":
             return design_model(car)
-        stored, fit = {
-            "identified": (IDENTIFIED_DEFAULT_CAR, identify),
-            "random": (RANDOM_IDENTIFIED_DEFAULT_CAR, identify_random),
-        }[regulation]
         if car == PlantParams():
+            stored = {"identified": IDENTIFIED_DEFAULT_CAR,
+                      "random": RANDOM_IDENTIFIED_DEFAULT_CAR}[regulation]  # fmt: skip
             return design_model(car, **stored)
         # identified as on a test bench, on a steady supply: an accumulator circuit at its
         # cut-out pressure (its swing between cut-in and cut-out is a disturbance the
         # controller meets on the road, not part of the valve's dynamics)
-        return design_model(car, **identified_constants(replace(car, supply=car.supply.at_rest()),
-                                                        regulation, fit))  # fmt: skip
+        at_rest = replace(car, supply=car.supply.at_rest())
+        return design_model(car, **identified_constants(at_rest, regulation))
     if family == "force":
         lag = actuator.design_lag_s()
         return force_design_model(car, lag if lag > 0 else 0.5 * control_period_s)
@@ -68,20 +65,21 @@ def design_model_for(actuator: Actuator, car: PlantParams, control_period_s: flo
                      "design on it")  # fmt: skip
 
 
-Fit = Callable[[PlantParams], dict[str, float]]
-
-
-def identified_constants(car: PlantParams, regulation: str, fit: Fit) -> dict[str, float]:
-    """``fit(car)``, the six constants of ``regulation``'s identification of ``car``, kept on
-    disk (:func:`suspension.cache_dir`, keyed by the identification's sources and the car:
+def identified_constants(car: PlantParams, regulation: str) -> dict[str, float]:
+    """The six constants of ``regulation``'s identification of ``car`` (``"identified"``:
+    :func:`~controllers.design_validation.identify`; ``"random"``:
+    :func:`~controllers.random_identification.identify_random`), kept on disk
+    (:func:`suspension.cache_dir`, keyed by the identification's sources and the car:
     another process, a worker or the next run reads them back instead of identifying again)."""
     import hashlib
 
     from suspension import cache_dir
     from suspension._artefacts import cached_json
 
-    module = {"identified": "controllers.design_validation",
-              "random": "controllers.random_identification"}[regulation]  # fmt: skip
+    fit, module = {
+        "identified": (identify, "controllers.design_validation"),
+        "random": (identify_random, "controllers.random_identification"),
+    }[regulation]
     key = hashlib.sha1(repr(car).encode()).hexdigest()[:20]
     path = cache_dir("design_identification", module) / f"{regulation}-{key}.json"
     return cached_json(path, lambda: fit(car), f"the {regulation} design model's constants")

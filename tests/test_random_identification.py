@@ -114,9 +114,12 @@ def test_the_schedule_interpolates_each_constant_log_linearly_in_the_road_rms():
 
 @pytest.mark.slow
 def test_the_random_identified_constants_are_reproduced_and_hold_at_their_point():
-    """``regulation="random"``'s stored constants are what the fit finds on ISO C at 20 m/s,
-    and that model is within 10 % of the car's four gains at every trusted frequency of
-    0.5-10 Hz there, where the sine-identified model misses by more than 30 % (about 45 s)."""
+    """``regulation="random"``'s stored constants are what the fit finds on ISO C at 20 m/s
+    (this pins the calibration: the stored values are the fit's), and the fitted structure
+    follows the car: within 10 % of its four gains at every trusted frequency of 0.5-10 Hz
+    there, the data it was fitted to, where the sine-identified model, fitted to other
+    data, misses by more than 30 % (about 45 s). The pipeline's independent check is
+    test_the_pipeline_recovers_a_linear_models_gains."""
     from controllers.design_model import IDENTIFIED_DEFAULT_CAR, RANDOM_IDENTIFIED_DEFAULT_CAR
     from controllers.random_identification import (
         DESIGN_POINT,

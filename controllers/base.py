@@ -151,6 +151,26 @@ class Controller(ABC):
     def reset(self) -> None:  # noqa: B027 (a controller without state needs none)
         """Forget any internal state (estimators, integrators)."""
 
+    #: whether its estimator propagates the command it gave (as ``self._u``, less the design
+    #: model's rest command): then :meth:`applied` must tell it another one
+    propagates_command: bool = False
+
+    def applied(self, action) -> None:
+        """The normalised actions actually sent this period (shape ``(N,)`` or ``(N, 1)``),
+        where something outside the controller changed its own (a residual agent adds to
+        them: :mod:`controllers.rl.residual`). A controller whose estimator propagates its own
+        command (:attr:`propagates_command`: lqr, lqg and their heirs) propagates these
+        instead; one without such state ignores them."""
+        if not self.propagates_command:
+            return
+        a = np.asarray(action, dtype=float).reshape(-1)
+        if a.shape != self._u.shape:
+            raise ValueError(f"{self.name}: applied() got {a.size} actions for the "
+                             f"{self._u.size} cars of its last predict()")  # fmt: skip
+        command = np.clip(self.action_map.to_command(a, self.rest_command), self.command.low,
+                          self.command.high)  # fmt: skip
+        self._u = command - self.model.rest_command
+
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Actions for observations, as ``stable_baselines3`` policies give them."""
         o, single = checked_observations(observation, self.observation_slots, self.name)

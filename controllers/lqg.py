@@ -72,6 +72,7 @@ class LQG(Controller):
     """H2 state feedback on the estimated state (module docstring)."""
 
     name = "lqg"
+    propagates_command = True  # its estimator steps on self._u (Controller.applied)
     requires = ("design_model",)
     #: the law it runs is its design's gain on the estimated state, so the design's
     #: full-state prediction (:meth:`~controllers.h2.ShapedDesign.predicted`) is what its

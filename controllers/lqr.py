@@ -48,6 +48,7 @@ class LQR(Controller):
     """State feedback from the estimated state of the design model."""
 
     name = "lqr"
+    propagates_command = True  # its estimator steps on self._u (Controller.applied)
     requires = ("design_model",)
 
     def __init__(self, config=None, travel_ref_m: float = LQR_TRAVEL_REF_M,

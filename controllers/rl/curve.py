@@ -7,8 +7,9 @@ kept by each resume, then ``evaluations.npz``: the deterministic policy on full-
 roads). Prints the evaluation returns and writes
 ``RUN_DIR/curve.png``: the training return (mean of each 1 % of the episodes) and the
 evaluation return against env steps, with passive's and LQR's returns on the same
-evaluation roads, with the fraction of training episodes that ended
-early (a policy that learns to end episodes shows here first).
+evaluation roads (and a residual agent's base's: :mod:`~controllers.rl.residual`), with
+the fraction of training episodes that ended early (a policy that learns to end episodes
+shows here first).
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ def reference_returns(run_dir: Path) -> dict[str, float]:
     from envs.config import EnvConfig
     from envs.evaluation import run
 
+    from .residual import ResidualSpec
     from .train import _env_kwargs
 
     card_file = run_dir / "card.json"
@@ -88,9 +90,13 @@ def reference_returns(run_dir: Path) -> dict[str, float]:
     n, seed = int(ev.get("n_envs", 8)), int(ev.get("seed", 100_000))
     episode_s = float(kw.pop("episode_s", 10.0))
     config = EnvConfig.from_kwargs(**kw)
-    tr = run([Passive(config), LQR(config)], kw, list(range(seed, seed + n)), episode_s)
+    refs = {"passive": Passive(config), "lqr": LQR(config)}
+    residual = ResidualSpec.from_dict(cfg.get("residual"))
+    if residual is not None:  # a residual agent's base: where it starts from
+        refs.setdefault(residual.base, residual.build_base(config))
+    tr = run(list(refs.values()), kw, list(range(seed, seed + n)), episode_s)
     total = tr.episode_returns()
-    return {"passive": float(total[:n].mean()), "lqr": float(total[n:].mean())}
+    return {name: float(total[k * n : (k + 1) * n].mean()) for k, name in enumerate(refs)}
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -121,7 +127,7 @@ def main(argv: list[str] | None = None) -> Path:
         for t, v in zip(steps, mean, strict=True):
             print(f"{int(t):>12} {v:>18.0f}")
     refs = reference_returns(args.run_dir)
-    for (name, value), style in zip(refs.items(), ("--", ":"), strict=True):
+    for (name, value), style in zip(refs.items(), ("--", ":", "-."), strict=False):
         ax.axhline(
             value, color="k", ls=style, lw=1, label=f"{name} on the evaluation roads ({value:.0f})"
         )

@@ -19,6 +19,7 @@ thread, the local process two). On a small policy one thread is also the faster 
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -77,6 +78,14 @@ class SB3Policy:
         self.clip_obs = float(clip_obs)
         self.card = card
         self.name = card.get("name", "agent")
+        from .residual import ResidualSpec
+
+        #: the base controller and scale of a residual agent (:mod:`~controllers.rl.residual`),
+        #: or None; its base is built for each env (:meth:`adapt_to`)
+        self.residual = ResidualSpec.from_dict(
+            card.get("residual"), f"agent {self.name}: card.json's residual"
+        )
+        self._residual = None
 
     @classmethod
     def load(cls, path: str | Path) -> SB3Policy:
@@ -162,7 +171,7 @@ class SB3Policy:
                     f"agent {path} was trained with preview_s={want[0]}, preview_points="
                     f"{want[1]}; this env has preview_s={have[0]}, preview_points={have[1]}"
                 )
-            expected = N_SENSOR_OBS + (want[1] if want else 0)
+            expected = N_SENSOR_OBS + (want[1] if want else 0) + (policy.residual is not None)
             if expected != policy.observation_size:
                 raise ValueError(
                     f"agent {path} was trained on {policy.observation_size} observations, its "
@@ -171,8 +180,9 @@ class SB3Policy:
             if config.action_mode != policy.card.get("action_mode", "delta"):
                 raise ValueError(f"agent {path} acts in {policy.card.get('action_mode')} mode, "
                                  f"this env in {config.action_mode}")  # fmt: skip
-            policy.adapt_to(config)
-            return policy
+            own = copy.copy(policy)  # its own base and scaling per env; the weights shared
+            own.adapt_to(config)
+            return own
 
         build.requires = requires
         return build
@@ -192,9 +202,15 @@ class SB3Policy:
         own = ActionMap.for_command(command, mode, self.card.get("env", {}).get("delta_range"),
                                     default)  # fmt: skip
         self._ratio = own.delta / env_map.delta if config.action_mode == "delta" else 1.0
+        if self.residual is not None:
+            from .residual import ResidualAct
+
+            self._residual = ResidualAct(self.residual, self.residual.build_base(config))
 
     def reset(self) -> None:
-        """A feed-forward policy keeps no state."""
+        """A feed-forward policy keeps no state; a residual agent's base forgets its own."""
+        if self._residual is not None:
+            self._residual.reset()
 
     def normalise(self, observation: np.ndarray) -> np.ndarray:
         return np.clip((observation - self.obs_mean) / self.obs_std, -self.clip_obs,
@@ -202,17 +218,24 @@ class SB3Policy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Actions for observations (scalar or batched), deterministically by default."""
-        n = self.observation_size
-        if np.shape(observation)[-1:] < (n,) and np.ndim(observation) in (1, 2):
+        res = self._residual
+        if res is None and self.residual is not None:
+            raise ValueError(f"agent {self.name} is a residual on {self.residual.base}: build it "
+                             "for an env (its factory) before predict")  # fmt: skip
+        # the env's slots it reads (a residual agent's last slot is its base's action)
+        k = self.observation_size - (res is not None)
+        if np.shape(observation)[-1:] < (k,) and np.ndim(observation) in (1, 2):
             raise ValueError(
-                f"agent {self.name} reads {n} observations, got {np.shape(observation)[-1]}"
+                f"agent {self.name} reads {k} observations, got {np.shape(observation)[-1]}"
                 + (f": give the env preview_s={self.preview[0]}" if self.preview else "")
             )
-        obs2, single = checked_observations(observation, n, f"agent {self.name}")
-        checked_episode_start(episode_start, obs2.shape[0], f"agent {self.name}")
-        obs = obs2[0] if single else obs2
-        obs = obs[..., :n]  # an env with preview or full state: the slots this agent reads
+        obs2, single = checked_observations(observation, k, f"agent {self.name}")
+        starts = checked_episode_start(episode_start, obs2.shape[0], f"agent {self.name}")
+        obs = obs2[:, :k]  # an env with preview or full state: the slots this agent reads
         r = getattr(self, "_ratio", 1.0)
+        if res is not None:
+            base = res.base_action(obs2[:, : res.base.observation_slots], starts)
+            obs = res.agent_observation(obs, base / r)
         if r != 1.0:  # the env's action units to the agent's, and back
             from envs.observation import OBS_SLOT
 
@@ -224,7 +247,13 @@ class SB3Policy:
                 action = _actor_mean(self.model, x)
             else:
                 action, _ = self.model.predict(x, deterministic=deterministic)
-        return np.clip(np.clip(action, -1.0, 1.0) * r, -1.0, 1.0).astype(np.float32), state
+        action = np.clip(action, -1.0, 1.0).reshape(-1)
+        if res is not None:
+            out = res.act(base, action * r)
+        else:
+            out = np.clip(action * r, -1.0, 1.0).astype(np.float32)
+        out = out.reshape(-1, 1)
+        return (out[0] if single else out), state
 
 
 def _is_actor_critic(model) -> bool:

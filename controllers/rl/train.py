@@ -76,6 +76,9 @@ def load_config(path: Path) -> dict:
                          "norm_obs, norm_reward, clip_obs, clip_reward")  # fmt: skip
     if cfg["algo"] not in ALGOS:
         raise ValueError(f"--config {path}: algo must be one of {ALGOS}, got {cfg['algo']!r}")
+    from .residual import ResidualSpec
+
+    ResidualSpec.from_dict(cfg.get("residual"), f"--config {path}: [residual]")
     return cfg
 
 
@@ -146,17 +149,23 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
 
     from envs.sb3 import SB3VecEnv
 
+    from .residual import ResidualSpec
+    from .residual import wrap as wrap_residual
+
     torch.set_num_threads(torch_threads or max(1, (os.cpu_count() or 2) // 2))
     out.mkdir(parents=True, exist_ok=True)
     env_kw = _env_kwargs(cfg["env"])
     n_envs = int(cfg.get("n_envs", 16))
+    residual = ResidualSpec.from_dict(cfg.get("residual"), "the configuration's [residual]")
     venv = SB3VecEnv(n_envs, **env_kw)
     venv.seed(seed)
+    venv = wrap_residual(venv, residual, venv.config)  # the agent a residual on a base
     # one monitor file per run segment: a resumed run writes the next one, so the curve joins
     segment = len(list(out.glob("monitor*.monitor.csv")))
     venv = VecMonitor(venv, str(out / (f"monitor_{segment}" if segment else "monitor")))
     ev = cfg["eval"]
-    eval_env = VecMonitor(SB3VecEnv(int(ev.get("n_envs", 8)), **(env_kw | _env_kwargs(ev))))
+    eval_cars = SB3VecEnv(int(ev.get("n_envs", 8)), **(env_kw | _env_kwargs(ev)))
+    eval_env = VecMonitor(wrap_residual(eval_cars, residual, eval_cars.config))
     cls = algo_class(algo)
     tb = str(out / "tb") if importlib.util.find_spec("tensorboard") else None
     done_before = 0
@@ -220,6 +229,7 @@ def train(algo: str, cfg: dict, timesteps: int, seed: int, out: Path, resume: bo
         "env": {k: list(x) if isinstance(x, tuple) else x for k, x in env_kw.items()},
         "action_mode": env_kw.get("action_mode", "delta"),
         "preview_s": env_kw.get("preview_s", 0.0),
+        "residual": None if residual is None else residual.as_dict(),
         "best_eval_return": float(getattr(callbacks[0], "best_mean_reward", float("nan"))),
         "resumed_from_timesteps": done_before if resume else None,
     }  # fmt: skip

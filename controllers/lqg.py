@@ -16,7 +16,8 @@ period is a known input of the estimator.
 Both see only what the env observes (plus the preview for ``preview``). With
 ``load_drift_s`` (s; default None: off) the estimator also estimates the car's load and
 the valve's offset and the law steers about the state that holds them at zero travel
-(:mod:`~controllers.offset_free`; :mod:`~controllers.mpc` has it on).
+(:mod:`~controllers.offset_free`; :mod:`~controllers.mpc` has it on), with
+``target_lowpass_s`` (s) on that estimate low-passed.
 Defaults from :mod:`controllers.tuning`.
 """
 
@@ -31,7 +32,7 @@ from .conditioning import state_scales
 from .design_choice import design_model_for
 from .estimation import SENSOR_SIGMA, KalmanEstimator
 from .h2 import ScoreWeights, ShapedDesign
-from .offset_free import SteadyTarget
+from .offset_free import LowpassedDisturbance, SteadyTarget
 
 #: Defaults from controllers.tuning: the H2 weights' travel and tyre references
 #: and the command's (as a share of the rated current, on any actuator). lqg's on the
@@ -85,7 +86,8 @@ class LQG(Controller):
                  band_2_6_weight: float = LQG_BAND_2_6_WEIGHT, design_road: tuple = ("C", 20.0),
                  sensor_sigma=SENSOR_SIGMA, preview_steps: int = 0,
                  height_hold_N_m: float = 0.0, load_drift_s: float | None = None,
-                 design_regulation: str = DESIGN_REGULATION) -> None:  # fmt: skip
+                 design_regulation: str = DESIGN_REGULATION,
+                 target_lowpass_s: float | None = None) -> None:  # fmt: skip
         super().__init__(config)
         if isinstance(height_hold_N_m, (bool, str)) or not (np.isfinite(height_hold_N_m)
                                                             and height_hold_N_m >= 0):  # fmt: skip
@@ -110,6 +112,14 @@ class LQG(Controller):
         self.target = (
             None if load_drift_s is None else SteadyTarget.of(
                 self.model, state_scales(self.model.states), self.weights.command_ref, self.name)
+        )  # fmt: skip
+        if target_lowpass_s is not None and load_drift_s is None:
+            raise ValueError(f"{self.name}: target_lowpass_s low-passes the load estimate; "
+                             "give load_drift_s too (None: no load estimated)")  # fmt: skip
+        #: the estimate the target steers on, low-passed (None: the estimate itself)
+        self.target_filter = (
+            None if target_lowpass_s is None
+            else LowpassedDisturbance(target_lowpass_s, self.dt, who=self.name)
         )  # fmt: skip
         d = self.design
         k = d.K[0]
@@ -137,7 +147,10 @@ class LQG(Controller):
         n_p = self.model.A.shape[0]
         u_ss = np.zeros(n)
         if self.target is not None:  # steer about the state that holds the estimated load
-            x_ss, u_ss = self.target.target(x[:, n_p:])
+            d = x[:, n_p:]
+            if self.target_filter is not None:
+                d = self.target_filter(d, episode_start)
+            x_ss, u_ss = self.target.target(d)
             x = x[:, :n_p] - x_ss
         d = self.design
         self._f = self._f @ d.filter_A.T + s.body_accel_m_s2[:, None] * d.filter_B[:, 0]
@@ -164,6 +177,8 @@ class LQG(Controller):
 
     def reset(self) -> None:
         self.estimator.reset()
+        if getattr(self, "target_filter", None) is not None:
+            self.target_filter.reset()
         self._u, self._q = np.zeros(0), np.zeros(0)
         self._f = np.zeros((0, self.design.n_filter))
         if getattr(self, "height", None) is not None:

@@ -23,7 +23,11 @@ estimator also estimates the car's load and the valve's offset (random walks,
 :data:`LOAD_DRIFT_S`), and the law steers about the steady state that holds them at zero
 travel, the plan's command range taken about its steady command. So a car heavier or
 lighter than the design's is levelled from the nominal reference point, and the valve's
-sag under heavy excitation is undone (``tests/test_mpc.py``; docs/measured.md).
+sag under heavy excitation is undone (``tests/test_mpc.py``; docs/measured.md). ``mpc``
+steers on that estimate low-passed (:data:`TARGET_LOWPASS_S`, after a warm-up at the
+episode's start: :class:`~controllers.offset_free.LowpassedDisturbance`): steered on the
+raw estimate, the target fed the valve's amplitude-dependent gain back as a second law and
+cost 6 % of ride index on ISO C at 20 m/s.
 Without an active constraint the optimum's first move is the LQ law itself (the terminal
 cost makes the finite horizon exact: ``tests/test_mpc.py`` holds them equal), so each
 period first computes the unconstrained optimum for every car (one matrix product) and
@@ -48,7 +52,6 @@ from typing import ClassVar
 import numpy as np
 from scipy import linalg, sparse
 
-from . import lqg as _lq
 from .lqg import LQG, Preview
 
 #: The default horizon, control periods (0.5 s at 10 ms).
@@ -74,17 +77,17 @@ SLACK_LINEAR = 1.0
 #: on the standard suite (8 seeds) 10, 20 and 50 s ride within a few % of each other;
 #: 20 s ends no run of the robust suite, 50 s one of mpc's (docs/measured.md)
 LOAD_DRIFT_S = 20.0
-#: mpc's LQ weights: lqg's. The project's tuning (:mod:`controllers.tuning`) would take
-#: them to no travel or tyre weight and ten times the command reference (1.0 m, 1e5 N, 2.69 A):
-#: 0.867x passive on C at 20 m/s (these: 0.915x), but 1.25x passive's travel on D at
-#: 15 m/s and one run of the robust suite ended (the heavy car on D), where these end none
-#: (its criterion sees neither). On the random-excitation model mpc rode the same within 1 %
-#: but ended one robust run; like lqg it keeps the sine-identified one (docs/measured.md)
-MPC_TRAVEL_REF_M = _lq.LQG_TRAVEL_REF_M
-MPC_TYRE_REF_N = _lq.LQG_TYRE_REF_N
-MPC_CURRENT_REF_A = _lq.LQG_CURRENT_REF_A
-MPC_HEIGHT_REF_M_S = _lq.LQG_HEIGHT_REF_M_S
-MPC_BAND_2_6_WEIGHT = _lq.LQG_BAND_2_6_WEIGHT
+#: mpc's LQ weights, from controllers.tuning (``python -m controllers.tuning mpc``: tuned
+#: with the load estimated, its target low-passed and the constraints on, on lqg's
+#: sine-identified model; 189 candidates in 10 min on one worker). Before the target's
+#: low-pass mpc had lqg's weights (0.915x passive on C at 20 m/s): tuned then, it went to
+#: no travel or tyre weight, 0.867x on C but 1.25x passive's travel on D at 15 m/s and one
+#: robust run ended (docs/measured.md)
+MPC_TRAVEL_REF_M = 0.115
+MPC_TYRE_REF_N = 5.0e4
+MPC_CURRENT_REF_A = 0.735
+MPC_HEIGHT_REF_M_S = 0.209
+MPC_BAND_2_6_WEIGHT = 0.595
 #: mpc_preview's, from controllers.tuning (``python -m controllers.tuning mpc_preview``:
 #: tuned with the load estimated and the constraints on, on the random-excitation model;
 #: 20 min beside preview's and lqg's on 2 workers)
@@ -93,6 +96,10 @@ MPC_PREVIEW_CURRENT_REF_A = 0.0707
 MPC_PREVIEW_HEIGHT_REF_M_S = 216.0  # next to no height integral: the load estimate levels
 MPC_PREVIEW_BAND_2_6_WEIGHT = 4.76
 SLACK_QUADRATIC = 1.0
+#: mpc steers on its load estimate low-passed by this, s (1, 3 and 10 s ride within 0.3 %
+#: of each other on ISO C at 20 m/s, 0.915x passive unfiltered: docs/measured.md);
+#: mpc_preview on the estimate itself (low-passed by 1 or 3 s it rode 0.367x against 0.309x)
+TARGET_LOWPASS_S = 3.0
 
 
 class ConstrainedLaw:
@@ -298,6 +305,9 @@ class _Constrained:
     #: the load and the actuator's offset estimated and levelled on (``load_drift_s`` of
     #: :class:`~controllers.lqg.LQG`; :mod:`~controllers.offset_free`), by default
     default_load_drift_s: float | None = LOAD_DRIFT_S
+    #: the load estimate low-passed by this before the target steers on it, s (None: not;
+    #: :class:`~controllers.offset_free.LowpassedDisturbance`)
+    default_target_lowpass_s: float | None = None
     #: the LQ weights, by the parent's parameter names (its own tuned defaults)
     default_weights: ClassVar[dict[str, float]] = {}
 
@@ -305,6 +315,8 @@ class _Constrained:
                  travel_margin_m: float = TRAVEL_MARGIN_M, bias_rate: float = BIAS_RATE,
                  constraint_steps: int = CONSTRAINT_STEPS, **kw) -> None:  # fmt: skip
         kw.setdefault("load_drift_s", self.default_load_drift_s)
+        if kw["load_drift_s"] is not None:
+            kw.setdefault("target_lowpass_s", self.default_target_lowpass_s)
         for k, v in self.default_weights.items():
             kw.setdefault(k, v)
         super().__init__(config, **kw)
@@ -351,6 +363,7 @@ class MPC(_Constrained, LQG):
 
     name = "mpc"
     levels_payload = True  # the estimated load (tests/test_mpc.py, tests/test_levelling.py)
+    default_target_lowpass_s = TARGET_LOWPASS_S
     default_weights: ClassVar[dict[str, float]] = {
         "travel_ref_m": MPC_TRAVEL_REF_M, "tyre_ref_N": MPC_TYRE_REF_N,
         "current_ref_A": MPC_CURRENT_REF_A, "height_ref_m_s": MPC_HEIGHT_REF_M_S,

@@ -25,6 +25,14 @@ Rawlings, AIChE J. 49, 2003):
 
 (``C_s`` the travel row, ``E`` the disturbances' columns): the command ``u_ss`` that
 holds the estimated load at zero travel, and the states ``x_ss`` it holds them at.
+
+The target may steer on the estimate low-passed (:class:`LowpassedDisturbance`, a
+controller's ``target_lowpass_s``): the estimate follows the filter's own bandwidth,
+and in the ride bands what it follows is not a load but the valve's amplitude-dependent
+gain, which the target would feed back as a second, unshaped law. On ISO C at 20 m/s (8
+seeds) mpc steered on the raw estimate rides 0.915x passive, on the estimate low-passed
+by 1, 3 or 10 s 0.871x, 0.869x and 0.868x (the plain lqg law, no load estimate: 0.863x),
+and still levels a car 25 % heavier (docs/measured.md).
 """
 
 from __future__ import annotations
@@ -127,3 +135,45 @@ class SteadyTarget:
 
     def target(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return d @ self.states_per_disturbance, d @ self.command_per_disturbance
+
+
+#: For this long after an episode starts the target steers on the estimate itself, s: a
+#: car that starts 25 % heavier than the design sinks to the bump stop within 0.6 s on class
+#: D at 15 m/s (passive: all its runs end), and the low-passed estimate levels it too late
+#: (mpc: 1 of 5 such runs ended with 1 s of warm-up or none, none with 2 or 4 s; on the
+#: nominal car on ISO C at 20 m/s 2 s costs 0.6 % of ride index, 4 s 1.7 %;
+#: docs/measured.md). A levelling ECU likewise levels fast at standstill and slowly on the
+#: move
+TARGET_WARM_S = 2.0
+
+
+class LowpassedDisturbance:
+    """The estimated disturbances through a first-order low-pass of ``tau_s`` (backward
+    Euler at the control period ``dt_s``), one state per car, restarted from the estimate
+    itself where an episode starts and following it for the first ``warm_s`` of the
+    episode (:data:`TARGET_WARM_S`; module docstring)."""
+
+    def __init__(self, tau_s: float, dt_s: float, warm_s: float = TARGET_WARM_S,
+                 who: str = "controller") -> None:  # fmt: skip
+        if isinstance(tau_s, (bool, str)) or not (np.isfinite(tau_s) and tau_s > 0):
+            raise ValueError(f"{who}: target_lowpass_s must be finite and > 0 s, got {tau_s!r}")
+        if isinstance(warm_s, (bool, str)) or not (np.isfinite(warm_s) and warm_s >= 0):
+            raise ValueError(f"{who}: the target's warm_s must be finite and >= 0 s, got "
+                             f"{warm_s!r}")  # fmt: skip
+        self.tau_s, self.warm_s, self.dt_s = float(tau_s), float(warm_s), float(dt_s)
+        self.alpha = dt_s / (tau_s + dt_s)
+        self._d = np.zeros((0, 0))
+        self._age_s = np.zeros(0)
+
+    def __call__(self, d: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        if self._d.shape != d.shape:
+            self._d, self._age_s = d.copy(), np.zeros(d.shape[0])
+        self._age_s[episode_start] = 0.0
+        self._d[episode_start] = d[episode_start]
+        warming = (self._age_s < self.warm_s - 1e-9)[:, None]
+        self._d = np.where(warming, d, self._d + self.alpha * (d - self._d))
+        self._age_s += self.dt_s
+        return self._d.copy()
+
+    def reset(self) -> None:
+        self._d, self._age_s = np.zeros((0, 0)), np.zeros(0)

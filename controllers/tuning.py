@@ -70,6 +70,7 @@ LIMITS = {
     "lqg": {"travel_ref": _NO_TRAVEL_WEIGHT, "tyre_ref": _NO_TYRE_WEIGHT},
     "hinf": {"travel_ref": _NO_TRAVEL_WEIGHT},
     "preview": {"travel_ref": _NO_TRAVEL_WEIGHT},
+    "mpc": {"travel_ref": _NO_TRAVEL_WEIGHT, "tyre_ref": _NO_TYRE_WEIGHT},
     "mpc_preview": {"travel_ref": _NO_TRAVEL_WEIGHT},
 }
 #: A parameter without a named limit is searched over this many decades either way.
@@ -236,19 +237,16 @@ def specs() -> dict:
                                     height_ref_m_s=k["height_ref"]),
                 {"travel_ref": lqr.LQR_TRAVEL_REF_M, "current_ref": lqr.LQR_CURRENT_REF_A,
                  "height_ref": lqr.LQR_HEIGHT_REF_M_S}, "ride_index"),
-        "lqg": (lambda **k: lqg.LQG(travel_ref_m=k["travel_ref"], tyre_ref_N=k["tyre_ref"],
-                                    current_ref_A=k["current_ref"],
-                                    height_ref_m_s=k["height_ref"],
-                                    band_2_6_weight=k["band_2_6_weight"]),
-                {"travel_ref": lqg.LQG_TRAVEL_REF_M, "tyre_ref": lqg.LQG_TYRE_REF_N,
-                 "current_ref": lqg.LQG_CURRENT_REF_A, "height_ref": lqg.LQG_HEIGHT_REF_M_S,
-                 "band_2_6_weight": lqg.LQG_BAND_2_6_WEIGHT}, "ride_index"),
+        "lqg": _lq_spec(lqg.LQG, lqg.LQG_TRAVEL_REF_M, lqg.LQG_TYRE_REF_N,
+                        lqg.LQG_CURRENT_REF_A, lqg.LQG_HEIGHT_REF_M_S, lqg.LQG_BAND_2_6_WEIGHT),
         "hinf": (_designs_everywhere(
                      lambda config=None, **k: hinf.HInfinity(config, travel_ref_m=k["travel_ref"],
                                                              current_ref_A=k["current_ref"],
                                                              height_ref_m_s=k["height_ref"])),
                  {"travel_ref": hinf.HINF_TRAVEL_REF_M, "current_ref": hinf.HINF_CURRENT_REF_A,
                   "height_ref": hinf.HINF_HEIGHT_REF_M_S}, "ride_index"),
+        "mpc": _lq_spec(mpc.MPC, mpc.MPC_TRAVEL_REF_M, mpc.MPC_TYRE_REF_N,
+                        mpc.MPC_CURRENT_REF_A, mpc.MPC_HEIGHT_REF_M_S, mpc.MPC_BAND_2_6_WEIGHT),
         "preview": _preview_spec(lqg.Preview, lqg.PREVIEW_TRAVEL_REF_M,
                                  lqg.PREVIEW_CURRENT_REF_A, lqg.PREVIEW_HEIGHT_REF_M_S,
                                  lqg.PREVIEW_BAND_2_6_WEIGHT),
@@ -257,6 +255,18 @@ def specs() -> dict:
                                      mpc.MPC_PREVIEW_HEIGHT_REF_M_S,
                                      mpc.MPC_PREVIEW_BAND_2_6_WEIGHT),
     }  # fmt: skip
+
+
+def _lq_spec(cls, travel_ref: float, tyre_ref: float, current_ref: float, height_ref: float,
+             band_2_6_weight: float) -> tuple:  # fmt: skip
+    """An LQ design's tuning spec without preview: ``cls`` (:class:`~controllers.lqg.LQG` or
+    :class:`~controllers.mpc.MPC`) at its five weights, from these defaults."""
+    return (lambda **k: cls(travel_ref_m=k["travel_ref"], tyre_ref_N=k["tyre_ref"],
+                            current_ref_A=k["current_ref"], height_ref_m_s=k["height_ref"],
+                            band_2_6_weight=k["band_2_6_weight"]),
+            {"travel_ref": travel_ref, "tyre_ref": tyre_ref, "current_ref": current_ref,
+             "height_ref": height_ref, "band_2_6_weight": band_2_6_weight},
+            "ride_index")  # fmt: skip
 
 
 def _preview_spec(cls, travel_ref: float, current_ref: float, height_ref: float,

@@ -46,7 +46,9 @@ def test_inside_its_constraints_mpc_is_lqg(drift_s):
     """On the same sensor readings, a small state: every plan inside the stops and the command
     range, so MPC commands what LQG commands, with the load estimated (the default) or not."""
     rng = np.random.default_rng(4)
-    lqg, mpc = LQG(load_drift_s=drift_s), MPC(load_drift_s=drift_s)
+    lowpass = None if drift_s is None else MPC.default_target_lowpass_s
+    lqg = LQG(load_drift_s=drift_s, target_lowpass_s=lowpass, **MPC.default_weights)
+    mpc = MPC(load_drift_s=drift_s)
     n_obs = mpc.observation_slots
     for k in range(40):
         obs = (0.02 * rng.normal(size=(3, n_obs))).astype(np.float32)
@@ -171,6 +173,10 @@ BAD = [
     ({"travel_margin_m": 0.2}, "travel_margin_m"),
     ({"bias_rate": 2.0}, "bias_rate"),
     ({"load_drift_s": 0.0}, "drift_s"),
+    ({"target_lowpass_s": 0.0}, "target_lowpass_s"),
+    ({"target_lowpass_s": float("nan")}, "target_lowpass_s"),
+    ({"target_lowpass_s": True}, "target_lowpass_s"),
+    ({"load_drift_s": None, "target_lowpass_s": 3.0}, "target_lowpass_s"),
 ]
 
 

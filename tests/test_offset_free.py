@@ -7,7 +7,7 @@ import pytest
 from controllers.conditioning import state_scales, zoh
 from controllers.design_choice import design_model_for
 from controllers.estimation import KalmanEstimator
-from controllers.offset_free import SteadyTarget, augmented
+from controllers.offset_free import LowpassedDisturbance, SteadyTarget, augmented
 from suspension.actuators import make_actuator
 from suspension.vehicle.corner import PlantParams
 
@@ -71,3 +71,51 @@ def test_a_force_actuator_carries_the_load_itself():
     x, u = tgt.target(np.array([[750.0]]))
     assert u[0] == pytest.approx(750.0, rel=1e-9)
     assert x[0, m.index("travel")] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_targets_low_pass_is_a_first_order_filter_restarted_per_episode():
+    """Against scipy's lfilter of the backward-Euler first-order low-pass, per car and per
+    disturbance; where an episode starts it restarts from the estimate itself."""
+    import scipy.signal as sps
+
+    tau, dt = 3.0, 0.01
+    lp = LowpassedDisturbance(tau, dt, warm_s=0.0)
+    rng = np.random.default_rng(5)
+    d = rng.normal(size=(300, 3, 2))
+    starts = np.zeros((300, 3), dtype=bool)
+    starts[0] = True
+    starts[150, 1] = True  # car 1's next episode
+    got = np.array([lp(d[k], starts[k]) for k in range(300)])
+    g = dt / (tau + dt)
+    for car, first in ((0, 0), (2, 0), (1, 150)):
+        x = d[first:, car]
+        zi = (1 - g) * x[0][None, :]  # the state that starts the filter at x[0]
+        want = sps.lfilter([g], [1.0, g - 1.0], x, axis=0, zi=zi)[0]
+        np.testing.assert_allclose(got[first:, car], want, rtol=1e-12, atol=1e-14)
+    assert got[150, 1] == pytest.approx(d[150, 1])  # restarted from the estimate
+    lp.reset()
+    assert np.array_equal(lp(d[0], np.zeros(3, dtype=bool)), d[0])  # a fresh start
+
+
+def test_the_targets_low_pass_follows_the_estimate_while_it_warms_up():
+    """For the first warm_s of an episode the output is the estimate itself, then the
+    low-pass starts from there (its first step's gain dt / (tau + dt))."""
+    lp = LowpassedDisturbance(3.0, 0.01, warm_s=0.5)
+    rng = np.random.default_rng(6)
+    d = rng.normal(size=(80, 2, 2))
+    starts = np.zeros((80, 2), dtype=bool)
+    starts[0] = True
+    starts[30, 1] = True
+    got = np.array([lp(d[k], starts[k]) for k in range(80)])
+    np.testing.assert_array_equal(got[:50, 0], d[:50, 0])  # 0.5 s of car 0's episode
+    np.testing.assert_array_equal(got[30:80, 1], d[30:80, 1])  # car 1's next episode
+    g = 0.01 / 3.01
+    np.testing.assert_allclose(got[50, 0], got[49, 0] + g * (d[50, 0] - got[49, 0]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("tau", [0.0, -1.0, float("inf"), True])
+def test_a_bad_target_low_pass_is_refused(tau):
+    with pytest.raises(ValueError, match="target_lowpass_s"):
+        LowpassedDisturbance(tau, 0.01)
+    with pytest.raises(ValueError, match="warm_s"):
+        LowpassedDisturbance(3.0, 0.01, warm_s=-abs(float(tau)) - 1.0)

@@ -47,7 +47,8 @@ so that no step's reward can blow up a return's normalisation:
   travel, 1.8x passive's, on class C at 20 m/s). The floor, the factor and the weight 0.05
   leave LQR and LQG's travel (1.1-1.9x passive's on the default roads, the most on smooth
   ones) nearly free, so that the return still ranks them by their ride (measured offline on
-  three blocks of 16 default roads: Spearman 0.979, 0.956, 0.918); an agent at 1.8x pays
+  three blocks of 16 default roads: Spearman 0.979, 0.956, 0.918; on the first 0.931 since
+  mpc rides better than lqg and earns less, ``tests/test_reward.py``); an agent at 1.8x pays
   0.29 a step on class C, four times what that travel bought it in ride;
 - ``power``: the supply's pump shaft power over 1 kW (``Y.PUMP_POWER``, the run's supply:
   :mod:`suspension.valve.supply`): a compensated pump's or an accumulator circuit's follows

@@ -177,7 +177,7 @@ class LQG(Controller):
 
     def reset(self) -> None:
         self.estimator.reset()
-        if getattr(self, "target_filter", None) is not None:
+        if self.target_filter is not None:
             self.target_filter.reset()
         self._u, self._q = np.zeros(0), np.zeros(0)
         self._f = np.zeros((0, self.design.n_filter))

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 from test_rl import TINY as TRAIN_TINY
+from test_rl import train_tiny
 
 from controllers import CONTROLLERS
 from controllers.rl import SB3Policy
@@ -28,13 +29,7 @@ ENV = {"actuator": "reduced_valve", "road_classes": ("C",), "episode_s": 0.3,
 
 @pytest.fixture(scope="module")
 def residual_agent(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("residual")
-    cfg = folder / "tiny.toml"
-    cfg.write_text(TINY)
-    out = folder / "agent"
-    rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "1024", "--seed", "3",
-                   "--out", str(out), "--torch-threads", "1"])  # fmt: skip
-    return out
+    return train_tiny(tmp_path_factory.mktemp("residual"), TINY)[1]
 
 
 @pytest.mark.parametrize("bad, match", [

@@ -29,15 +29,20 @@ n_epochs = 2
 """
 
 
-@pytest.fixture(scope="module")
-def agent(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("rl")
+def train_tiny(folder, config_text: str):
+    """A 1024-step PPO run of ``config_text`` in ``folder``: ``(config file, agent folder)``."""
     cfg = folder / "tiny.toml"
-    cfg.write_text(TINY)
+    cfg.write_text(config_text)
     out = folder / "agent"
     rl_train.main(["--algo", "ppo", "--config", str(cfg), "--timesteps", "1024", "--seed", "3",
                    "--out", str(out), "--torch-threads", "1"])  # fmt: skip
-    return folder, cfg, out
+    return cfg, out
+
+
+@pytest.fixture(scope="module")
+def agent(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("rl")
+    return folder, *train_tiny(folder, TINY)
 
 
 def test_training_writes_a_model_its_normalisation_and_a_card(agent):
